@@ -1,0 +1,210 @@
+"""Strict reading of TOML tables: every key known, every type checked.
+
+Standard library only, so that both stages can use it without depending on
+each other: auvrac.derive reads vehicle files with it and auvrac.runtime
+reads scenario files. Errors name the file, the dotted key and the fix; the
+exception class is the caller's.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+
+__all__ = ["TableReader", "load_toml"]
+
+
+def load_toml(path: Path, error: Callable[..., Exception]) -> dict:
+    """Parse a TOML file, turning a syntax error into ``error``.
+
+    Parameters
+    ----------
+    path : Path
+        File to read.
+    error : callable
+        Exception class taking ``(path, key, problem, fix)``.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error(str(path), "", f"cannot be read ({exc.strerror})",
+                    "check the path, or use a shipped name") from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(str(path), "", f"is not valid TOML ({exc})",
+                    "correct the syntax at the line and column given") from exc
+
+
+class TableReader:
+    """Typed access to one TOML table with a record of the keys read.
+
+    Parameters
+    ----------
+    table : Mapping
+        The TOML table.
+    path : str
+        File the table came from (for messages).
+    prefix : str
+        Dotted key of the table itself ("" for the document root).
+    error : callable
+        Exception class taking ``(path, key, problem, fix)``.
+    """
+
+    def __init__(self, table: Mapping[str, Any], path: str, prefix: str = "",
+                 error: Callable[..., Exception] = ValueError) -> None:
+        self.table = table
+        self.path = path
+        self.prefix = prefix
+        self.error = error
+        self._seen: set[str] = set()
+
+    def key(self, name: str) -> str:
+        """Dotted key of ``name`` in this table."""
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def fail(self, name: str, problem: str, fix: str) -> Exception:
+        """Build (not raise) the error for key ``name``."""
+        return self.error(self.path, self.key(name) if name else self.prefix, problem, fix)
+
+    def has(self, name: str) -> bool:
+        """Whether the table contains ``name``."""
+        return name in self.table
+
+    def _get(self, name: str, required: bool, what: str):
+        self._seen.add(name)
+        if name not in self.table:
+            if required:
+                raise self.fail(name, f"is missing (required: {what})",
+                                f"add `{name} = ...` to [{self.prefix or 'top level'}]")
+            return None
+        return self.table[name]
+
+    def number(self, name: str, what: str, *, required: bool = True,
+               positive: bool = False, nonnegative: bool = False) -> float | None:
+        """A finite real number (TOML integer or float, not bool)."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(name, f"must be a number ({what}), got {type(value).__name__} {value!r}",
+                            "write a plain number without quotes")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(name, f"must be finite, got {value}", "give a finite value")
+        if positive and value <= 0:
+            raise self.fail(name, f"must be > 0 ({what}), got {value}", "give a positive value")
+        if nonnegative and value < 0:
+            raise self.fail(name, f"must be >= 0 ({what}), got {value}", "give a non-negative value")
+        return value
+
+    def integer(self, name: str, what: str, *, required: bool = True,
+                minimum: int | None = None) -> int | None:
+        """An integer (not bool)."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(name, f"must be an integer ({what}), got {value!r}",
+                            "write a whole number")
+        if minimum is not None and value < minimum:
+            raise self.fail(name, f"must be >= {minimum}, got {value}", f"give at least {minimum}")
+        return value
+
+    def string(self, name: str, what: str, *, required: bool = True,
+               choices: tuple[str, ...] | None = None) -> str | None:
+        """A string, optionally one of ``choices``."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if not isinstance(value, str):
+            raise self.fail(name, f"must be a string ({what}), got {value!r}",
+                            "put the value in double quotes")
+        if choices is not None and value not in choices:
+            raise self.fail(name, f"must be one of {', '.join(map(repr, choices))}, got {value!r}",
+                            f"use one of {', '.join(choices)}")
+        return value
+
+    def boolean(self, name: str, what: str, *, required: bool = True) -> bool | None:
+        """A boolean."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if not isinstance(value, bool):
+            raise self.fail(name, f"must be true or false ({what}), got {value!r}",
+                            "write true or false without quotes")
+        return value
+
+    def vector(self, name: str, length: int, what: str, *, required: bool = True
+               ) -> tuple[float, ...] | None:
+        """A list of ``length`` finite numbers."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if (not isinstance(value, list) or len(value) != length
+                or any(isinstance(v, bool) or not isinstance(v, int | float) for v in value)):
+            raise self.fail(name, f"must be a list of {length} numbers ({what}), got {value!r}",
+                            f"write e.g. `{name} = [{', '.join(['0.0'] * length)}]`")
+        if not all(math.isfinite(v) for v in value):
+            raise self.fail(name, "must contain finite numbers", "replace inf/nan")
+        return tuple(float(v) for v in value)
+
+    def matrix(self, name: str, columns: int, what: str, *, required: bool = True
+               ) -> tuple[tuple[float, ...], ...] | None:
+        """A list of rows, each a list of ``columns`` numbers."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if not isinstance(value, list) or not value:
+            raise self.fail(name, f"must be a non-empty list of rows ({what})",
+                            f"write e.g. `{name} = [[...], [...]]`")
+        rows = []
+        for i, row in enumerate(value):
+            if (not isinstance(row, list) or len(row) != columns
+                    or any(isinstance(v, bool) or not isinstance(v, int | float) for v in row)):
+                raise self.fail(name, f"row {i} must be a list of {columns} numbers, got {row!r}",
+                                f"give {columns} numbers per row")
+            rows.append(tuple(float(v) for v in row))
+        return tuple(rows)
+
+    def strings(self, name: str, what: str, *, required: bool = True) -> tuple[str, ...] | None:
+        """A list of strings."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if not isinstance(value, list) or any(not isinstance(v, str) for v in value):
+            raise self.fail(name, f"must be a list of strings ({what}), got {value!r}",
+                            f'write e.g. `{name} = ["a", "b"]`')
+        return tuple(value)
+
+    def table_of(self, name: str, what: str, *, required: bool = True) -> TableReader | None:
+        """A sub-table, as a reader of its own."""
+        value = self._get(name, required, what)
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            raise self.fail(name, f"must be a table ({what})", f"write it as [{self.key(name)}]")
+        return TableReader(value, self.path, self.key(name), self.error)
+
+    def raw_items(self) -> list[tuple[str, Any]]:
+        """All key/value pairs, marking every key as read (for name-keyed tables)."""
+        self._seen.update(self.table)
+        return list(self.table.items())
+
+    def finish(self) -> None:
+        """Raise on any key that was never read (unknown or misspelt)."""
+        unknown = sorted(set(self.table) - self._seen)
+        if unknown:
+            known = sorted(self._seen)
+            raise self.fail(unknown[0], "is not a known key"
+                            + (f" (also unknown: {', '.join(unknown[1:])})" if unknown[1:] else ""),
+                            f"remove it or correct the spelling; keys here are: {', '.join(known)}")

@@ -1,0 +1,1 @@
+"""auvrac.derive: vehicle files to symbolic models, controllers and C source (SymPy)."""

@@ -1,0 +1,493 @@
+"""Vehicle parameter files (TOML): loading and validation.
+
+A vehicle file holds the rigid body, the added-mass and velocity derivatives
+(SNAME names, see :mod:`auvrac.derive.sname`), an optional cross-flow drag
+block, the controller's nominal model and adapted set, and optionally the
+thruster layout. The format reference is ``docs/formats.md``.
+
+Values are converted to SI once, here; everything downstream sees
+dimensional values only. Nothing missing is filled with a default.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from auvrac.strict_toml import TableReader, load_toml
+
+from .errors import VehicleFileError
+from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
+
+__all__ = [
+    "CrossFlow",
+    "ControllerModel",
+    "Thrusters",
+    "Vehicle",
+    "load_vehicle",
+    "shipped_vehicles",
+    "vehicle_path",
+]
+
+#: Relative |W - B| / W above which the file must say ``allow_unbalanced = true``.
+BALANCE_TOLERANCE = 0.01
+#: Relative |m g - W| / W above which the file is rejected.
+WEIGHT_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True)
+class CrossFlow:
+    """Strip-theory cross-flow drag of a hull of constant section.
+
+    Attributes
+    ----------
+    Cd_y, Cd_z : float
+        Cross-flow drag coefficients in sway and heave (dimensionless).
+    x_tail, x_nose : float
+        Hull extent along the body x axis, m.
+    height, width : float
+        Section height (sway drag) and width (heave drag), m.
+    points : int
+        Gauss-Legendre points of the strip integral.
+    """
+
+    Cd_y: float
+    Cd_z: float
+    x_tail: float
+    x_nose: float
+    height: float
+    width: float
+    points: int
+
+
+@dataclass(frozen=True)
+class ControllerModel:
+    """The controller's nominal model and adapted parameter set Theta_p.
+
+    Attributes
+    ----------
+    coefficients : tuple of str
+        Added-mass and velocity derivatives in the nominal model (a subset of
+        the plant's); everything else the plant has is unmodelled (H_Delta).
+    adapted : tuple of str
+        Coefficients the controller estimates on line (Theta_p), in order.
+    cross_flow : bool
+        Whether the nominal model contains the cross-flow drag block.
+    """
+
+    coefficients: tuple[str, ...]
+    adapted: tuple[str, ...]
+    cross_flow: bool
+
+
+@dataclass(frozen=True)
+class Thrusters:
+    """Thruster layout: positions and unit directions in body axes.
+
+    Attributes
+    ----------
+    names : tuple of str
+    positions : ndarray, shape (n, 3)
+        Thruster positions r_i, m.
+    directions : ndarray, shape (n, 3)
+        Unit thrust directions e_i.
+    """
+
+    names: tuple[str, ...]
+    positions: np.ndarray
+    directions: np.ndarray
+
+    def allocation(self) -> np.ndarray:
+        """Allocation matrix B (6 x n) with columns [e_i; r_i x e_i]."""
+        moments = np.cross(self.positions, self.directions)
+        return np.vstack([self.directions.T, moments.T])
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A validated vehicle, all values dimensional (SI).
+
+    Attributes
+    ----------
+    name, description, source : str
+    path : str
+        File it was read from.
+    rho : float
+        Water density, kg/m^3.
+    gravity : float
+        Acceleration of gravity, m/s^2.
+    mass : float
+        Rigid-body mass m, kg.
+    weight, buoyancy : float
+        W and B, N.
+    r_g, r_b : tuple of float
+        Centres of gravity and buoyancy in body axes, m.
+    inertia : dict
+        ``I_x, I_y, I_z, I_xy, I_xz, I_yz`` in kg m^2, Fossen's sign
+        convention ``I_b = [[I_x, -I_xy, -I_xz], [-I_xy, I_y, -I_yz], ...]``.
+    added_mass : dict
+        Canonical added-mass name (row <= column) -> value, SI.
+    damping : dict
+        Velocity-derivative name -> value, SI.
+    cross_flow : CrossFlow or None
+    controller : ControllerModel
+    thrusters : Thrusters or None
+    unchecked : tuple of str
+        Keys whose values could not be checked against the original source.
+    """
+
+    name: str
+    description: str
+    source: str
+    path: str
+    rho: float
+    gravity: float
+    mass: float
+    weight: float
+    buoyancy: float
+    r_g: tuple[float, float, float]
+    r_b: tuple[float, float, float]
+    inertia: dict[str, float]
+    added_mass: dict[str, float]
+    damping: dict[str, float]
+    cross_flow: CrossFlow | None
+    controller: ControllerModel
+    thrusters: Thrusters | None
+    unchecked: tuple[str, ...] = field(default=())
+
+    def inertia_tensor(self) -> np.ndarray:
+        """I_b about the body origin, kg m^2 (Fossen 2021 eq. 3.34 convention)."""
+        i = self.inertia
+        return np.array([[i["I_x"], -i["I_xy"], -i["I_xz"]],
+                         [-i["I_xy"], i["I_y"], -i["I_yz"]],
+                         [-i["I_xz"], -i["I_yz"], i["I_z"]]])
+
+    def added_mass_matrix(self) -> np.ndarray:
+        """M_A = -[X_udot ...] as a symmetric 6x6 array (Fossen 2021 eq. 6.x)."""
+        m_a = np.zeros((6, 6))
+        for name, value in self.added_mass.items():
+            d = parse_added_mass(name)
+            m_a[d.row, d.col] = m_a[d.col, d.row] = -value
+        return m_a
+
+    def rigid_body_mass_matrix(self) -> np.ndarray:
+        """M_RB = [m I, -m S(r_g); m S(r_g), I_b] (Fossen 2021 eq. 3.44)."""
+        m = self.mass
+        x, y, z = self.r_g
+        s_rg = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+        return np.block([[m * np.eye(3), -m * s_rg], [m * s_rg, self.inertia_tensor()]])
+
+    def nominal_values(self) -> dict[str, float]:
+        """Every numeric value by name, SI, as the parameter vector uses them."""
+        values = {"m": self.mass, "W": self.weight, "B": self.buoyancy,
+                  "x_g": self.r_g[0], "y_g": self.r_g[1], "z_g": self.r_g[2],
+                  "x_b": self.r_b[0], "y_b": self.r_b[1], "z_b": self.r_b[2]}
+        values.update(self.inertia)
+        values.update(self.added_mass)
+        values.update(self.damping)
+        if self.cross_flow is not None:
+            cf = self.cross_flow
+            values.update({"rho": self.rho, "Cd_y": cf.Cd_y, "Cd_z": cf.Cd_z,
+                           "x_tail": cf.x_tail, "x_nose": cf.x_nose,
+                           "height": cf.height, "width": cf.width})
+        return values
+
+
+def shipped_vehicles() -> list[str]:
+    """Names of the vehicle files shipped with auvrac."""
+    folder = importlib.resources.files("auvrac.derive").joinpath("vehicles")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def vehicle_path(name_or_path: str | Path) -> Path:
+    """Resolve a shipped vehicle name or a file path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"nps-auv2"`` (shipped) or a path to a ``.toml`` file.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    VehicleFileError
+        If it is neither a shipped name nor an existing file.
+    """
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        if not candidate.is_file():
+            raise VehicleFileError(str(candidate), "", "does not exist",
+                                   f"give an existing file or a shipped name ({', '.join(shipped_vehicles())})")
+        return candidate
+    folder = importlib.resources.files("auvrac.derive").joinpath("vehicles")
+    shipped = folder.joinpath(f"{name_or_path}.toml")
+    if not shipped.is_file():
+        raise VehicleFileError(str(name_or_path), "", "is neither a file nor a shipped vehicle",
+                               f"use one of {', '.join(shipped_vehicles())} or a path to a .toml file")
+    return Path(str(shipped))
+
+
+def load_vehicle(name_or_path: str | Path) -> Vehicle:
+    """Read and validate a vehicle file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped vehicle name (``auvrac.derive.shipped_vehicles()``) or a path.
+
+    Returns
+    -------
+    Vehicle
+        Validated, dimensional.
+
+    Raises
+    ------
+    VehicleFileError
+        Naming the file, the key and the fix, for: unknown or misspelt keys
+        and coefficient names, missing fields, wrong types, a non-positive
+        definite inertia or total mass matrix, a wrong-signed added-mass
+        derivative, W and B far apart without ``allow_unbalanced = true``.
+    """
+    path = vehicle_path(name_or_path)
+    return parse_vehicle(load_toml(path, VehicleFileError), str(path))
+
+
+def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
+    """Validate a parsed vehicle document (see :func:`load_vehicle`)."""
+    top = TableReader(document, path, "", VehicleFileError)
+    name = top.string("name", "vehicle name")
+    description = top.string("description", "one-line description")
+    source = top.string("source", "citation of the data's source")
+    unchecked_table = top.table_of("unchecked", "values not checked against the source", required=False)
+    unchecked: tuple[str, ...] = ()
+    if unchecked_table is not None:
+        unchecked = unchecked_table.strings("keys", "coefficient names or dotted keys")
+        unchecked_table.string("note", "why they could not be checked", required=False)
+        unchecked_table.finish()
+
+    env = top.table_of("environment", "water density and gravity")
+    rho = env.number("rho", "water density, kg/m^3", positive=True)
+    gravity = env.number("g", "acceleration of gravity, m/s^2", positive=True)
+    env.finish()
+
+    body = top.table_of("rigid_body", "mass, weight, buoyancy, centres, inertia")
+    mass = body.number("mass", "rigid-body mass, kg", positive=True)
+    weight = body.number("weight", "weight W, N", positive=True)
+    buoyancy = body.number("buoyancy", "buoyancy B, N", positive=True)
+    r_g = body.vector("r_g", 3, "centre of gravity in body axes, m")
+    r_b = body.vector("r_b", 3, "centre of buoyancy in body axes, m")
+    allow_unbalanced = body.boolean("allow_unbalanced", "accept |W - B| > 1 % of W", required=False)
+    inertia_table = body.table_of("inertia", "inertia tensor about the body origin, kg m^2")
+    inertia = {
+        "I_x": inertia_table.number("Ix", "moment of inertia about x, kg m^2", positive=True),
+        "I_y": inertia_table.number("Iy", "moment of inertia about y, kg m^2", positive=True),
+        "I_z": inertia_table.number("Iz", "moment of inertia about z, kg m^2", positive=True),
+        "I_xy": inertia_table.number("Ixy", "product of inertia, kg m^2 (Fossen's sign)"),
+        "I_xz": inertia_table.number("Ixz", "product of inertia, kg m^2 (Fossen's sign)"),
+        "I_yz": inertia_table.number("Iyz", "product of inertia, kg m^2 (Fossen's sign)"),
+    }
+    inertia_table.finish()
+    body.finish()
+    if abs(weight - buoyancy) > BALANCE_TOLERANCE * weight and not allow_unbalanced:
+        raise body.fail("buoyancy", f"differs from the weight by {abs(weight - buoyancy) / weight:.1%} "
+                        f"(W = {weight} N, B = {buoyancy} N)",
+                        "check both values; if the vehicle really is that far from neutral, "
+                        "add `allow_unbalanced = true` to [rigid_body]")
+    if abs(mass * gravity - weight) > WEIGHT_TOLERANCE * weight:
+        raise body.fail("weight", f"is {weight} N but mass * g = {mass * gravity:.6g} N",
+                        "make weight = mass * environment.g (within 1 %)")
+
+    hydro = top.table_of("hydrodynamics", "added mass, damping, units")
+    units = hydro.string("units", "how the derivatives are given", choices=("dimensional", "primed"))
+    length = hydro.number("length", "reference length L of the primed system, m",
+                          required=units == "primed", positive=True)
+    speed = hydro.number("speed", "reference speed U for primed terms of degree != 2, m/s",
+                         required=False, positive=True)
+    added_mass = _read_added_mass(hydro.table_of("added_mass", "added-mass derivatives"),
+                                  units, rho, length)
+    damping = _read_damping(hydro.table_of("damping", "velocity derivatives"), units, rho, length, speed)
+    cf_table = hydro.table_of("cross_flow", "strip-theory cross-flow drag", required=False)
+    cross_flow = None if cf_table is None else _read_cross_flow(cf_table)
+    hydro.finish()
+
+    controller = _read_controller(top.table_of("controller", "nominal model and adapted set"),
+                                  added_mass, damping, cross_flow)
+    thr_table = top.table_of("thrusters", "thruster positions and directions", required=False)
+    thrusters = None if thr_table is None else _read_thrusters(thr_table)
+    top.finish()
+
+    known = set(added_mass) | set(damping) | {"thrusters", "cross_flow", "rigid_body", "environment"}
+    known |= {f"rigid_body.{k}" for k in ("mass", "weight", "buoyancy", "r_g", "r_b")}
+    known |= {f"rigid_body.inertia.{k}" for k in ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz")}
+    for key in unchecked:
+        if key not in known:
+            raise unchecked_table.fail("keys", f"names {key!r}, which this file does not define",
+                                       "list coefficient names or dotted keys that exist in the file")
+
+    vehicle = Vehicle(name=name, description=description, source=source, path=path, rho=rho,
+                      gravity=gravity, mass=mass, weight=weight, buoyancy=buoyancy, r_g=r_g, r_b=r_b,
+                      inertia=inertia, added_mass=added_mass, damping=damping, cross_flow=cross_flow,
+                      controller=controller, thrusters=thrusters, unchecked=unchecked)
+    _check_definite(vehicle, path)
+    return vehicle
+
+
+def _read_added_mass(table: TableReader, units: str, rho: float, length: float | None) -> dict[str, float]:
+    values: dict[str, float] = {}
+    written: dict[str, str] = {}
+    for name, raw in table.raw_items():
+        try:
+            parsed: AddedMassName = parse_added_mass(name)
+        except ValueError as exc:
+            raise table.fail(name, str(exc), "use an SNAME added-mass name such as X_udot or N_vdot") from None
+        value = table.number(name, f"added-mass derivative, {parsed.unit}")
+        if units == "primed":
+            value *= 0.5 * rho * length ** parsed.prime_exponent()
+        key = parsed.canonical
+        if key in values and abs(values[key] - value) > 1e-12 * max(abs(value), 1.0):
+            raise table.fail(name, f"differs from its symmetric partner {written[key]} "
+                             f"({value:.6g} vs {values[key]:.6g}); M_A must be symmetric",
+                             f"give one of {name} and {written[key]}, or equal values")
+        values[key] = value
+        written[key] = name
+    table.finish()
+    return values
+
+
+def _read_damping(table: TableReader, units: str, rho: float, length: float | None,
+                  speed: float | None) -> dict[str, float]:
+    values: dict[str, float] = {}
+    seen: dict[tuple, str] = {}
+    for name, _raw in table.raw_items():
+        try:
+            parsed: DampingName = parse_damping(name)
+        except ValueError as exc:
+            raise table.fail(name, str(exc), "use an SNAME velocity-derivative name such as X_u|u| or N_ur"
+                             ) from None
+        if parsed.monomial_key in seen:
+            raise table.fail(name, f"is the same term as {seen[parsed.monomial_key]}",
+                             "keep only one of the two")
+        seen[parsed.monomial_key] = name
+        value = table.number(name, f"velocity derivative, {parsed.unit}")
+        if units == "primed":
+            k, n = parsed.prime_exponents()
+            if n != 0 and speed is None:
+                raise table.fail(name, f"is of degree {parsed.degree}, so its primed value needs a "
+                                 "reference speed", "add `speed = U` (m/s) to [hydrodynamics] "
+                                 "or give the file in dimensional units")
+            value *= 0.5 * rho * length ** k * (speed ** n if n else 1.0)
+        values[name] = value
+    table.finish()
+    return values
+
+
+def _read_cross_flow(table: TableReader) -> CrossFlow:
+    cf = CrossFlow(
+        Cd_y=table.number("Cd_y", "sway cross-flow drag coefficient", nonnegative=True),
+        Cd_z=table.number("Cd_z", "heave cross-flow drag coefficient", nonnegative=True),
+        x_tail=table.number("x_tail", "aft end of the hull, m"),
+        x_nose=table.number("x_nose", "forward end of the hull, m"),
+        height=table.number("height", "section height, m", positive=True),
+        width=table.number("width", "section width, m", positive=True),
+        points=table.integer("points", "Gauss-Legendre points", minimum=2),
+    )
+    if cf.x_nose <= cf.x_tail:
+        raise table.fail("x_nose", f"must be greater than x_tail ({cf.x_nose} <= {cf.x_tail})",
+                         "give the hull's extent from tail (negative x) to nose")
+    table.finish()
+    return cf
+
+
+def _read_controller(table: TableReader, added_mass: dict, damping: dict,
+                     cross_flow: CrossFlow | None) -> ControllerModel:
+    names = table.strings("coefficients", "derivatives in the controller's nominal model")
+    adapted = table.strings("adapted", "derivatives adapted on line (Theta_p)")
+    use_cf = table.boolean("cross_flow", "whether the nominal model has the cross-flow block")
+    canonical = []
+    for name in names:
+        key = _canonical(name)
+        if key not in added_mass and key not in damping:
+            raise table.fail("coefficients", f"names {name!r}, which the plant does not have",
+                             "list only derivatives defined under [hydrodynamics]")
+        canonical.append(key)
+    for name in adapted:
+        if _canonical(name) not in canonical:
+            raise table.fail("adapted", f"names {name!r}, which is not in controller.coefficients",
+                             "adapt only coefficients of the nominal model")
+    if len(set(adapted)) != len(adapted):
+        raise table.fail("adapted", "lists a coefficient twice", "list each once")
+    if use_cf and cross_flow is None:
+        raise table.fail("cross_flow", "is true but the plant has no [hydrodynamics.cross_flow]",
+                         "set it to false or add the cross-flow block")
+    table.finish()
+    return ControllerModel(tuple(canonical), tuple(_canonical(a) for a in adapted), use_cf)
+
+
+def _canonical(name: str) -> str:
+    """Added-mass names to their row <= column partner; other names unchanged."""
+    try:
+        return parse_added_mass(name).canonical
+    except ValueError:
+        return name
+
+
+def _read_thrusters(table: TableReader) -> Thrusters:
+    names = table.strings("names", "thruster names")
+    positions = np.array(table.matrix("positions", 3, "thruster positions r_i in body axes, m"))
+    directions = np.array(table.matrix("directions", 3, "thrust directions e_i in body axes"))
+    if not (len(names) == len(positions) == len(directions)):
+        raise table.fail("positions", f"{len(names)} names, {len(positions)} positions and "
+                         f"{len(directions)} directions", "give one position and direction per name")
+    norms = np.linalg.norm(directions, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-3)
+    if bad.size:
+        raise table.fail("directions", f"row {bad[0]} ({names[bad[0]]}) has length {norms[bad[0]]:.4f}",
+                         "give unit vectors")
+    table.finish()
+    thrusters = Thrusters(names, positions, directions)
+    rank = np.linalg.matrix_rank(thrusters.allocation(), tol=1e-6)
+    if rank < 6:
+        raise table.fail("directions", f"the allocation matrix has rank {rank} < 6",
+                         "the paper's controller needs a fully actuated vehicle; check the layout")
+    return thrusters
+
+
+def _check_definite(vehicle: Vehicle, path: str) -> None:
+    """Reject a non-SPD inertia tensor, added-mass matrix or total mass matrix."""
+    def fail(key: str, problem: str, fix: str) -> VehicleFileError:
+        return VehicleFileError(path, key, problem, fix)
+
+    eig_i = np.linalg.eigvalsh(vehicle.inertia_tensor())
+    if eig_i.min() <= 0:
+        raise fail("rigid_body.inertia", f"the inertia tensor is not positive definite "
+                   f"(eigenvalues {np.array2string(eig_i, precision=4)})",
+                   "check the products of inertia: Fossen's convention is I_b = "
+                   "[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]")
+    principal = np.sort(eig_i)
+    if principal[0] + principal[1] < principal[2] * (1 - 1e-9):
+        raise fail("rigid_body.inertia", f"principal moments {np.array2string(principal, precision=4)} "
+                   "violate the triangle inequality I1 + I2 >= I3", "check Ix, Iy, Iz")
+    for name, value in vehicle.added_mass.items():
+        d = parse_added_mass(name)
+        if d.row == d.col and value > 0:
+            raise fail(f"hydrodynamics.added_mass.{name}", f"is positive ({value:.6g} {d.unit}); a "
+                       "submerged body's diagonal added-mass derivatives are negative (M_A = -diag(X_udot, ...))",
+                       f"write {name} = {-value:.6g} (SNAME sign convention)")
+    eig_a = np.linalg.eigvalsh(vehicle.added_mass_matrix())
+    scale = max(np.abs(eig_a).max(), 1e-300)
+    if eig_a.min() < -1e-9 * scale:
+        raise fail("hydrodynamics.added_mass", "M_A is not positive semi-definite (eigenvalues "
+                   f"{np.array2string(eig_a, precision=4)}); an off-diagonal derivative is too large",
+                   "check the off-diagonal derivatives (Y_rdot, Z_qdot, ...) and their signs")
+    m_total = vehicle.rigid_body_mass_matrix() + vehicle.added_mass_matrix()
+    eig = np.linalg.eigvalsh(m_total)
+    if eig.min() <= 0:
+        raise fail("hydrodynamics.added_mass", "M = M_RB + M_A is not positive definite "
+                   f"(eigenvalues {np.array2string(eig, precision=4)})",
+                   "check the added-mass values and their signs (SNAME: X_udot < 0)")
