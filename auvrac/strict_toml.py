@@ -14,7 +14,6 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-
 __all__ = ["TableReader", "load_toml"]
 
 

@@ -223,7 +223,8 @@ def vehicle_path(name_or_path: str | Path) -> Path:
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():
             raise VehicleFileError(str(candidate), "", "does not exist",
-                                   f"give an existing file or a shipped name ({', '.join(shipped_vehicles())})")
+                                   "give an existing file or a shipped name "
+                                   f"({', '.join(shipped_vehicles())})")
         return candidate
     folder = importlib.resources.files("auvrac.derive").joinpath("vehicles")
     shipped = folder.joinpath(f"{name_or_path}.toml")
@@ -341,11 +342,12 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
 def _read_added_mass(table: TableReader, units: str, rho: float, length: float | None) -> dict[str, float]:
     values: dict[str, float] = {}
     written: dict[str, str] = {}
-    for name, raw in table.raw_items():
+    for name, _ in table.raw_items():
         try:
             parsed: AddedMassName = parse_added_mass(name)
         except ValueError as exc:
-            raise table.fail(name, str(exc), "use an SNAME added-mass name such as X_udot or N_vdot") from None
+            raise table.fail(name, str(exc),
+                             "use an SNAME added-mass name such as X_udot or N_vdot") from None
         value = table.number(name, f"added-mass derivative, {parsed.unit}")
         if units == "primed":
             value *= 0.5 * rho * length ** parsed.prime_exponent()
@@ -364,7 +366,7 @@ def _read_damping(table: TableReader, units: str, rho: float, length: float | No
                   speed: float | None) -> dict[str, float]:
     values: dict[str, float] = {}
     seen: dict[tuple, str] = {}
-    for name, _raw in table.raw_items():
+    for name, _ in table.raw_items():
         try:
             parsed: DampingName = parse_damping(name)
         except ValueError as exc:
@@ -477,7 +479,8 @@ def _check_definite(vehicle: Vehicle, path: str) -> None:
         d = parse_added_mass(name)
         if d.row == d.col and value > 0:
             raise fail(f"hydrodynamics.added_mass.{name}", f"is positive ({value:.6g} {d.unit}); a "
-                       "submerged body's diagonal added-mass derivatives are negative (M_A = -diag(X_udot, ...))",
+                       "submerged body's diagonal added-mass derivatives are negative "
+                       "(M_A = -diag(X_udot, ...))",
                        f"write {name} = {-value:.6g} (SNAME sign convention)")
     eig_a = np.linalg.eigvalsh(vehicle.added_mass_matrix())
     scale = max(np.abs(eig_a).max(), 1e-300)
