@@ -21,7 +21,7 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from auvrac.derive.checks import run_checks
-    from auvrac.derive.vehicle import load_vehicle, shipped_vehicles
+    from auvrac.vehicle import load_vehicle, shipped_vehicles
 
     if args.list:
         print("\n".join(shipped_vehicles()))

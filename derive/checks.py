@@ -17,7 +17,7 @@ import sympy as sp
 
 from .model import BodyModel, EarthModel, body_model, earth_model
 from .regressor import Regressor, regressor
-from .vehicle import Vehicle
+from auvrac.vehicle import Vehicle
 
 __all__ = ["CheckResult", "NumericModel", "run_checks", "DEFAULT_POINTS", "DEFAULT_RTOL"]
 

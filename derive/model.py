@@ -26,7 +26,7 @@ from .kinematics import PITCH_SINGULARITY, J_inverse, J_matrix
 from .parameters import Parameter, vehicle_parameters
 from .restoring import g_restoring
 from .rigid_body import M_rigid_body, m2c
-from .vehicle import Vehicle
+from auvrac.vehicle import Vehicle
 
 __all__ = ["BodyModel", "EarthModel", "body_model", "earth_model", "state_symbols"]
 

@@ -9,7 +9,7 @@ import pytest
 from auvrac.derive.checks import NumericModel
 from auvrac.derive.model import body_model, earth_model
 from auvrac.derive.regressor import regressor
-from auvrac.derive.vehicle import load_vehicle, shipped_vehicles
+from auvrac.vehicle import load_vehicle, shipped_vehicles
 
 VEHICLES = shipped_vehicles()
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvrac.derive.sname import parse_added_mass, parse_damping
+from auvrac.sname import parse_added_mass, parse_damping
 
 
 def S(a):

@@ -6,7 +6,7 @@ import sympy as sp
 
 from auvrac.derive.checks import NumericModel, _exact_checks, _numeric_checks, run_checks
 from auvrac.derive.model import body_model, earth_model
-from auvrac.derive.vehicle import load_vehicle
+from auvrac.vehicle import load_vehicle
 
 from conftest import derived
 

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from auvrac.cli import main
-from auvrac.derive.vehicle import vehicle_path
+from auvrac.vehicle import vehicle_path
 
 
 def test_check_passes(capsys):

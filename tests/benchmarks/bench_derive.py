@@ -12,7 +12,7 @@ import time
 def derive_all(name: str = "nps-auv2") -> None:
     from auvrac.derive.model import body_model, earth_model
     from auvrac.derive.regressor import regressor
-    from auvrac.derive.vehicle import load_vehicle
+    from auvrac.vehicle import load_vehicle
 
     vehicle = load_vehicle(name)
     earth_model(body_model(vehicle, "plant"))

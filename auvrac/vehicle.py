@@ -1,7 +1,7 @@
 """Vehicle parameter files (TOML): loading and validation.
 
 A vehicle file holds the rigid body, the added-mass and velocity derivatives
-(SNAME names, see :mod:`auvrac.derive.sname`), an optional cross-flow drag
+(SNAME names, see :mod:`auvrac.sname`), an optional cross-flow drag
 block, the controller's nominal model and adapted set, and optionally the
 thruster layout. The format reference is ``docs/formats.md``.
 
@@ -180,6 +180,23 @@ class Vehicle:
         s_rg = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
         return np.block([[m * np.eye(3), -m * s_rg], [m * s_rg, self.inertia_tensor()]])
 
+    def structure(self) -> dict:
+        """What defines the generated code's shape, as JSON-able data.
+
+        Two vehicle files with equal structures differ only in numbers, which
+        are run-time inputs: editing a value needs no regeneration, while
+        adding or removing a coefficient, changing the adapted set or the
+        cross-flow quadrature does (docs/formats.md).
+        """
+        return {
+            "vehicle": self.name,
+            "plant": {"added_mass": sorted(self.added_mass), "damping": sorted(self.damping),
+                      "cross_flow_points": self.cross_flow.points if self.cross_flow else 0},
+            "controller": {"coefficients": list(self.controller.coefficients),
+                           "adapted": list(self.controller.adapted),
+                           "cross_flow": self.controller.cross_flow},
+        }
+
     def nominal_values(self) -> dict[str, float]:
         """Every numeric value by name, SI, as the parameter vector uses them."""
         values = {"m": self.mass, "W": self.weight, "B": self.buoyancy,
@@ -198,7 +215,7 @@ class Vehicle:
 
 def shipped_vehicles() -> list[str]:
     """Names of the vehicle files shipped with auvrac."""
-    folder = importlib.resources.files("auvrac.derive").joinpath("vehicles")
+    folder = importlib.resources.files("auvrac").joinpath("vehicles")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -226,7 +243,7 @@ def vehicle_path(name_or_path: str | Path) -> Path:
                                    "give an existing file or a shipped name "
                                    f"({', '.join(shipped_vehicles())})")
         return candidate
-    folder = importlib.resources.files("auvrac.derive").joinpath("vehicles")
+    folder = importlib.resources.files("auvrac").joinpath("vehicles")
     shipped = folder.joinpath(f"{name_or_path}.toml")
     if not shipped.is_file():
         raise VehicleFileError(str(name_or_path), "", "is neither a file nor a shipped vehicle",

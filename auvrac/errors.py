@@ -1,4 +1,4 @@
-"""Exceptions raised by the derivation stage.
+"""Exceptions shared by every stage (vehicle files, derivation, generated code, runtime).
 
 Every error names the input that caused it and, where there is one, the fix.
 They subclass builtins so that callers can catch ``ValueError`` without
