@@ -45,6 +45,25 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from auvrac.pipeline import ensure_model
+    from auvrac.vehicle import load_vehicle, shipped_vehicles
+
+    names = shipped_vehicles() if args.all else args.vehicle
+    if not names:
+        raise ValueError("give a vehicle (shipped name or .toml path), or --all for the shipped ones")
+    for name in names:
+        vehicle = load_vehicle(name)
+        report = ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)
+        timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
+        if report.status == "up to date":
+            print(f"{report.bundle}: up to date ({report.folder}, library {report.library})")
+        else:
+            print(f"{report.bundle}: {report.status} ({timing})\n  sources: {report.folder}\n"
+                  f"  library: {report.library}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
@@ -56,6 +75,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--seed", type=int, default=0, help="seed of the random points")
     check.add_argument("--list", action="store_true", help="list the shipped vehicles")
     check.set_defaults(run=_cmd_check)
+
+    gen = sub.add_parser("generate", help="generate and compile a vehicle's C code (idempotent)")
+    gen.add_argument("vehicle", nargs="*", help="shipped vehicle names or .toml paths")
+    gen.add_argument("--all", action="store_true", help="every shipped vehicle")
+    gen.add_argument("--out", help="folder for the sources (default: <cache>/sources; "
+                     "'generated' in a checkout refreshes the committed files)")
+    gen.add_argument("--cache", help="cache folder for compiled libraries (default $AUVRAC_CACHE "
+                     "or ~/.cache/auvrac)")
+    gen.add_argument("--force", action="store_true", help="regenerate even when up to date")
+    gen.set_defaults(run=_cmd_generate)
     return parser
 
 

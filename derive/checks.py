@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from auvrac.vehicle import Vehicle
+
 from .model import BodyModel, EarthModel, body_model, earth_model
 from .regressor import Regressor, regressor
-from auvrac.vehicle import Vehicle
 
 __all__ = ["CheckResult", "NumericModel", "run_checks", "DEFAULT_POINTS", "DEFAULT_RTOL"]
 

@@ -21,12 +21,13 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from auvrac.vehicle import Vehicle
+
 from .hydrodynamics import D_cross_flow, D_listed, M_added
 from .kinematics import PITCH_SINGULARITY, J_inverse, J_matrix
 from .parameters import Parameter, vehicle_parameters
 from .restoring import g_restoring
 from .rigid_body import M_rigid_body, m2c
-from auvrac.vehicle import Vehicle
 
 __all__ = ["BodyModel", "EarthModel", "body_model", "earth_model", "state_symbols"]
 

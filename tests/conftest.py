@@ -33,3 +33,41 @@ def numeric(name: str, part: str) -> NumericModel:
 @pytest.fixture(params=VEHICLES)
 def vehicle_name(request) -> str:
     return request.param
+
+
+@pytest.fixture(scope="session")
+def cache_dir(tmp_path_factory):
+    """A fresh cache for the session's compiled libraries (AUVRAC_CACHE)."""
+    import os
+
+    path = tmp_path_factory.mktemp("auvrac-cache")
+    old = os.environ.get("AUVRAC_CACHE")
+    os.environ["AUVRAC_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("AUVRAC_CACHE", None)
+    else:
+        os.environ["AUVRAC_CACHE"] = old
+
+
+@functools.cache
+def model_spec(name: str):
+    from auvrac.derive.model_functions import model_bundle
+
+    return model_bundle(load_vehicle(name))
+
+
+@functools.cache
+def _loaded_model(name: str, cache: str):
+    from auvrac.pipeline import ensure_model
+    from auvrac.runtime.loader import load_model
+
+    vehicle = load_vehicle(name)
+    ensure_model(vehicle, cache=cache)
+    return load_model(vehicle, cache=cache)
+
+
+@pytest.fixture
+def loaded_model(cache_dir):
+    """Load (compiling once per session) the model bundle of a shipped vehicle."""
+    return lambda name: _loaded_model(name, str(cache_dir))

@@ -1,0 +1,160 @@
+"""Declarations of generated functions: named, unit-labelled inputs and outputs.
+
+A :class:`FunctionSpec` is SymPy in, SymPy out; :mod:`auvrac.derive.generate`
+turns a :class:`Bundle` of them into C source and a manifest. The model
+functions (issue: code generation) and the closed loops (controllers) are
+declared through the same two classes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from auvrac.bundles import c_name
+
+__all__ = ["Port", "Let", "FunctionSpec", "Bundle", "c_name"]
+
+
+@dataclass(frozen=True)
+class Port:
+    """One named input or output of a generated function.
+
+    Attributes
+    ----------
+    name : str
+    expr : sympy.Matrix
+        For an input, a column of distinct symbols; for an output, the
+        expressions (any shape).
+    unit : str
+        Units, one per element where they differ (``"m, m, m, rad, rad, rad"``).
+    description : str
+    """
+
+    name: str
+    expr: sp.Matrix
+    unit: str
+    description: str
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Rows and columns."""
+        return tuple(self.expr.shape)
+
+
+@dataclass(frozen=True)
+class Let:
+    """Bind new symbols to a value inside a function, evaluated in order.
+
+    Exactly one of ``value`` and ``solve`` is given: ``symbols = value``, or
+    ``symbols = A^-1 b`` for ``solve = (A, b)``, which the generated code
+    computes by a linear solve instead of a symbolic inverse.
+
+    Attributes
+    ----------
+    symbols : sympy.Matrix
+        Column of fresh symbols, usable by later lets and the outputs.
+    value : sympy.Matrix, optional
+    solve : tuple of sympy.Matrix, optional
+        (A, b) with A square.
+    """
+
+    symbols: sp.Matrix
+    value: sp.Matrix | None = None
+    solve: tuple[sp.Matrix, sp.Matrix] | None = None
+
+    def __post_init__(self) -> None:
+        if (self.value is None) == (self.solve is None):
+            raise ValueError("a Let takes exactly one of value= and solve=")
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """A function to generate.
+
+    Attributes
+    ----------
+    name : str
+        C symbol, ``{vehicle}_{quantity}``.
+    inputs, outputs : tuple of Port
+    description : str
+    lets : tuple of Let
+        Intermediate bindings, evaluated in order before the outputs.
+    jacobian : bool
+        Also generate ``jac_<name>`` (CVODES needs it for a right-hand side).
+    forward : bool
+        Also generate ``fwd1_<name>`` (forward sensitivities).
+    dae : bool
+        Inputs and outputs follow CasADi's DAE signature
+        (t, x, z, p, u) -> (ode, alg, quad, zero).
+    """
+
+    name: str
+    inputs: tuple[Port, ...]
+    outputs: tuple[Port, ...]
+    description: str
+    lets: tuple[Let, ...] = ()
+    jacobian: bool = False
+    forward: bool = False
+    dae: bool = False
+
+    def lambdify(self):
+        """A NumPy evaluation of this spec straight from SymPy (the reference for tests).
+
+        Returns
+        -------
+        callable
+            ``f(*inputs) -> list of ndarray``, inputs as flat arrays in port
+            order; lets are evaluated in order, ``solve`` lets with
+            ``numpy.linalg.solve``.
+        """
+        import numpy as np
+
+        input_symbols = [s for port in self.inputs for s in port.expr]
+        steps = []
+        known = list(input_symbols)
+        for let in self.lets:
+            if let.value is not None:
+                steps.append(("value", sp.lambdify(known, let.value, "numpy", cse=True)))
+            else:
+                steps.append(("solve", sp.lambdify(known, list(let.solve), "numpy", cse=True)))
+            known = known + list(let.symbols)
+        outputs = sp.lambdify(known, [port.expr for port in self.outputs], "numpy", cse=True)
+
+        def evaluate(*inputs):
+            values = [float(v) for arr in inputs for v in np.ravel(arr)]
+            for kind, f in steps:
+                if kind == "value":
+                    new = np.ravel(np.array(f(*values), dtype=float))
+                else:
+                    A, b = f(*values)
+                    new = np.linalg.solve(np.array(A, dtype=float), np.ravel(np.array(b, dtype=float)))
+                values += list(new)
+            return [np.array(o, dtype=float).reshape(port.shape)
+                    for o, port in zip(outputs(*values), self.outputs, strict=True)]
+
+        return evaluate
+
+
+@dataclass(frozen=True)
+class Bundle:
+    """Functions compiled into one library, with what their code depends on.
+
+    Attributes
+    ----------
+    name : str
+        Library name, a C identifier (``nps_auv2_model``).
+    functions : tuple of FunctionSpec
+    parameter_vectors : dict
+        Input name -> list of ``{"name", "unit", "description"}`` giving the
+        order of a parameter-vector input (e.g. ``p`` of the plant).
+    structure : dict
+        What the bundle was generated from (vehicle structure, controller);
+        the runtime refuses the code when this no longer matches.
+    """
+
+    name: str
+    functions: tuple[FunctionSpec, ...]
+    parameter_vectors: dict[str, list[dict]] = field(default_factory=dict)
+    structure: dict = field(default_factory=dict)

@@ -1,0 +1,172 @@
+"""Generation: a Bundle of SymPy function specs -> CasADi functions -> C source.
+
+This stage returns text and data only; writing files and compiling are the
+build stage's (:mod:`auvrac.runtime.build`). What it returns:
+
+- the C source of every function plus ``jac_<name>`` / ``fwd1_<name>``
+  where the spec asks for them (``casadi.external`` finds derivatives by
+  those symbol names; CVODES fails with "Failed to create jacF" without the
+  Jacobian);
+- the same functions serialised by CasADi, for evaluation without a C
+  compiler;
+- a manifest: functions, inputs and outputs with shapes and units, parameter
+  vector orders, the structure the code was generated from, versions, the
+  compiler flags, and the content hash that names the files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+
+import casadi as ca
+import sympy as sp
+
+from auvrac import __version__
+
+from .functions import Bundle, FunctionSpec
+from .to_casadi import SympyToCasadi
+
+__all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "MANIFEST_FORMAT", "GeneratedCode",
+           "casadi_function", "generate"]
+
+#: Bumped whenever the generator's output changes for the same input.
+GENERATOR_VERSION = "1"
+#: Version of the manifest's layout, checked by the runtime.
+MANIFEST_FORMAT = 1
+#: Flags for cached artefacts: no -march=native or -ffast-math (portable, exact IEEE).
+COMPILER_FLAGS = ("-O2", "-fPIC", "-shared")
+
+
+@dataclass(frozen=True)
+class GeneratedCode:
+    """Generated artefacts of one bundle, in memory.
+
+    Attributes
+    ----------
+    name : str
+        Bundle name.
+    hash : str
+        SHA-256 over everything that defines the code; its first 16 hex
+        digits name the files.
+    c_source : str
+    serialized : str
+        JSON object: function name -> ``casadi.Function.serialize()``.
+    manifest : dict
+    """
+
+    name: str
+    hash: str
+    c_source: str
+    serialized: str
+    manifest: dict
+
+    @property
+    def stem(self) -> str:
+        """File stem ``{bundle}_{hash16}``."""
+        return f"{self.name}_{self.hash[:16]}"
+
+
+def _port_sx(name: str, expr: sp.Matrix) -> ca.SX:
+    rows, cols = expr.shape
+    return ca.SX.sym(name, rows, cols)
+
+
+def casadi_function(spec: FunctionSpec) -> ca.Function:
+    """Translate one spec to an SX ``casadi.Function`` with named inputs and outputs.
+
+    Parameters
+    ----------
+    spec : FunctionSpec
+
+    Returns
+    -------
+    casadi.Function
+        Outputs pass through ``casadi.cse`` so that repeated subexpressions
+        are computed once.
+    """
+    sx_inputs, symbol_map = [], {}
+    for port in spec.inputs:
+        sx = _port_sx(port.name, port.expr)
+        sx_inputs.append(sx)
+        for k, sym in enumerate(port.expr):
+            if sym in symbol_map:
+                raise ValueError(f"{spec.name}: symbol {sym} appears in two inputs")
+            symbol_map[sym] = sx[k]
+    translate = SympyToCasadi(symbol_map)
+    for let in spec.lets:
+        if let.value is not None:
+            value = translate.matrix(let.value)
+        else:
+            A, b = let.solve
+            value = ca.solve(translate.matrix(A), translate.matrix(b))
+        bound = {sym: value[k] for k, sym in enumerate(let.symbols)}
+        translate = SympyToCasadi({**translate._memo, **bound})
+    sx_outputs = [ca.cse(translate.matrix(port.expr)) for port in spec.outputs]
+    return ca.Function(spec.name, sx_inputs, sx_outputs,
+                       [p.name for p in spec.inputs], [p.name for p in spec.outputs])
+
+
+def _port_doc(port) -> dict:
+    return {"name": port.name, "shape": list(port.shape), "unit": port.unit,
+            "description": port.description}
+
+
+def generate(bundle: Bundle) -> GeneratedCode:
+    """Generate C source, serialised functions and the manifest of ``bundle``.
+
+    Parameters
+    ----------
+    bundle : Bundle
+
+    Returns
+    -------
+    GeneratedCode
+        Nothing is written to disk.
+    """
+    functions = [casadi_function(spec) for spec in bundle.functions]
+    cg = ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})
+    entries = []
+    for spec, f in zip(bundle.functions, functions, strict=True):
+        cg.add(f)
+        derivatives = []
+        if spec.jacobian:
+            cg.add(f.jacobian())
+            derivatives.append(f"jac_{spec.name}")
+        if spec.forward:
+            cg.add(f.forward(1))
+            derivatives.append(f"fwd1_{spec.name}")
+        entries.append({
+            "name": spec.name, "description": spec.description, "dae": spec.dae,
+            "inputs": [_port_doc(p) for p in spec.inputs],
+            "outputs": [_port_doc(p) for p in spec.outputs],
+            "derivatives": derivatives, "n_instructions": int(f.n_instructions()),
+        })
+    c_source = cg.dump()
+    serialized = json.dumps({f.name(): f.serialize() for f in functions}, sort_keys=True)
+    defining = json.dumps({
+        "generator": GENERATOR_VERSION, "casadi": ca.__version__, "flags": list(COMPILER_FLAGS),
+        "source_sha256": hashlib.sha256(c_source.encode()).hexdigest(),
+        "structure": bundle.structure, "parameters": bundle.parameter_vectors,
+    }, sort_keys=True)
+    digest = hashlib.sha256(defining.encode()).hexdigest()
+    stem = f"{bundle.name}_{digest[:16]}"
+    manifest = {
+        "manifest_format": MANIFEST_FORMAT,
+        "bundle": bundle.name,
+        "hash": digest,
+        "c_source": f"{stem}.c",
+        "c_sha256": hashlib.sha256(c_source.encode()).hexdigest(),
+        "serialized": f"{stem}.casadi.json",
+        "serialized_sha256": hashlib.sha256(serialized.encode()).hexdigest(),
+        "library": f"lib{stem}.so",
+        "versions": {"auvrac": __version__, "generator": GENERATOR_VERSION, "casadi": ca.__version__,
+                     "sympy": sp.__version__},
+        "compiler_flags": list(COMPILER_FLAGS),
+        "structure": bundle.structure,
+        "parameters": bundle.parameter_vectors,
+        "functions": entries,
+        "note": "Generated by `auvrac generate`; never edit by hand (the runtime checks the hashes).",
+    }
+    return GeneratedCode(bundle.name, digest, c_source, serialized, manifest)

@@ -1,0 +1,150 @@
+"""Build stage: write generated sources into place, compile them to the cache.
+
+Every write goes to a temporary file in the destination folder followed by
+``os.replace``, so a reader sees either the old or the new file, never half
+of one, and two builds at once cannot clobber each other.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from .cache import bundle_lock, library_dir
+from .errors import BuildError, CompilerNotFoundError, ForeignCodeError
+
+__all__ = ["atomic_write", "write_bundle", "find_compiler", "compile_library", "library_path"]
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temporary file + ``os.replace``).
+
+    Parameters
+    ----------
+    path : Path
+    text : str
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str) -> Path:
+    """Install a generated bundle's files into ``directory/{bundle}``.
+
+    Sources first, the manifest last (a reader that sees the new manifest
+    finds its files), then files of other hashes are removed, all under the
+    bundle's exclusive lock.
+
+    Parameters
+    ----------
+    directory : Path
+        ``auvrac/generated`` or ``<cache>/sources``.
+    manifest : dict
+        As produced by :func:`auvrac.derive.generate.generate`.
+    c_source, serialized : str
+
+    Returns
+    -------
+    Path
+        The bundle folder.
+    """
+    folder = directory / manifest["bundle"]
+    with bundle_lock(folder, exclusive=True):
+        atomic_write(folder / manifest["c_source"], c_source)
+        atomic_write(folder / manifest["serialized"], serialized)
+        atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+        keep = {manifest["c_source"], manifest["serialized"], "manifest.json", ".lock"}
+        for old in folder.iterdir():
+            if old.name not in keep and not old.name.startswith("."):
+                old.unlink(missing_ok=True)
+    return folder
+
+
+def find_compiler() -> str:
+    """The C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH.
+
+    Returns
+    -------
+    str
+        Path of the compiler.
+
+    Raises
+    ------
+    CompilerNotFoundError
+    """
+    configured = os.environ.get("CC")
+    candidates = [configured] if configured else ["cc", "gcc", "clang"]
+    for name in candidates:
+        found = shutil.which(name)
+        if found:
+            return found
+    raise CompilerNotFoundError(
+        f"no C compiler found ({'CC=' + configured if configured else 'cc, gcc, clang'} not on PATH); "
+        "install one (e.g. `apt-get install gcc`) or set CC to its path")
+
+
+def library_path(manifest: dict, cache: str | os.PathLike | None = None) -> Path:
+    """Where the compiled library of ``manifest`` lives in the cache."""
+    return library_dir(cache) / manifest["library"]
+
+
+def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLike | None = None,
+                    compiler: str | None = None) -> tuple[Path, bool]:
+    """Compile a bundle's C source into the cache, unless already there.
+
+    Parameters
+    ----------
+    source_folder : Path
+        Folder with the manifest's C file.
+    manifest : dict
+    cache : path, optional
+    compiler : str, optional
+        Defaults to :func:`find_compiler`.
+
+    Returns
+    -------
+    path : Path
+        The shared library.
+    compiled : bool
+        False when the library was already in the cache.
+
+    Raises
+    ------
+    ForeignCodeError
+        If the C file's SHA-256 differs from the manifest's.
+    CompilerNotFoundError, BuildError
+    """
+    target = library_path(manifest, cache)
+    if target.exists():
+        return target, False
+    source = source_folder / manifest["c_source"]
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()
+    if digest != manifest["c_sha256"]:
+        raise ForeignCodeError(f"{source} does not match its manifest (sha256 {digest[:12]}... "
+                               f"!= {manifest['c_sha256'][:12]}...): it was edited or corrupted; "
+                               "regenerate it with `auvrac generate VEHICLE`")
+    cc = compiler or find_compiler()
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        proc = subprocess.run([cc, *manifest["compiler_flags"], str(source), "-o", tmp, "-lm"],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"compiling {source.name} with {cc} failed (exit {proc.returncode}):\n"
+                             f"{proc.stderr.strip()}")
+        os.replace(tmp, target)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    return target, True

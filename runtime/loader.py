@@ -1,0 +1,247 @@
+"""Load stage: find a bundle's manifest, check it, load the compiled functions.
+
+The runtime refuses code that does not match what it is asked to run:
+
+- a manifest whose ``structure`` differs from the vehicle's (a coefficient
+  added or removed, another adapted set) is stale: run ``auvrac generate``;
+- a manifest written by another CasADi version is stale (the DAE signature,
+  Jacobian naming and codegen options change between versions);
+- a source file whose SHA-256 differs from its manifest is foreign.
+
+Without a C compiler the serialised CasADi functions are evaluated by
+CasADi's virtual machine instead, with a :class:`SlowFallbackWarning`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from auvrac.bundles import model_bundle_name, model_structure
+from auvrac.vehicle import Vehicle
+
+from .build import compile_library
+from .cache import bundle_lock, package_generated_dir, sources_dir
+from .errors import CompilerNotFoundError, ForeignCodeError, StaleCodeError
+
+__all__ = ["LoadedBundle", "SlowFallbackWarning", "find_manifest", "load_bundle", "load_model",
+           "structure_diff", "MANIFEST_FORMAT"]
+
+#: Manifest layout this runtime reads.
+MANIFEST_FORMAT = 1
+#: Measured slowdown of CasADi's VM against compiled C (closed-loop RHS, see README).
+FALLBACK_COST = "about 5 to 10 times slower"
+
+
+class SlowFallbackWarning(RuntimeWarning):
+    """Compiled code is unavailable; CasADi's virtual machine evaluates the functions."""
+
+
+@dataclass
+class LoadedBundle:
+    """A loaded bundle: its functions by name and what they came from.
+
+    Attributes
+    ----------
+    manifest : dict
+    folder : Path
+        Folder of the manifest and sources.
+    functions : dict of str to casadi.Function
+    compiled : bool
+        True for compiled C (``casadi.external``), False for the VM fallback.
+    library : Path or None
+    """
+
+    manifest: dict
+    folder: Path
+    functions: dict[str, ca.Function]
+    compiled: bool
+    library: Path | None
+
+    def __getitem__(self, name: str) -> ca.Function:
+        try:
+            return self.functions[name]
+        except KeyError:
+            raise KeyError(f"bundle {self.manifest['bundle']} has no function {name!r}; it has "
+                           f"{', '.join(self.functions)}") from None
+
+    def parameter_names(self, vector: str) -> list[str]:
+        """Names of a parameter vector's entries, in order."""
+        return [entry["name"] for entry in self.manifest["parameters"][vector]]
+
+    def parameter_vector(self, vector: str, values: Mapping[str, float]) -> np.ndarray:
+        """Arrange ``values`` in the order of parameter vector ``vector``.
+
+        Raises
+        ------
+        StaleCodeError
+            If ``values`` lacks a name the code needs.
+        """
+        names = self.parameter_names(vector)
+        missing = [n for n in names if n not in values]
+        if missing:
+            raise StaleCodeError(f"bundle {self.manifest['bundle']} needs parameters "
+                                 f"{', '.join(missing)}, which the vehicle does not define: "
+                                 "run `auvrac generate VEHICLE`")
+        return np.array([float(values[n]) for n in names])
+
+
+def structure_diff(expected: object, found: object, path: str = "") -> list[str]:
+    """Human-readable differences between two JSON-like structures."""
+    if isinstance(expected, dict) and isinstance(found, dict):
+        out = []
+        for key in sorted(set(expected) | set(found)):
+            sub = f"{path}.{key}" if path else key
+            if key not in found:
+                out.append(f"{sub}: missing in the generated code")
+            elif key not in expected:
+                out.append(f"{sub}: only in the generated code")
+            else:
+                out += structure_diff(expected[key], found[key], sub)
+        return out
+    if isinstance(expected, list) and isinstance(found, list) and expected != found:
+        added = [x for x in expected if x not in found]
+        removed = [x for x in found if x not in expected]
+        if added or removed:
+            return [f"{path}: " + "; ".join(
+                ([f"now has {added}"] if added else []) + ([f"no longer has {removed}"] if removed else []))]
+        return [f"{path}: order changed"]
+    return [] if expected == found else [f"{path}: {found!r} -> {expected!r}"]
+
+
+def _candidates(bundle: str, cache, extra_dirs) -> list[Path]:
+    folders = [Path(d) / bundle for d in extra_dirs]
+    folders += [sources_dir(cache) / bundle, package_generated_dir() / bundle]
+    return [f for f in folders if (f / "manifest.json").is_file()]
+
+
+def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
+                  extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE"
+                  ) -> tuple[Path, dict]:
+    """Find the manifest of ``bundle`` generated for ``structure`` by this CasADi.
+
+    Searched in order: ``extra_dirs``, ``<cache>/sources``, the package's
+    ``generated/`` folder.
+
+    Parameters
+    ----------
+    bundle : str
+        Bundle name, e.g. ``nps_auv2_model``.
+    structure : dict
+        What the code must have been generated from.
+    cache : path, optional
+    extra_dirs : tuple of path
+    regenerate_hint : str
+        The command that regenerates it, for the error message.
+
+    Returns
+    -------
+    folder : Path
+    manifest : dict
+
+    Raises
+    ------
+    StaleCodeError
+        Listing, for each candidate found, why it does not fit.
+    """
+    reasons = []
+    for folder in _candidates(bundle, cache, extra_dirs):
+        with bundle_lock(folder, exclusive=False):
+            manifest = json.loads((folder / "manifest.json").read_text())
+        if manifest.get("manifest_format") != MANIFEST_FORMAT:
+            reasons.append(f"{folder}: manifest format {manifest.get('manifest_format')}, "
+                           f"this runtime reads {MANIFEST_FORMAT}")
+            continue
+        if manifest["versions"]["casadi"] != ca.__version__:
+            reasons.append(f"{folder}: generated with CasADi {manifest['versions']['casadi']}, "
+                           f"installed is {ca.__version__}")
+            continue
+        diff = structure_diff(structure, manifest["structure"])
+        if diff:
+            reasons.append(f"{folder}: generated for another structure ({'; '.join(diff)})")
+            continue
+        return folder, manifest
+    found = "\n  ".join(reasons) if reasons else "no generated code found"
+    raise StaleCodeError(f"no up-to-date generated code for {bundle}:\n  {found}\n"
+                         f"Run `{regenerate_hint}` to generate it.")
+
+
+def _check_file(folder: Path, name: str, digest: str) -> None:
+    path = folder / name
+    if not path.is_file():
+        raise ForeignCodeError(f"{path} is missing although its manifest lists it; "
+                               "regenerate with `auvrac generate VEHICLE`")
+    actual = hashlib.sha256(path.read_bytes()).hexdigest()
+    if actual != digest:
+        raise ForeignCodeError(f"{path} does not match its manifest (sha256 {actual[:12]}... != "
+                               f"{digest[:12]}...): generated files are never edited by hand; "
+                               "regenerate with `auvrac generate VEHICLE`")
+
+
+def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
+                extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE"
+                ) -> LoadedBundle:
+    """Find, check, build if needed, and load a bundle.
+
+    Parameters
+    ----------
+    bundle : str
+    structure : dict
+        See :func:`find_manifest`.
+    cache : path, optional
+    extra_dirs : tuple of path
+    regenerate_hint : str
+
+    Returns
+    -------
+    LoadedBundle
+
+    Raises
+    ------
+    StaleCodeError, ForeignCodeError, BuildError
+
+    Warns
+    -----
+    SlowFallbackWarning
+        When no C compiler is available and no compiled library is cached.
+    """
+    folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
+    with bundle_lock(folder, exclusive=False):
+        _check_file(folder, manifest["c_source"], manifest["c_sha256"])
+        _check_file(folder, manifest["serialized"], manifest["serialized_sha256"])
+        try:
+            library, _ = compile_library(folder, manifest, cache)
+        except CompilerNotFoundError as exc:
+            warnings.warn(f"{exc}. Falling back to CasADi's virtual machine for {bundle}: "
+                          f"{FALLBACK_COST} than compiled C.", SlowFallbackWarning, stacklevel=2)
+            table = json.loads((folder / manifest["serialized"]).read_text())
+            functions = {name: ca.Function.deserialize(text) for name, text in table.items()}
+            return LoadedBundle(manifest, folder, functions, compiled=False, library=None)
+    functions = {entry["name"]: ca.external(entry["name"], str(library))
+                 for entry in manifest["functions"]}
+    return LoadedBundle(manifest, folder, functions, compiled=True, library=library)
+
+
+def load_model(vehicle: Vehicle, cache: str | os.PathLike | None = None) -> LoadedBundle:
+    """Load the model bundle of ``vehicle`` (generated by ``auvrac generate``).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    cache : path, optional
+
+    Returns
+    -------
+    LoadedBundle
+        Functions ``{vehicle}_{quantity}``; see the manifest for their ports.
+    """
+    return load_bundle(model_bundle_name(vehicle.name), model_structure(vehicle), cache,
+                       regenerate_hint=f"auvrac generate {vehicle.path}")

@@ -1,0 +1,118 @@
+"""Generated C against SymPy, committed sources fresh, instruction budgets, no nan."""
+
+import json
+
+import numpy as np
+import pytest
+
+from auvrac.derive.generate import generate
+from auvrac.runtime.cache import package_generated_dir
+from auvrac.vehicle import load_vehicle
+
+from conftest import VEHICLES, model_spec
+
+POINTS = 200
+
+
+def random_input(port, rng, nominal):
+    rows, cols = port.shape
+    n = rows * cols
+    if port.name == "eta":
+        return np.concatenate([rng.normal(0, 5, 3), rng.uniform(-1.3, 1.3, 3)])
+    if port.name == "nu":
+        return np.concatenate([rng.normal(0, 1.5, 3), rng.normal(0, 0.4, 3)])
+    if port.name == "x":
+        return np.concatenate([random_input(type(port)("eta", port.expr[:6, :], "", ""), rng, nominal),
+                               random_input(type(port)("nu", port.expr[6:, :], "", ""), rng, nominal)])
+    if port.name in ("p", "p_model"):
+        base = nominal[port.name] * rng.uniform(0.8, 1.2, len(nominal[port.name]))
+        return np.concatenate([base, rng.normal(0, 1e-3, n - base.size)])
+    return rng.normal(0, 100, n)
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_compiled_equals_sympy_at_random_states(name, loaded_model):
+    spec_bundle = model_spec(name)
+    loaded = loaded_model(name)
+    assert loaded.compiled
+    vehicle = load_vehicle(name)
+    nominal = {k: loaded.parameter_vector(k, vehicle.nominal_values())
+               for k in ("p", "p_model")}
+    rng = np.random.default_rng(42)
+    for spec in spec_bundle.functions:
+        reference = spec.lambdify()
+        compiled = loaded[spec.name]
+        inputs = [[random_input(port, rng, nominal) for port in spec.inputs] for _ in range(POINTS)]
+        batch = compiled.map(POINTS)
+        stacked = [np.column_stack([pt[i] for pt in inputs]) if spec.inputs[i].shape[0] else
+                   np.zeros((0, POINTS)) for i in range(len(spec.inputs))]
+        out = batch(*stacked)
+        out = out if isinstance(out, tuple) else (out,)
+        for k, pt in enumerate(inputs):
+            expected = reference(*pt)
+            for j, port in enumerate(spec.outputs):
+                if not port.shape[0]:
+                    continue
+                rows, cols = port.shape
+                got = np.array(out[j])[:, k * cols:(k + 1) * cols].reshape(rows, cols)
+                assert np.all(np.isfinite(got)), f"{spec.name}.{port.name}: non-finite at {pt}"
+                want = expected[j]
+                err = np.abs(got - want).max() / (np.abs(want).max() + 1e-300)
+                assert err <= 1e-10, f"{spec.name}.{port.name}: relative error {err:.2e} at {pt}"
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_no_nan_at_regular_points(name, loaded_model):
+    # Rest, hover and straight-line cruise: the norms, |.| and sign in the code are all at 0 here.
+    loaded = loaded_model(name)
+    vehicle = load_vehicle(name)
+    values = vehicle.nominal_values()
+    for entry in loaded.manifest["functions"]:
+        f = loaded[entry["name"]]
+        for eta, nu in [(np.zeros(6), np.zeros(6)), (np.zeros(6), np.r_[1.5, 0, 0, 0, 0, 0])]:
+            args = []
+            for port in entry["inputs"]:
+                n = port["shape"][0]
+                if port["name"] in ("p", "p_model"):
+                    p = loaded.parameter_vector(port["name"], values)
+                    args.append(np.concatenate([p, np.eye(6).ravel()])[:n])
+                else:
+                    args.append({"eta": eta, "nu": nu, "x": np.r_[eta, nu]}.get(port["name"], np.zeros(n)))
+            for out in (f(*args) if f.n_out() > 1 else [f(*args)]):
+                assert np.all(np.isfinite(np.array(out))), entry["name"]
+        jac_names = [d for d in entry["derivatives"] if d.startswith("jac_")]
+        assert not entry["dae"] or jac_names, f"{entry['name']}: CVODES needs jac_ in the library"
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_committed_sources_are_fresh(name):
+    # generated/ is never edited by hand: regenerate and compare with what is committed.
+    code = generate(model_spec(name))
+    folder = package_generated_dir() / code.name
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["hash"] == code.hash, (
+        f"generated/{code.name} is stale: run `auvrac generate --all --out generated --force` "
+        "and commit (and bump GENERATOR_VERSION if the generator changed)")
+    assert (folder / manifest["c_source"]).read_text() == code.c_source
+
+
+def test_instruction_budgets():
+    # Catch expression blow-ups (a blind expansion or simplify) by instruction counts.
+    budget = {"forward_dynamics": 3000, "plant_dae": 2500, "M_eta": 1500, "C_eta": 4000,
+              "D_eta": 2500, "H": 3000, "H0": 1500, "zeta": 2500}
+    manifest = generate(model_spec("nps-auv2")).manifest
+    for entry in manifest["functions"]:
+        quantity = entry["name"].removeprefix("nps_auv2_")
+        if quantity in budget:
+            assert entry["n_instructions"] <= budget[quantity], entry
+
+
+def test_manifest_documents_ports_and_parameters():
+    manifest = generate(model_spec("remus100")).manifest
+    names = [p["name"] for p in manifest["parameters"]["p"]]
+    assert names[:3] == ["m", "W", "B"] and "X_udot" in names and "Cd_y" in names
+    fd = next(f for f in manifest["functions"] if f["name"] == "remus100_forward_dynamics")
+    assert [p["name"] for p in fd["inputs"]] == ["eta", "nu", "tau", "p"]
+    assert fd["inputs"][0]["unit"] == "m, m, m, rad, rad, rad"
+    dae = next(f for f in manifest["functions"] if f["name"] == "remus100_plant_dae")
+    assert [p["name"] for p in dae["inputs"]] == ["t", "x", "z", "p", "u"] or dae["dae"]
