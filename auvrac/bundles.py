@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from auvrac.vehicle import Vehicle
 
-__all__ = ["c_name", "model_bundle_name", "model_structure"]
+__all__ = ["c_name", "model_bundle_name", "model_structure", "closed_loop_bundle_name",
+           "closed_loop_structure"]
 
 
 def c_name(text: str) -> str:
@@ -26,4 +27,15 @@ def model_bundle_name(vehicle_name: str) -> str:
 def model_structure(vehicle: Vehicle) -> dict:
     """What the model bundle of ``vehicle`` is generated from (numbers excluded)."""
     return {"kind": "model", "vehicle": vehicle.structure(),
+            "theta_p": list(vehicle.controller.adapted)}
+
+
+def closed_loop_bundle_name(vehicle_name: str, law: str) -> str:
+    """Name of a closed-loop bundle (``nps_auv2_theorem2``)."""
+    return f"{c_name(vehicle_name)}_{c_name(law)}"
+
+
+def closed_loop_structure(vehicle: Vehicle, law: str) -> dict:
+    """What the closed loop of ``vehicle`` under ``law`` is generated from."""
+    return {"kind": "closed_loop", "law": law, "vehicle": vehicle.structure(),
             "theta_p": list(vehicle.controller.adapted)}

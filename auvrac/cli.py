@@ -52,16 +52,57 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     names = shipped_vehicles() if args.all else args.vehicle
     if not names:
         raise ValueError("give a vehicle (shipped name or .toml path), or --all for the shipped ones")
+    from auvrac.pipeline import ensure_closed_loop
+    from auvrac.runtime.scenario import LAWS
+
+    for law in args.controller:
+        if law not in LAWS:
+            raise ValueError(f"unknown controller {law!r}; known: {', '.join(LAWS)}")
     for name in names:
         vehicle = load_vehicle(name)
-        report = ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)
-        timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
-        if report.status == "up to date":
-            print(f"{report.bundle}: up to date ({report.folder}, library {report.library})")
-        else:
-            print(f"{report.bundle}: {report.status} ({timing})\n  sources: {report.folder}\n"
-                  f"  library: {report.library}")
+        reports = [ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)]
+        reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force)
+                    for law in args.controller]
+        for report in reports:
+            timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
+            if report.status == "up to date":
+                print(f"{report.bundle}: up to date ({report.folder}, library {report.library})")
+            else:
+                print(f"{report.bundle}: {report.status} ({timing})\n  sources: {report.folder}\n"
+                      f"  library: {report.library}")
     return EXIT_OK
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from auvrac.pipeline import ensure_closed_loop, ensure_model
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.runtime.simulate import simulate
+    from auvrac.vehicle import load_vehicle
+
+    scenario = load_scenario(args.scenario)
+    vehicle = load_vehicle(scenario.vehicle)
+    for report in (ensure_model(vehicle, cache=args.cache),
+                   ensure_closed_loop(vehicle, scenario.controller.law, cache=args.cache)):
+        if report.status != "up to date":
+            print(f"{report.bundle}: {report.status} "
+                  f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})", file=sys.stderr)
+
+    def progress(t: float, t_end: float) -> None:
+        print(f"\r  simulating {scenario.name}: t = {t:7.2f} / {t_end:.2f} s", end="", file=sys.stderr)
+
+    result = simulate(scenario, cache=args.cache, progress=progress)
+    print(file=sys.stderr)
+    paths = result.save(args.out)
+    e = result["e"][:, -1]
+    print(f"{scenario.name}: {result.message}")
+    print(f"  wall time {result.stats['wall_time'] * 1e3:.1f} ms, {result.stats['nsteps']} steps, "
+          f"{result.nfev} RHS and {result.njev} Jacobian evaluations")
+    print(f"  final error: position {np.array2string(e[:3], precision=4)} m, "
+          f"attitude {np.array2string(np.rad2deg(e[3:]), precision=3)} deg")
+    print("  wrote " + ", ".join(str(p) for p in paths.values()))
+    return EXIT_OK if result.success else EXIT_FAILED
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -84,7 +125,15 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--cache", help="cache folder for compiled libraries (default $AUVRAC_CACHE "
                      "or ~/.cache/auvrac)")
     gen.add_argument("--force", action="store_true", help="regenerate even when up to date")
+    gen.add_argument("--controller", action="append", default=[], metavar="LAW",
+                     help="also generate the closed loop under LAW (theorem1, theorem2, remark5, ...)")
     gen.set_defaults(run=_cmd_generate)
+
+    sim = sub.add_parser("simulate", help="simulate a scenario (regenerating what is stale)")
+    sim.add_argument("scenario", help="shipped scenario name or path to a .toml file")
+    sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
+    sim.add_argument("--cache", help="cache folder for compiled libraries")
+    sim.set_defaults(run=_cmd_simulate)
     return parser
 
 

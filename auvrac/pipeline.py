@@ -7,17 +7,18 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from auvrac.bundles import model_bundle_name, model_structure
+from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
 from auvrac.runtime.build import compile_library, write_bundle
 from auvrac.runtime.cache import sources_dir
 from auvrac.runtime.errors import StaleCodeError
 from auvrac.runtime.loader import find_manifest
 from auvrac.vehicle import Vehicle
 
-__all__ = ["GenerationReport", "ensure_model"]
+__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop"]
 
 
 @dataclass(frozen=True)
@@ -63,10 +64,28 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
     -------
     GenerationReport
     """
-    from auvrac.derive.generate import GENERATOR_VERSION
+    from auvrac.derive.model_functions import model_bundle
 
-    bundle = model_bundle_name(vehicle.name)
-    structure = model_structure(vehicle)
+    return _ensure(model_bundle_name(vehicle.name), model_structure(vehicle),
+                   lambda: model_bundle(vehicle), out, cache, force)
+
+
+def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None = None,
+                       cache: str | os.PathLike | None = None, force: bool = False) -> GenerationReport:
+    """Make sure the closed loop of ``vehicle`` under ``law`` is generated and compiled.
+
+    Parameters are those of :func:`ensure_model`, plus ``law`` (``theorem1``,
+    ``theorem2``, ``remark5``, ``theorem2-alpha-dz``, ``remark5-alpha-dz``).
+    """
+    from auvrac.derive.closed_loop import closed_loop_bundle
+
+    return _ensure(closed_loop_bundle_name(vehicle.name, law), closed_loop_structure(vehicle, law),
+                   lambda: closed_loop_bundle(vehicle, law), out, cache, force)
+
+
+def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: bool) -> GenerationReport:
+    from auvrac.derive.generate import GENERATOR_VERSION, generate
+
     extra = (Path(out),) if out is not None else ()
     seconds: dict[str, float] = {}
     if not force:
@@ -81,11 +100,8 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
                                         library, seconds)
         except StaleCodeError:
             pass
-    from auvrac.derive.generate import generate
-    from auvrac.derive.model_functions import model_bundle
-
     t = time.perf_counter()
-    spec = model_bundle(vehicle)
+    spec = make()
     seconds["derive"] = time.perf_counter() - t
     t = time.perf_counter()
     code = generate(spec)

@@ -32,11 +32,13 @@ __all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "MANIFEST_FORMAT", "GeneratedC
            "casadi_function", "generate"]
 
 #: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 #: Version of the manifest's layout, checked by the runtime.
 MANIFEST_FORMAT = 1
 #: Flags for cached artefacts: no -march=native or -ffast-math (portable, exact IEEE).
-COMPILER_FLAGS = ("-O2", "-fPIC", "-shared")
+#: -O1, measured: the nps-auv2 Theorem 2 closed loop (Jacobian included) compiles in
+#: 3.0 s at -O1 against 12.4 s at -O2, and a 100 s CVODES run takes the same 37 ms.
+COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,8 @@
 """SymPy expressions to CasADi SX, keeping shared subexpressions.
 
+Square roots of arguments SymPy knows to be non-negative (norms) get a
+derivative of 0 at 0 instead of nan (see ``_safe_sqrt``).
+
 A memoised walk over the SymPy tree: every distinct subexpression becomes one
 SX node, so the sharing SymPy has (structural hashing) carries over to the
 CasADi graph. This avoids ``lambdify``'s pitfalls with CasADi (a printer that
@@ -32,6 +35,19 @@ _RELATIONS = {
     sp.StrictGreaterThan: lambda a, b: a > b, sp.GreaterThan: lambda a, b: a >= b,
     sp.StrictLessThan: lambda a, b: a < b, sp.LessThan: lambda a, b: a <= b,
 }
+
+
+def _safe_sqrt(s: ca.SX) -> ca.SX:
+    """sqrt of a non-negative argument whose derivative at 0 is 0, not nan.
+
+    ``sqrt(x^T x)`` (a norm) has the derivative x/||x||, 0/0 at x = 0, and
+    CVODES stalls on the nan Jacobian. Both branches of ``if_else`` are
+    evaluated, so the argument of the inner sqrt is kept at 1 where s = 0;
+    the value is exactly sqrt(s) everywhere, and the derivative at 0 is the
+    subgradient 0.
+    """
+    positive = s > 0
+    return ca.if_else(positive, ca.sqrt(ca.if_else(positive, s, 1.0)), 0.0)
 
 
 class SympyToCasadi:
@@ -109,6 +125,8 @@ class SympyToCasadi:
                     return 1 / (b ** (-n))
                 return b**n
             if exponent == sp.S.Half:
+                if base.is_nonnegative:
+                    return _safe_sqrt(b)
                 return ca.sqrt(b)
             if exponent == -sp.S.Half:
                 return 1 / ca.sqrt(b)

@@ -1,0 +1,274 @@
+"""The paper's controllers, declared once over abstract signals.
+
+Each law is a :class:`ControllerLaw` of SymPy expressions over the symbols of
+:class:`Signals`: the closed-loop code generator binds ``zeta`` and ``H0`` to
+the vehicle model's expressions (``Let``), and the Lyapunov verifier treats
+them as free symbols under the stated assumptions, so that both read the very
+same declaration.
+
+Laws as corrected in ``shared/paper/CORRECTIONS.md`` (paper eq. 6-10, 22, 23,
+29); ``as_printed`` flags reproduce each printed erratum for the verifier:
+
+- erratum 1: S_r = eta_des_dot + e_dot (printed) vs eta_des_ddot + e_dot;
+- erratum 2: c = delta exp(-sigma) (printed) vs c(t) = delta exp(-sigma t);
+- erratum 3: tau_s = -S/(2 rho) (printed) vs +S/(2 rho);
+- erratum 4: Theta_hat_dot = Gamma S zeta with Gamma < 0 (printed; shapes do
+  not even match, read as -Gamma zeta^T S with Gamma > 0) vs Gamma zeta^T S.
+
+Norms are the exact Euclidean norm sqrt(x^T x); the generated code uses a
+square root whose derivative at 0 is 0, equal in value everywhere. The
+Remark 5 dead zone is a C^1 smoothstep w(||e||) that is exactly 0 for
+||e|| <= epsilon and 1 for ||e|| >= epsilon + width: the running law and the
+verified law are the same expression.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+__all__ = ["Signals", "ControllerLaw", "signals", "norm", "smoothstep_dead_zone", "theorem1",
+           "theorem2", "remark5", "LAWS", "ERRATA", "declare"]
+
+#: The printed errata of the paper that ``as_printed`` can reproduce.
+ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
+
+
+def norm(x: sp.Matrix) -> sp.Expr:
+    """Euclidean norm sqrt(x^T x) of a column of real expressions."""
+    return sp.sqrt(sum((xi**2 for xi in x), sp.S.Zero))
+
+
+def _symmetric(name: str, n: int, positive_diagonal: bool = True) -> sp.Matrix:
+    entries = {}
+    for i in range(n):
+        for j in range(i, n):
+            entries[i, j] = sp.Symbol(f"{name}_{i}{j}", real=True,
+                                      positive=(i == j and positive_diagonal) or None)
+    return sp.Matrix(n, n, lambda i, j: entries[min(i, j), max(i, j)])
+
+
+@dataclass(frozen=True)
+class Signals:
+    """Abstract symbols a controller law is written in.
+
+    Attributes
+    ----------
+    n, p : int
+        Degrees of freedom and number of adapted parameters.
+    t : Symbol
+        Time, s.
+    e, e_dot : Matrix (n, 1)
+        Tracking error eta_des - eta and its derivative.
+    eta_des_dot, eta_des_ddot : Matrix (n, 1)
+        Reference velocity and acceleration (earth frame).
+    zeta : Matrix (n, p)
+        Regressor.
+    H0 : Matrix (n, 1)
+        Known part of H (optionally with g_eta).
+    Theta_hat : Matrix (p, 1)
+    alpha_hat, beta_hat : Symbol
+    K, M0 : Matrix (n, n)
+        Symmetric gain and nominal inertia.
+    Gamma : Matrix (p, p)
+        Symmetric adaptation gain.
+    gamma_a, gamma_b, rho, delta, sigma, epsilon, width : Symbol
+        Positive constants (adaptation gains, attenuation level, c(t) = delta
+        exp(-sigma t), dead-zone radius and transition width).
+    """
+
+    n: int
+    p: int
+    t: sp.Symbol
+    e: sp.Matrix
+    e_dot: sp.Matrix
+    eta_des_dot: sp.Matrix
+    eta_des_ddot: sp.Matrix
+    zeta: sp.Matrix
+    H0: sp.Matrix
+    Theta_hat: sp.Matrix
+    alpha_hat: sp.Symbol
+    beta_hat: sp.Symbol
+    K: sp.Matrix
+    M0: sp.Matrix
+    Gamma: sp.Matrix
+    gamma_a: sp.Symbol
+    gamma_b: sp.Symbol
+    rho: sp.Symbol
+    delta: sp.Symbol
+    sigma: sp.Symbol
+    epsilon: sp.Symbol
+    width: sp.Symbol
+
+    def gains(self) -> list[sp.Symbol]:
+        """The scalar positive constants."""
+        return [self.gamma_a, self.gamma_b, self.rho, self.delta, self.sigma, self.epsilon, self.width]
+
+
+def signals(n: int = 6, p: int = 12) -> Signals:
+    """Fresh abstract signals for an n-DOF vehicle with p adapted parameters."""
+    col = lambda name, k: sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))  # noqa: E731
+    pos = lambda name: sp.Symbol(name, positive=True)  # noqa: E731
+    return Signals(
+        n=n, p=p, t=sp.Symbol("t", nonnegative=True), e=col("e", n), e_dot=col("e_dot", n),
+        eta_des_dot=col("eta_des_dot", n), eta_des_ddot=col("eta_des_ddot", n),
+        zeta=sp.Matrix(n, p, lambda i, j: sp.Symbol(f"zeta_{i}_{j}", real=True)),
+        H0=col("H0_", n), Theta_hat=col("Theta_hat", p),
+        alpha_hat=sp.Symbol("alpha_hat", nonnegative=True),
+        beta_hat=sp.Symbol("beta_hat", nonnegative=True),
+        K=_symmetric("K", n), M0=_symmetric("M0", n), Gamma=_symmetric("Gamma", p),
+        gamma_a=pos("gamma_a"), gamma_b=pos("gamma_b"), rho=pos("rho"), delta=pos("delta"),
+        sigma=pos("sigma"), epsilon=pos("epsilon"), width=pos("width"),
+    )
+
+
+def smoothstep_dead_zone(r: sp.Expr, epsilon: sp.Expr, width: sp.Expr) -> sp.Expr:
+    """w(r) = 0 for r <= epsilon, 1 for r >= epsilon + width, C^1 smoothstep between.
+
+    The Remark 5 switch ("eta" in the paper: gamma_beta if ||e|| > epsilon,
+    else 0), made continuously differentiable so that CVODES does not stall
+    on a jump inside a step; it stays exactly 0 inside the dead zone.
+    """
+    u = (r - epsilon) / width
+    return sp.Piecewise((0, r <= epsilon), (1, r >= epsilon + width), (3 * u**2 - 2 * u**3, True))
+
+
+@dataclass(frozen=True)
+class ControllerLaw:
+    """A declared control law and its Lyapunov claim.
+
+    Attributes
+    ----------
+    name : str
+        ``theorem1``, ``theorem2`` or ``remark5`` (with suffixes for options).
+    description : str
+    sig : Signals
+    S, S_r : Matrix (n, 1)
+        Error metrics.
+    c : Expr
+        The smoothing term c(t).
+    tau_a, tau_s : Matrix (n, 1)
+        Adaptive and robust subcontrollers.
+    tau_eta : Matrix (n, 1)
+        Control law eq. (6), earth frame; the force is tau = J^T tau_eta.
+    Theta_hat_dot : Matrix (p, 1)
+    alpha_hat_dot, beta_hat_dot : Expr
+    uses_beta : bool
+        Whether beta_hat and U = V + beta_tilde^2/(2 gamma_b) belong to the law.
+    dead_zone_beta, dead_zone_alpha : Expr or None
+        The switches w(||e||) on the beta_hat and alpha_hat updates.
+    errata : tuple of str
+        Printed errata reproduced (empty for the corrected law).
+    """
+
+    name: str
+    description: str
+    sig: Signals
+    S: sp.Matrix
+    S_r: sp.Matrix
+    c: sp.Expr
+    tau_a: sp.Matrix
+    tau_s: sp.Matrix
+    tau_eta: sp.Matrix
+    Theta_hat_dot: sp.Matrix
+    alpha_hat_dot: sp.Expr
+    beta_hat_dot: sp.Expr
+    uses_beta: bool
+    dead_zone_beta: sp.Expr | None = None
+    dead_zone_alpha: sp.Expr | None = None
+    errata: tuple[str, ...] = field(default=())
+
+
+def _common(sig: Signals, errata: tuple[str, ...]):
+    for name in errata:
+        if name not in ERRATA:
+            raise ValueError(f"unknown erratum {name!r}; known: {', '.join(ERRATA)}")
+    S = sig.e_dot + sig.e                                         # paper, after eq. 5
+    if "S_r" in errata:
+        S_r = sig.eta_des_dot + sig.e_dot                         # as printed (erratum 1)
+    else:
+        S_r = sig.eta_des_ddot + sig.e_dot                        # corrected
+    if "c_constant" in errata:
+        c = sig.delta * sp.exp(-sig.sigma)                        # as printed (erratum 2)
+    else:
+        c = sig.delta * sp.exp(-sig.sigma * sig.t)                # corrected c(t)
+    nS, nSr = norm(S), norm(S_r)
+    # tau_a1, paper eq. 7 with c(t)
+    tau_a1 = sig.zeta * sig.Theta_hat + sig.alpha_hat * (
+        S / 2 + sig.alpha_hat * S * nSr**2 / (sig.alpha_hat * nSr * nS + c))
+    if "gamma_update" in errata:
+        # Printed "Gamma S zeta" with "Gamma < 0": shapes do not match; the only
+        # conformable reading with a negative definite gain is -Gamma zeta^T S, Gamma > 0.
+        Theta_hat_dot = -sig.Gamma * sig.zeta.T * S
+    else:
+        Theta_hat_dot = sig.Gamma * sig.zeta.T * S                # eq. 9, corrected
+    alpha_rate = sig.gamma_a * ((S.T * S)[0] / 2 + nSr * nS)      # eq. 10
+    return S, S_r, c, nS, nSr, tau_a1, Theta_hat_dot, alpha_rate
+
+
+def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
+    """Theorem 1: adaptive H-infinity control for d in L2 (paper eq. 6-10).
+
+    tau_eta = K S + M0 S_r + H0 + tau_a1 + tau_s, tau_s = +S/(2 rho).
+    """
+    S, S_r, c, _, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
+    sign = -1 if "tau_s_sign" in errata else 1
+    tau_s = sign * S / (2 * sig.rho)                               # eq. 8 (corrected sign)
+    tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a1 + tau_s   # eq. 6
+    return ControllerLaw("theorem1", "Theorem 1, adaptive H-infinity (d in L2)", sig, S, S_r, c,
+                         tau_a1, tau_s, tau_eta, Theta_hat_dot, alpha_rate, sp.S.Zero, False,
+                         errata=tuple(errata))
+
+
+def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False) -> ControllerLaw:
+    """Theorem 2: robust adaptive control for bounded perturbations (paper eq. 22, 23).
+
+    tau_s = 0, tau_a = tau_a1 + beta_hat^2 S / (||S|| beta_hat + c(t)),
+    beta_hat_dot = gamma_b ||S||.
+    """
+    S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
+    tau_a = tau_a1 + sig.beta_hat**2 * S / (nS * sig.beta_hat + c)  # eq. 22
+    tau_s = sp.zeros(sig.n, 1)
+    tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a             # eq. 6
+    w_alpha = smoothstep_dead_zone(norm(sig.e), sig.epsilon, sig.width) if dead_zone_alpha else None
+    return ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else ""),
+                         "Theorem 2, robust adaptive (bounded perturbations)", sig, S, S_r, c, tau_a,
+                         tau_s, tau_eta, Theta_hat_dot,
+                         alpha_rate * (w_alpha if w_alpha is not None else 1),
+                         sig.gamma_b * nS, True, None, w_alpha, tuple(errata))  # eq. 23
+
+
+def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False) -> ControllerLaw:
+    """Remark 5: Theorem 2 with a dead zone on beta_hat (paper eq. 29).
+
+    beta_hat_dot = gamma_b w(||e||) ||S||, w = 0 inside ||e|| <= epsilon.
+    """
+    base = theorem2(sig, errata, dead_zone_alpha)
+    w = smoothstep_dead_zone(norm(sig.e), sig.epsilon, sig.width)
+    return ControllerLaw("remark5" + ("-alpha-dz" if dead_zone_alpha else ""),
+                         "Remark 5, Theorem 2 with a dead zone on beta_hat", sig, base.S, base.S_r,
+                         base.c, base.tau_a, base.tau_s, base.tau_eta, base.Theta_hat_dot,
+                         base.alpha_hat_dot, sig.gamma_b * w * norm(base.S), True, w,
+                         base.dead_zone_alpha, tuple(errata))
+
+
+#: Shipped laws by name.
+LAWS = {"theorem1": theorem1, "theorem2": theorem2, "remark5": remark5}
+
+
+def declare(name: str, sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
+    """The law called ``name`` (``theorem1``, ``theorem2``, ``remark5``, with ``-alpha-dz``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, listing the known ones.
+    """
+    base, _, option = name.partition("-")
+    if base not in LAWS or option not in ("", "alpha-dz") or (option and base == "theorem1"):
+        raise ValueError(f"unknown controller {name!r}; known: theorem1, theorem2, remark5, "
+                         "theorem2-alpha-dz, remark5-alpha-dz")
+    if option:
+        return LAWS[base](sig, errata, dead_zone_alpha=True)
+    return LAWS[base](sig, errata)
