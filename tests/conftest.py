@@ -71,3 +71,24 @@ def _loaded_model(name: str, cache: str):
 def loaded_model(cache_dir):
     """Load (compiling once per session) the model bundle of a shipped vehicle."""
     return lambda name: _loaded_model(name, str(cache_dir))
+
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+@functools.cache
+def _ensured_loop(vehicle_path: str, law: str, cache: str) -> None:
+    from auvrac.pipeline import ensure_closed_loop, ensure_model
+
+    vehicle = load_vehicle(vehicle_path)
+    ensure_model(vehicle, cache=cache)
+    ensure_closed_loop(vehicle, law, cache=cache)
+
+
+@pytest.fixture
+def ensured(cache_dir):
+    """Generate and compile (once per session) what a scenario needs."""
+    def ensure(scenario):
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir))
+        return scenario
+    return ensure

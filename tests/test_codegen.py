@@ -96,6 +96,29 @@ def test_committed_sources_are_fresh(name):
     assert (folder / manifest["c_source"]).read_text() == code.c_source
 
 
+def committed_closed_loops():
+    out = []
+    for folder in sorted(package_generated_dir().iterdir()):
+        manifest = folder / "manifest.json"
+        if manifest.is_file():
+            structure = json.loads(manifest.read_text())["structure"]
+            if structure["kind"] == "closed_loop":
+                out.append((structure["vehicle"]["vehicle"], structure["law"]))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle_name, law", committed_closed_loops())
+def test_committed_closed_loops_are_fresh(vehicle_name, law):
+    from auvrac.derive.closed_loop import closed_loop_bundle
+
+    code = generate(closed_loop_bundle(load_vehicle(vehicle_name), law))
+    manifest = json.loads((package_generated_dir() / code.name / "manifest.json").read_text())
+    assert manifest["hash"] == code.hash, (
+        f"generated/{code.name} is stale: run `auvrac generate {vehicle_name} --controller {law} "
+        "--out generated --force` and commit")
+
+
 def test_instruction_budgets():
     # Catch expression blow-ups (a blind expansion or simplify) by instruction counts.
     budget = {"forward_dynamics": 3000, "plant_dae": 2500, "M_eta": 1500, "C_eta": 4000,

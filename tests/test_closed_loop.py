@@ -1,0 +1,166 @@
+"""The compiled closed loop: an analytic case, convergence on nps-auv2, guards, files."""
+
+import dataclasses
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from auvrac.runtime.closed_loop import build_closed_loop
+from auvrac.runtime.result import NPZ_ARRAYS
+from auvrac.runtime.scenario import load_scenario
+from auvrac.runtime.simulate import simulate
+
+from conftest import DATA
+
+pytestmark = pytest.mark.slow
+
+
+def analytic_error(t, e0, a):
+    # m S_dot = -(k + 1/(2 rho)) S, e_dot = -e + S, S(0) = e0, e_dot(0) = 0.
+    return e0[:, None] * (a[:, None] * np.exp(-t)[None, :] - np.exp(-a[:, None] * t[None, :])) / (a[:, None] - 1)
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-9])
+def test_analytic_case_error_scales_with_tolerance(rtol, ensured):
+    scenario = ensured(load_scenario(DATA / "pointmass-theorem1.toml")).replace_run(rtol=rtol, atol=rtol * 1e-3)
+    loop = build_closed_loop(scenario)
+    setpoint = scenario.reference.setpoints[0]
+    p = loop.theta_true.size
+    loop.x0[14 + p:20 + p] = setpoint      # reference filter at rest on the set-point
+    loop.x0[12:12 + p] = loop.theta_true   # exact model
+    result = simulate(scenario, closed_loop=loop)
+    assert result.success
+    m = 110.0
+    a = (np.diag(scenario.controller.K)[:3] + 1 / (2 * scenario.controller.rho)) / m
+    expected = analytic_error(result.t, setpoint[:3], a)
+    err = np.abs(result["e"][:3] - expected).max() / np.abs(setpoint).max()
+    assert err <= 100 * rtol, err
+    assert np.abs(result["e"][3:]).max() < 1e-12  # no rotation is excited
+
+
+def test_norms_at_zero_give_finite_rhs_and_jacobian(ensured):
+    # A regulation run starts with S = S_r = 0: norm_2's derivative there is 0/0.
+    for name in ("case2", "case1-rho1"):
+        scenario = ensured(load_scenario(name))
+        loop = build_closed_loop(scenario)
+        dae = loop.loop.functions[f"{loop.loop.manifest['bundle']}_dae"]
+        args = [0.0, loop.x0, ca.DM(0, 1), loop.p, np.zeros(12)]
+        args[4][6:] = loop.x0[:6]  # set-point at the current position: e = 0
+        out = dae(*args)
+        jac = dae.jacobian()(*args, *out)
+        for value in (*out, *jac):
+            assert np.all(np.isfinite(np.array(value))), name
+
+
+def test_theorem2_remark5_converges_and_dead_zone_stops_beta(ensured):
+    scenario = ensured(load_scenario("case2")).replace_run(duration=60.0)
+    result = simulate(scenario)
+    assert result.success, result.message
+    e = result["e"]
+    # Bounds: the dead zone radius epsilon = 0.02 (m and rad together) after settling,
+    # plus the boundary layer of the robust term; generous factor 3.
+    after = result.t > 30
+    assert np.linalg.norm(e[:, after], axis=0).max() < 3 * scenario.controller.epsilon
+    theta = result["theta_hat"]
+    assert np.all(np.isfinite(theta)) and np.abs(theta).max() < 10 * np.abs(result["theta_true"]).max()
+    beta = result["beta_hat"]
+    inside = np.linalg.norm(e, axis=0) <= scenario.controller.epsilon
+    assert inside.sum() > 100
+    # The law: beta_hat_dot = gamma_b w(||e||) ||S|| is exactly 0 wherever ||e|| <= epsilon.
+    loop = build_closed_loop(scenario)
+    dae = loop.loop.functions[f"{loop.loop.manifest['bundle']}_dae"]
+    p = loop.theta_true.size
+    k = np.flatnonzero(inside)
+    u = np.vstack([result["d"], result["setpoint"]])
+    rates = np.array(dae.map(k.size)(result.t[k][None, :], result.y[:, k], ca.DM(0, k.size),
+                                     np.tile(loop.p[:, None], (1, k.size)), u[:, k])[0])[13 + p]
+    assert np.all(rates == 0.0)
+    # Sampled: between two samples well inside, beta_hat stays put (the error may still leave
+    # the zone between samples, so allow 1 % of the intervals).
+    deep = np.linalg.norm(e, axis=0) <= 0.8 * scenario.controller.epsilon
+    both = deep[:-1] & deep[1:]
+    # Frozen up to the integration error allowed by rtol (beta_hat ~ 1e3).
+    frozen = np.abs(np.diff(beta)[both]) <= 10 * scenario.run.rtol * beta.max()
+    assert frozen.mean() >= 0.99
+    assert np.diff(beta)[~both].max() > 0  # it does grow outside
+
+
+def test_theorem1_converges_with_mismatched_parameters(ensured):
+    scenario = ensured(load_scenario("case1-rho1")).replace_run(duration=30.0)
+    scenario = dataclasses.replace(scenario, disturbance=dataclasses.replace(
+        scenario.disturbance, noise_intensity=np.zeros(6)))
+    result = simulate(scenario)
+    assert result.success
+    # No disturbance: the error goes to zero (Barbalat), here below 1 mm / 0.01 deg by 30 s.
+    assert np.abs(result["e"][:3, -1]).max() < 1e-3
+    assert np.rad2deg(np.abs(result["e"][3:, -1])).max() < 1e-2
+    alpha = result["alpha_hat"]
+    assert np.all(np.diff(alpha) >= -10 * scenario.run.rtol * alpha.max())  # monotone up to rtol
+    assert np.all(np.isfinite(result["theta_hat"]))
+
+
+def test_pitch_limit_ends_the_run_and_keeps_the_data(ensured, tmp_path):
+    text = (load_scenario("case2").path and open(load_scenario("case2").path).read())
+    text = text.replace("attitude_deg = [0.0, 0.0, 20.0]", "attitude_deg = [0.0, 88.0, 0.0]")
+    path = tmp_path / "steep.toml"
+    path.write_text(text)
+    scenario = ensured(load_scenario(path)).replace_run(duration=40.0)
+    result = simulate(scenario)
+    assert result.status == 1 and not result.success
+    assert "pitch" in result.message and "85.0 deg" in result.message
+    assert np.rad2deg(abs(result["eta"][4, -1])) > 85 and np.rad2deg(abs(result["eta"][4, -2])) <= 85
+    assert result.failure["t"] == pytest.approx(result.t[-1])
+    assert result.t.size > 10
+
+
+def test_integrator_failure_is_reported_with_time(ensured):
+    scenario = ensured(load_scenario("case2")).replace_run(duration=20.0, max_num_steps=3)
+    result = simulate(scenario)
+    assert result.status == -1
+    assert "CVODES failed after t =" in result.message
+    assert result.failure is not None and result.t.size >= 1
+
+
+def test_results_on_disk(ensured, tmp_path):
+    scenario = ensured(load_scenario("case2")).replace_run(duration=5.0)
+    result = simulate(scenario)
+    paths = result.save(tmp_path)
+    data = np.load(paths["npz"])
+    assert set(NPZ_ARRAYS) <= set(data.files)
+    assert data["eta"].shape == (6, result.t.size) and data["theta_true"].shape == (12,)
+    meta = json.loads(paths["json"].read_text())
+    assert meta["scenario"]["name"] == "case2" and meta["success"]
+    assert "nps_auv2_remark5" in meta["code"] and meta["versions"]["casadi"] == ca.__version__
+    header = paths["csv"].read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and "eta.theta_deg" in header and "tau.Z" in header
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_same_result_twice_and_loop_reuse(ensured):
+    scenario = ensured(load_scenario("case2")).replace_run(duration=5.0)
+    loop = build_closed_loop(scenario)
+    a = simulate(scenario, closed_loop=loop)
+    b = simulate(scenario, closed_loop=loop)
+    np.testing.assert_array_equal(a.y, b.y)
+
+
+def test_cli_simulate_writes_results(ensured, tmp_path, capsys):
+    from auvrac.cli import main
+
+    text = open(load_scenario("case2").path).read().replace("duration = 100.0", "duration = 4.0")
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    ensured(load_scenario(path))
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr()
+    assert "reached the end time" in out.out and "simulating case2" in out.err
+    assert {p.suffix for p in (tmp_path / "out").iterdir()} == {".npz", ".json", ".csv"}
+
+
+def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
+    from auvrac.cli import main
+
+    assert main(["simulate", "no-such-scenario"]) == 2
+    assert "shipped scenario" in capsys.readouterr().err

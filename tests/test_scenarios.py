@@ -1,0 +1,61 @@
+"""Scenario files: shipped ones load; bad ones fail naming the key."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvrac.runtime.inputs import disturbance_inputs, time_grid
+from auvrac.runtime.scenario import ScenarioError, load_scenario, shipped_scenarios
+
+BASE = Path(load_scenario("case2").path).read_text()
+
+
+def test_shipped_scenarios_load():
+    assert {"case1-rho1", "case1-rho0.3", "case2"} <= set(shipped_scenarios())
+    for name in shipped_scenarios():
+        load_scenario(name)
+
+
+@pytest.mark.parametrize("old, new, key, words", [
+    ("[controller]\n", "[controller]\ncolour = 1\n", "controller.colour", "not a known key"),
+    ('law = "remark5"', 'law = "theorem3"', "controller.law", "must be one of"),
+    ("inertia = 0.2", "inertia = 1.5", "uncertainty.inertia", "must be < 1"),
+    ("rtol = 1e-6", "rtol = 0.5", "simulation.rtol", "too loose"),
+    ("onset = 10.0", "onset = 10.01", "disturbance.sinusoid.onset", "not on the output grid"),
+    ("duration = 100.0", "duration = 100.01", "simulation.output_step", "does not divide"),
+    ("gamma_beta = 10000.0", "gamma_beta = -1.0", "controller.gamma_beta", "must be > 0"),
+    ("K = [12000.0,", "K = [-12000.0,", "controller.K", "positive definite"),
+])
+def test_bad_scenarios_name_the_key(tmp_path, old, new, key, words):
+    assert old in BASE
+    path = tmp_path / "bad.toml"
+    path.write_text(BASE.replace(old, new, 1))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == key, str(info.value)
+    assert words in str(info.value) and "Fix:" in str(info.value)
+
+
+def test_unknown_scenario_name():
+    with pytest.raises(ScenarioError, match="shipped scenario"):
+        load_scenario("case3")
+
+
+def test_white_noise_intensity_means_the_same_at_any_step():
+    from dataclasses import replace
+
+    dist = replace(load_scenario("case1-rho1").disturbance, noise_intensity=np.full(6, 4.0))
+    for dt in (0.01, 0.1):
+        d = disturbance_inputs(dist, time_grid(2000.0, dt))[:, 1:]
+        # Variance q/dt per sample: the integral over one second has variance q.
+        per_second = d.reshape(6, -1, int(round(1 / dt))).sum(axis=2) * dt
+        assert per_second.var() == pytest.approx(4.0, rel=0.05)
+
+
+def test_sinusoid_onset_on_the_grid():
+    sc = load_scenario("case2")
+    grid = time_grid(20.0, 0.05)
+    d = disturbance_inputs(sc.disturbance, grid)
+    k_on = int(round(10.0 / 0.05))
+    assert np.all(d[:, 1:k_on + 1] == 0) and np.any(d[:, k_on + 1] != 0)
