@@ -19,12 +19,14 @@ pytestmark = pytest.mark.slow
 
 def analytic_error(t, e0, a):
     # m S_dot = -(k + 1/(2 rho)) S, e_dot = -e + S, S(0) = e0, e_dot(0) = 0.
-    return e0[:, None] * (a[:, None] * np.exp(-t)[None, :] - np.exp(-a[:, None] * t[None, :])) / (a[:, None] - 1)
+    a, e0 = a[:, None], e0[:, None]
+    return e0 * (a * np.exp(-t)[None, :] - np.exp(-a * t[None, :])) / (a - 1)
 
 
 @pytest.mark.parametrize("rtol", [1e-6, 1e-9])
 def test_analytic_case_error_scales_with_tolerance(rtol, ensured):
-    scenario = ensured(load_scenario(DATA / "pointmass-theorem1.toml")).replace_run(rtol=rtol, atol=rtol * 1e-3)
+    scenario = ensured(load_scenario(DATA / "pointmass-theorem1.toml"))
+    scenario = scenario.replace_run(rtol=rtol, atol=rtol * 1e-3)
     loop = build_closed_loop(scenario)
     setpoint = scenario.reference.setpoints[0]
     p = loop.theta_true.size
