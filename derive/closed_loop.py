@@ -35,7 +35,8 @@ from .regressor import regressor
 
 __all__ = ["closed_loop_bundle", "upper", "SCALAR_GAINS"]
 
-#: Scalar parameters of the closed loop after the matrices, in order.
+#: Scalar parameters of the closed loop after the matrices, in order; in the parameter
+#: table they are named ``gain.<name>`` (the plant has a ``rho`` of its own: water density).
 SCALAR_GAINS = ("gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon", "width", "kappa_g",
                 "t_offset")
 
@@ -180,7 +181,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
               + _table([f"M0[{i}][{j}]" for i in range(6) for j in range(i, 6)], "kg...", "nominal M0")
               + _table([f"K[{i}][{j}]" for i in range(6) for j in range(i, 6)], "N/m...", "gain K")
               + _table([f"Gamma[{i}][{j}]" for i in range(p) for j in range(i, p)], "-", "adaptation gain")
-              + _table(SCALAR_GAINS, "-", "scalar gain or option")
+              + _table([f"gain.{g}" for g in SCALAR_GAINS], "-", "scalar gain or option")
               + _table(["v_c[0]", "v_c[1]", "v_c[2]"], "m/s", "current, NED")
               + _table([f"omega_ref[{i}]" for i in range(6)], "rad/s", "reference bandwidth")
               + _table([f"zeta_ref[{i}]" for i in range(6)], "-", "reference damping ratio"))

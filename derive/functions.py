@@ -116,11 +116,12 @@ class FunctionSpec:
         known = list(input_symbols)
         for let in self.lets:
             if let.value is not None:
-                steps.append(("value", sp.lambdify(known, let.value, "numpy", cse=True)))
+                steps.append(("value", sp.lambdify(known, let.value, "numpy", cse=True, dummify=True)))
             else:
-                steps.append(("solve", sp.lambdify(known, list(let.solve), "numpy", cse=True)))
+                steps.append(("solve", sp.lambdify(known, list(let.solve), "numpy", cse=True, dummify=True)))
             known = known + list(let.symbols)
-        outputs = sp.lambdify(known, [port.expr for port in self.outputs], "numpy", cse=True)
+        outputs = sp.lambdify(known, [port.expr for port in self.outputs], "numpy", cse=True,
+                              dummify=True)
 
         def evaluate(*inputs):
             values = [float(v) for arr in inputs for v in np.ravel(arr)]

@@ -32,7 +32,7 @@ __all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "MANIFEST_FORMAT", "GeneratedC
            "casadi_function", "generate"]
 
 #: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 #: Version of the manifest's layout, checked by the runtime.
 MANIFEST_FORMAT = 1
 #: Flags for cached artefacts: no -march=native or -ffast-math (portable, exact IEEE).
@@ -127,6 +127,12 @@ def generate(bundle: Bundle) -> GeneratedCode:
     GeneratedCode
         Nothing is written to disk.
     """
+    for vector, table in bundle.parameter_vectors.items():
+        names = [entry["name"] for entry in table]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"{bundle.name}: parameter vector {vector!r} names {duplicates} twice; "
+                             "the runtime fills vectors by name, so every name must be unique")
     functions = [casadi_function(spec) for spec in bundle.functions]
     cg = ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})
     entries = []

@@ -98,7 +98,7 @@ class ClosedLoop:
     @property
     def t_offset_index(self) -> int:
         """Index of ``t_offset`` in :attr:`p`."""
-        return self.loop.parameter_names("p").index("t_offset")
+        return self.loop.parameter_names("p").index("gain.t_offset")
 
     def state_names(self) -> list[str]:
         """Names of the state entries."""
@@ -159,9 +159,10 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     for label, A in (("M0", M0), ("K", ctl.K), ("Gamma", Gamma)):
         n = A.shape[0]
         values.update({f"{label}[{i}][{j}]": float(A[i, j]) for i in range(n) for j in range(i, n)})
-    values.update(gamma_a=ctl.gamma_alpha, gamma_b=ctl.gamma_beta, rho=ctl.rho, delta=ctl.delta,
-                  sigma=ctl.sigma, epsilon=ctl.epsilon, width=ctl.dead_zone_width,
-                  kappa_g=1.0 if ctl.g_eta_in_H0 else 0.0, t_offset=0.0)
+    gains = {"gamma_a": ctl.gamma_alpha, "gamma_b": ctl.gamma_beta, "rho": ctl.rho, "delta": ctl.delta,
+             "sigma": ctl.sigma, "epsilon": ctl.epsilon, "width": ctl.dead_zone_width,
+             "kappa_g": 1.0 if ctl.g_eta_in_H0 else 0.0, "t_offset": 0.0}
+    values.update({f"gain.{k}": v for k, v in gains.items()})
     values.update({f"v_c[{i}]": v for i, v in enumerate(scenario.disturbance.current)})
     values.update({f"omega_ref[{i}]": v for i, v in enumerate(scenario.reference.omega)})
     values.update({f"zeta_ref[{i}]": v for i, v in enumerate(scenario.reference.zeta)})

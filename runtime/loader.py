@@ -129,7 +129,8 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
     """Find the manifest of ``bundle`` generated for ``structure`` by this CasADi.
 
     Searched in order: ``extra_dirs``, ``<cache>/sources``, the package's
-    ``generated/`` folder.
+    ``generated/`` folder; of the manifests that match, the newest generator
+    version wins (the first found among equals).
 
     Parameters
     ----------
@@ -152,7 +153,7 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
     StaleCodeError
         Listing, for each candidate found, why it does not fit.
     """
-    reasons = []
+    reasons, matches = [], []
     for folder in _candidates(bundle, cache, extra_dirs):
         with bundle_lock(folder, exclusive=False):
             manifest = json.loads((folder / "manifest.json").read_text())
@@ -168,7 +169,10 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
         if diff:
             reasons.append(f"{folder}: generated for another structure ({'; '.join(diff)})")
             continue
-        return folder, manifest
+        matches.append((folder, manifest))
+    if matches:
+        # Sources left in the cache by an older auvrac lose to newer ones (e.g. the package's).
+        return max(matches, key=lambda m: int(m[1]["versions"]["generator"]))
     found = "\n  ".join(reasons) if reasons else "no generated code found"
     raise StaleCodeError(f"no up-to-date generated code for {bundle}:\n  {found}\n"
                          f"Run `{regenerate_hint}` to generate it.")

@@ -166,3 +166,58 @@ def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
 
     assert main(["simulate", "no-such-scenario"]) == 2
     assert "shipped scenario" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["case2", "case1-rho1"])
+def test_compiled_closed_loop_equals_its_sympy_declaration(name, ensured):
+    from auvrac.derive.closed_loop import closed_loop_bundle
+
+    scenario = ensured(load_scenario(name))
+    loop = build_closed_loop(scenario)
+    bundle = closed_loop_bundle(loop.vehicle, scenario.controller.law)
+    rng = np.random.default_rng(3)
+    for spec in bundle.functions:
+        reference = spec.lambdify()
+        compiled = loop.loop[spec.name]
+        for _ in range(20):
+            x = loop.x0.copy()
+            x[:12] += np.r_[rng.normal(0, 1, 3), rng.uniform(-0.5, 0.5, 3), rng.normal(0, 0.5, 6)]
+            x[-18:] += rng.normal(0, 0.3, 18)
+            x[12:12 + loop.theta_true.size] *= rng.uniform(0.5, 1.5, loop.theta_true.size)
+            x[12 + loop.theta_true.size:14 + loop.theta_true.size] = rng.uniform(0, 100, 2)
+            u = np.r_[rng.normal(0, 1e3, 6), x[:6] + rng.normal(0, 0.5, 6)]
+            t = rng.uniform(0, 50)
+            args = [np.array([t]), x, np.zeros(0), loop.p, u] if spec.dae else \
+                [np.array([t]), x, loop.p, u, loop.p_out]
+            expected = reference(*args)
+            c_args = list(args)
+            if spec.dae:
+                c_args[2] = ca.DM(0, 1)
+            got = compiled(*c_args)
+            got = got if isinstance(got, tuple) else (got,)
+            for want, have, port in zip(expected, got, spec.outputs, strict=True):
+                if not port.shape[0]:
+                    continue
+                have = np.array(have).reshape(want.shape)
+                err = np.abs(have - want).max() / (np.abs(want).max() + 1e-300)
+                assert err <= 1e-9, f"{spec.name}.{port.name}: {err:.2e}"
+
+
+def test_closed_loop_plant_is_the_model_plant(ensured):
+    # Without current and inertia perturbation the closed loop's plant must be exactly the
+    # vehicle model's forward dynamics (the same parameter vector, filled by name).
+    scenario = ensured(load_scenario("case2"))
+    scenario = dataclasses.replace(scenario, uncertainty=dataclasses.replace(scenario.uncertainty,
+                                                                             inertia=0.0))
+    loop = build_closed_loop(scenario)
+    result = simulate(scenario.replace_run(duration=3.0), closed_loop=loop)
+    fd, J = loop.model["nps_auv2_forward_dynamics"], loop.model["nps_auv2_J"]
+    outputs = loop.loop["nps_auv2_remark5_outputs"]
+    p_plant = loop.p[:len(loop.model.parameter_names("p"))]
+    for k in (5, 30, 59):
+        eta, nu = result["eta"][:, k], result["nu"][:, k]
+        force = result["tau"][:, k] + np.array(J(eta)).T @ result["d"][:, k]
+        expected = np.array(fd(eta, nu, force, p_plant)[1]).ravel()
+        u = np.r_[result["d"][:, k], result["setpoint"][:, k]]
+        got = np.array(outputs(result.t[k], result.y[:, k], loop.p, u, loop.p_out)[-1]).ravel()
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)

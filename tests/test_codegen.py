@@ -139,3 +139,13 @@ def test_manifest_documents_ports_and_parameters():
     assert fd["inputs"][0]["unit"] == "m, m, m, rad, rad, rad"
     dae = next(f for f in manifest["functions"] if f["name"] == "remus100_plant_dae")
     assert [p["name"] for p in dae["inputs"]] == ["t", "x", "z", "p", "u"] or dae["dae"]
+
+
+def test_parameter_names_must_be_unique():
+    import dataclasses
+
+    bundle = model_spec("remus100")
+    table = bundle.parameter_vectors["p"]
+    broken = dataclasses.replace(bundle, parameter_vectors={"p": table + [table[0]]})
+    with pytest.raises(ValueError, match="twice"):
+        generate(broken)

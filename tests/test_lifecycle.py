@@ -166,3 +166,19 @@ def test_cvodes_drives_the_compiled_plant(loaded_model):
 
     ref = solve_ivp(rhs, (0, 5), x0, t_eval=grid, rtol=1e-11, atol=1e-11, method="DOP853")
     np.testing.assert_allclose(xf, ref.y, atol=1e-7)
+
+
+def test_newest_generator_wins_over_old_cached_sources(tmp_path):
+    # Sources an older auvrac left in the cache must not shadow the package's fresh ones.
+    from auvrac.bundles import model_structure
+    from auvrac.runtime.cache import package_generated_dir
+    from auvrac.runtime.loader import find_manifest
+
+    fresh = package_generated_dir() / "remus100_model"
+    old = tmp_path / "sources" / "remus100_model"
+    shutil.copytree(fresh, old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    manifest["versions"]["generator"] = "0"
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    folder, found = find_manifest("remus100_model", model_structure(load_vehicle("remus100")), tmp_path)
+    assert folder == fresh and found["versions"]["generator"] != "0"
