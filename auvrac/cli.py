@@ -105,6 +105,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if result.success else EXIT_FAILED
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from auvrac.reproduce import reproduce
+
+    t = time.perf_counter()
+    rep = reproduce(args.out, cache=args.cache, duration=args.duration,
+                    log=lambda line: print(line, file=sys.stderr))
+    print((rep.files["summary.md"]).read_text())
+    print(f"wrote {len(rep.files)} files under {args.out} in {time.perf_counter() - t:.1f} s")
+    return EXIT_OK if all(r.success for r in rep.results.values()) else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
@@ -134,6 +147,12 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
     sim.add_argument("--cache", help="cache folder for compiled libraries")
     sim.set_defaults(run=_cmd_simulate)
+
+    rep = sub.add_parser("reproduce", help="reproduce the paper's simulation study (figures 1-6, summary)")
+    rep.add_argument("--out", default="reproduction", help="output folder (default reproduction/)")
+    rep.add_argument("--cache", help="cache folder for compiled libraries")
+    rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
+    rep.set_defaults(run=_cmd_reproduce)
     return parser
 
 

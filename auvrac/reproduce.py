@@ -1,0 +1,263 @@
+"""`auvrac reproduce`: the paper's simulation study (section IV), end to end.
+
+Regenerates what is stale, simulates Case I (Theorem 1, rho = 1 and 0.3) and
+Case II (Remark 5), writes Figures 1-6 and a summary (Markdown and JSON)
+with measured numbers, and says plainly where the result differs from the
+paper's claims. Lives beside the command line: it calls derive (through the
+pipeline) and runtime.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from auvrac.pipeline import ensure_closed_loop, ensure_model
+from auvrac.runtime import plots
+from auvrac.runtime.build import atomic_write
+from auvrac.runtime.result import Result
+from auvrac.runtime.scenario import Scenario, load_scenario
+from auvrac.runtime.simulate import simulate
+from auvrac.vehicle import load_vehicle
+
+__all__ = ["CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize"]
+
+#: Shipped scenarios of the study.
+CASES = ("case1-rho1", "case1-rho0.3", "case2")
+#: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
+#: critically damped, third order) is within 1 % of the set-point after about 20 s.
+SETTLE_TIME = 20.0
+#: Relative error below which an estimate counts as converged.
+CONVERGED = 0.05
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` produced.
+
+    Attributes
+    ----------
+    results : dict of str to Result
+    summary : dict
+    files : dict of str to Path
+    """
+
+    results: dict[str, Result]
+    summary: dict
+    files: dict[str, Path]
+
+
+def noise_rms_prediction(scenario: Scenario, M_diag: np.ndarray) -> np.ndarray:
+    """Predicted RMS tracking error per axis under white noise alone (m, rad).
+
+    Per axis the closed loop is M S_dot = -K S + d, e_dot = -e + S, so for
+    white noise of intensity q, Var(e) = q / (2 K (K + M)) (the integral of
+    q / (M^2 (w^2 + a^2)(w^2 + 1)) over w / (2 pi), a = K / M). The adaptive
+    terms only add gain, so the measured RMS should not exceed this much.
+    """
+    K = np.diag(scenario.controller.K)
+    q = scenario.disturbance.noise_intensity
+    return np.sqrt(q / (2 * K * (K + M_diag)))
+
+
+def _metrics(r: Result, settle: float) -> dict:
+    t, e, tau = r.t, r["e"], r["tau"]
+    k = t >= settle
+    dt = np.gradient(t)
+    force, moment = np.linalg.norm(tau[:3], axis=0), np.linalg.norm(tau[3:], axis=0)
+    angles = np.r_[np.ones(3), np.full(3, 180 / np.pi)]  # report angles in deg
+    theta_err = np.abs(r["theta_hat"][:, -1] - r["theta_true"]) / np.abs(r["theta_true"])
+    zeta = r["zeta"] * np.abs(r["theta_true"])[None, None, :]   # force units per relative change
+    gram = np.einsum("nip,niq,n->pq", zeta, zeta, dt)
+    eig = np.linalg.eigvalsh(gram)
+    return {
+        "final_error": dict(zip(AXES, (e[:, -1] * angles).tolist(), strict=True)),
+        "rms_error_after_settling": dict(zip(AXES, (np.sqrt((e[:, k] ** 2).mean(axis=1)) * angles).tolist(),
+                                             strict=True)),
+        "max_abs_error_after_settling": dict(zip(AXES, (np.abs(e[:, k]).max(axis=1) * angles).tolist(),
+                                                 strict=True)),
+        "peak_force_N": float(force.max()), "peak_moment_Nm": float(moment.max()),
+        "control_energy_force_N2s": float(np.sum(force**2 * dt)),
+        "control_energy_moment_N2m2s": float(np.sum(moment**2 * dt)),
+        "wall_time_s": r.stats["wall_time"],
+        "solver": {k2: r.stats[k2] for k2 in ("nsteps", "nfevals", "njevals", "netfails")},
+        "status": r.message,
+        "estimates": {name: {"true": float(r["theta_true"][j]), "final": float(r["theta_hat"][j, -1]),
+                             "nominal": float(r["theta_nominal"][j]),
+                             "relative_error": float(theta_err[j]),
+                             "started_at_true": bool(r["theta_nominal"][j] == r["theta_true"][j]),
+                             "converged": bool(theta_err[j] < CONVERGED
+                                               and r["theta_nominal"][j] != r["theta_true"][j])}
+                      for j, name in enumerate(r.metadata["adapted"])},
+        "excitation": {"lambda_min_N2s": float(eig[0]), "lambda_max_N2s": float(eig[-1]),
+                       "ratio": float(eig[0] / eig[-1]) if eig[-1] > 0 else 0.0},
+        "alpha_true": r.metadata["alpha_true"], "beta_true": r.metadata["beta_true"],
+        "alpha_hat_final": float(r["alpha_hat"][-1]), "beta_hat_final": float(r["beta_hat"][-1]),
+    }
+
+
+def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dict:
+    """Per-case metrics and the comparison with the paper's claims."""
+    summary: dict = {"cases": {}, "settle_time_s": SETTLE_TIME}
+    for name, r in results.items():
+        m = _metrics(r, SETTLE_TIME)
+        sc = scenarios[name]
+        if np.any(sc.disturbance.noise_intensity > 0):
+            M_diag = np.array([np.diag(Mk) for Mk in r["M_eta"]]).mean(axis=0)
+            m["noise_rms_prediction"] = dict(zip(AXES, (noise_rms_prediction(sc, M_diag)
+                                                        * np.r_[np.ones(3), np.full(3, 180 / np.pi)]).tolist(),
+                                                 strict=True))
+        summary["cases"][name] = m
+    c1, c03 = summary["cases"].get("case1-rho1"), summary["cases"].get("case1-rho0.3")
+    claims = []
+    if c1 and c03:
+        ratio = {a: c03["rms_error_after_settling"][a] / c1["rms_error_after_settling"][a] for a in AXES}
+        summary["rho_rms_ratio"] = ratio
+        K = np.diag(scenarios["case1-rho1"].controller.K)
+        claims.append(
+            "Paper: a smaller rho attenuates the noise better (Fig. 2). Measured RMS ratio rho = 0.3 / rho = 1 "
+            f"after settling: roll {ratio['roll']:.6f}, pitch {ratio['pitch']:.6f}, yaw {ratio['yaw']:.6f}. "
+            f"tau_s = S/(2 rho) adds 0.5 to 1.7 to gains K of {K.min():.0f} to {K.max():.0f}: rho as printed "
+            "has units ((m/s)/N here) and is negligible for a vehicle whose forces are in kN; the direction "
+            "agrees with the paper, the size of the effect does not.")
+        claims.append(
+            "Paper: output regulation without steady-state error in Case I. Measured: with the white noise "
+            "acting, the error is noise-driven, RMS after settling roll "
+            f"{c03['rms_error_after_settling']['roll']:.3f} deg, pitch {c03['rms_error_after_settling']['pitch']:.3f} "
+            f"deg, yaw {c03['rms_error_after_settling']['yaw']:.3f} deg (predicted by q / (2 K (K + M)): "
+            f"{c03['noise_rms_prediction']['roll']:.3f}, {c03['noise_rms_prediction']['pitch']:.3f}, "
+            f"{c03['noise_rms_prediction']['yaw']:.3f} deg); zero mean, not zero.")
+        added = ["X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"]
+        conv = [a for a in added if c03["estimates"][a]["converged"]]
+        claims.append(
+            "Paper: the six added-mass estimates converge (Fig. 3). Measured: "
+            f"{len(conv)} of 6 within {CONVERGED:.0%} of the plant's values ({', '.join(conv) or 'none'}); "
+            f"excitation lambda_min / lambda_max of the integral of zeta^T zeta = {c03['excitation']['ratio']:.1e} "
+            "(zero to round-off). "
+            "A regulation task excites the regressor only during the transient: without persistent "
+            "excitation adaptive laws make the error small, not the estimates right.")
+    c2 = summary["cases"].get("case2")
+    if c2:
+        after = c2["max_abs_error_after_settling"]
+        added = ["Z_wdot", "K_pdot", "N_rdot"]
+        conv = [a for a in added if c2["estimates"][a]["converged"]]
+        claims.append(
+            "Paper: Case II regulation met despite the biased sine (Fig. 4). Measured max |error| after "
+            f"{SETTLE_TIME:.0f} s: roll {after['roll']:.2f} deg, pitch {after['pitch']:.2f} deg, "
+            f"yaw {after['yaw']:.2f} "
+            f"deg, depth {after['z']:.3f} m: ultimately bounded by the dead zone (epsilon = "
+            f"{scenarios['case2'].controller.epsilon} on ||e||), as Remark 5 states, not convergent.")
+        claims.append(
+            f"Paper: the parameters converge in Case II (Figs. 5, 6). Measured: {len(conv)} of Z_wdot, K_pdot, "
+            f"N_rdot within {CONVERGED:.0%}; excitation ratio {c2['excitation']['ratio']:.2e}.")
+    summary["comparison_with_paper"] = claims
+    return summary
+
+
+def _markdown(summary: dict) -> str:
+    lines = ["# Reproduction of Koofigar (2014), section IV", "",
+             f"Errors after settling count from t = {summary['settle_time_s']:.0f} s. Angles in deg, "
+             "positions in m. Produced by `auvrac reproduce`.", ""]
+    for name, m in summary["cases"].items():
+        lines += [f"## {name}", "", f"{m['status']} Wall time {m['wall_time_s'] * 1e3:.0f} ms; "
+                  f"{m['solver']['nsteps']} steps, {m['solver']['nfevals']} RHS, {m['solver']['njevals']} "
+                  "Jacobian evaluations.", "",
+                  "| axis | final error | RMS after settling | max after settling |"
+                  + (" predicted noise RMS |" if "noise_rms_prediction" in m else ""),
+                  "|---|---|---|---|" + ("---|" if "noise_rms_prediction" in m else "")]
+        for a in AXES:
+            row = (f"| {a} | {m['final_error'][a]:.4g} | {m['rms_error_after_settling'][a]:.4g} | "
+                   f"{m['max_abs_error_after_settling'][a]:.4g} |")
+            if "noise_rms_prediction" in m:
+                row += f" {m['noise_rms_prediction'][a]:.4g} |"
+            lines.append(row)
+        lines += ["", f"Peak control force {m['peak_force_N']:.0f} N, moment {m['peak_moment_Nm']:.0f} N m; "
+                  f"control energy {m['control_energy_force_N2s']:.4g} N^2 s (forces), "
+                  f"{m['control_energy_moment_N2m2s']:.4g} N^2 m^2 s (moments).",
+                  f"alpha (true, measured over the run) {m['alpha_true']['alpha']:.4g}, alpha_hat final "
+                  f"{m['alpha_hat_final']:.4g}; beta (true) {m['beta_true']:.4g}, beta_hat final "
+                  f"{m['beta_hat_final']:.4g}.", "",
+                  "| parameter | nominal | plant (true) | final estimate | relative error | converged |",
+                  "|---|---|---|---|---|---|"]
+        for p, est in m["estimates"].items():
+            lines.append(f"| {p} | {est['nominal']:.5g} | {est['true']:.5g} | {est['final']:.5g} | "
+                         f"{est['relative_error']:.3f} | "
+                         f"{'started there' if est['started_at_true'] else 'yes' if est['converged'] else 'no'} |")
+        ex = m["excitation"]
+        lines += ["", "Converged: within 5 % of the plant's value at the end, having started elsewhere "
+                  "(parameters that started at the plant's value are marked 'started there').",
+                  "", f"Persistence of excitation: eigenvalues of the integral of (zeta D)^T (zeta D), "
+                  f"D = diag|Theta_p|: lambda_min {ex['lambda_min_N2s']:.3g} N^2 s, lambda_max "
+                  f"{ex['lambda_max_N2s']:.3g} N^2 s, ratio {ex['ratio']:.2e}"
+                  + (" (rank deficient: some directions of Theta_p are not excited at all)."
+                     if ex["ratio"] < 1e-12 else "."), ""]
+    lines += ["## Where the result differs from the paper's claims", ""]
+    lines += [f"- {c}" for c in summary["comparison_with_paper"]]
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
+              duration: float | None = None, log: Callable[[str], None] | None = None) -> Reproduction:
+    """Run the study and write figures, results and the summary under ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder: ``figures/fig1.png`` ... ``fig6.png``, ``results/``,
+        ``summary.md``, ``summary.json``.
+    cache : path, optional
+    duration : float, optional
+        Shorten every run (for tests), s.
+    log : callable, optional
+        Receives progress lines.
+
+    Returns
+    -------
+    Reproduction
+    """
+    log = log or (lambda s: None)
+    out = Path(out)
+    started = time.perf_counter()
+    scenarios = {name: load_scenario(name) for name in CASES}
+    if duration is not None:
+        scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
+    for sc in scenarios.values():
+        vehicle = load_vehicle(sc.vehicle)
+        for report in (ensure_model(vehicle, cache=cache),
+                       ensure_closed_loop(vehicle, sc.controller.law, cache=cache)):
+            if report.status != "up to date":
+                log(f"{report.bundle}: {report.status}")
+    results = {}
+    for name, sc in scenarios.items():
+        results[name] = simulate(sc, cache=cache)
+        log(f"{name}: {results[name].message} ({results[name].stats['wall_time'] * 1e3:.0f} ms)")
+    files: dict[str, Path] = {}
+    for name, r in results.items():
+        for kind, path in r.save(out / "results", name).items():
+            files[f"{name}.{kind}"] = path
+    rho = load_vehicle(scenarios["case2"].vehicle).rho
+    c03, c2 = results["case1-rho0.3"], results["case2"]
+    figs = {
+        "fig1": plots.fig_noise(c03, "Fig. 1: zero-mean white Gaussian noise disturbance (Case I)"),
+        "fig2": plots.fig_attitude_errors({"rho = 1": results["case1-rho1"], "rho = 0.3": c03},
+                                          "Fig. 2: Case I, Theorem 1"),
+        "fig3": plots.fig_added_mass(c03, rho, "Fig. 3: Case I, added-mass estimates, rho = 0.3"),
+        "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
+        "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
+        "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
+    }
+    for key, fig in figs.items():
+        files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
+    summary = summarize(results, scenarios)
+    summary["total_wall_time_s"] = time.perf_counter() - started
+    atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    atomic_write(out / "summary.md", _markdown(summary))
+    files["summary.md"], files["summary.json"] = out / "summary.md", out / "summary.json"
+    return Reproduction(results, summary, files)

@@ -1,0 +1,119 @@
+"""Figures 1-6 of the paper's simulation study, from simulation results (matplotlib)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .result import Result  # noqa: E402
+
+__all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
+           "fig_selected_estimates"]
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Save as PNG atomically and close the figure."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+        plt.close(fig)
+    return path
+
+
+def fig_noise(result: Result, title: str):
+    """Fig. 1: the zero-mean white Gaussian noise disturbance (earth frame)."""
+    fig, ax = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+    t, d = result.t, result["d"]
+    for i, label in enumerate(("X", "Y", "Z")):
+        ax[0].plot(t, d[i] / 1e3, lw=0.5, label=label)
+    for i, label in enumerate(("K", "M", "N")):
+        ax[1].plot(t, d[3 + i] / 1e3, lw=0.5, label=label)
+    ax[0].set_ylabel("force d, kN")
+    ax[1].set_ylabel("moment d, kN m")
+    ax[1].set_xlabel("t, s")
+    for a in ax:
+        a.legend(loc="upper right", ncol=3, fontsize=8)
+        a.grid(alpha=0.3)
+    fig.suptitle(title)
+    return fig
+
+
+def fig_attitude_errors(results: dict[str, Result], title: str):
+    """Fig. 2 / Fig. 4: roll angle, pitch error, yaw error (deg) for one or more runs."""
+    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    styles = ["--", "-", ":", "-."]
+    for k, (label, r) in enumerate(results.items()):
+        ax[0].plot(r.t, np.rad2deg(r["eta"][3]), styles[k % 4], label=label)
+        ax[1].plot(r.t, np.rad2deg(r["e"][4]), styles[k % 4], label=label)
+        ax[2].plot(r.t, np.rad2deg(r["e"][5]), styles[k % 4], label=label)
+    ax[0].set_ylabel("(a) roll phi, deg")
+    ax[1].set_ylabel("(b) pitch error, deg")
+    ax[2].set_ylabel("(c) yaw error, deg")
+    ax[2].set_xlabel("t, s")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    return fig
+
+
+def _estimates(ax, r: Result, names: list[str], rho: float, panels: str):
+    adapted = r.metadata["adapted"]
+    for a, name, letter in zip(ax.ravel(), names, panels, strict=False):
+        j = adapted.index(name)
+        a.plot(r.t, np.abs(r["theta_hat"][j]) / rho, label="estimate")
+        a.axhline(abs(r["theta_true"][j]) / rho, ls="--", color="k", lw=1, label="true (plant)")
+        a.axhline(abs(r["theta_nominal"][j]) / rho, ls=":", color="gray", lw=1, label="nominal (start)")
+        a.set_title(f"({letter}) |{name}| / rho", fontsize=9)
+        a.grid(alpha=0.3)
+    ax.ravel()[0].legend(fontsize=7)
+
+
+def fig_added_mass(r: Result, rho: float, title: str):
+    """Fig. 3: the six added-mass estimates divided by the water density, m^3 / m^5."""
+    fig, ax = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
+    _estimates(ax, r, ["X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"], rho, "abcdef")
+    for a in ax[-1]:
+        a.set_xlabel("t, s")
+    fig.suptitle(title + "  (units: m^3 for forces, m^5 for moments)")
+    return fig
+
+
+def fig_estimation_error(r: Result, title: str):
+    """Fig. 5: norm of the parameter estimation error, absolute and relative."""
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    err = r["theta_true"][:, None] - r["theta_hat"]
+    rel = np.linalg.norm(err / np.abs(r["theta_true"])[:, None], axis=0)
+    ax.plot(r.t, np.linalg.norm(err, axis=0), label="||Theta_p - Theta_hat|| (SI, mixed units)")
+    ax.set_xlabel("t, s")
+    ax.set_ylabel("absolute")
+    ax2 = ax.twinx()
+    ax2.plot(r.t, rel, "--", color="C1", label="relative, ||(Theta_p - Theta_hat) / |Theta_p| ||")
+    ax2.set_ylabel("relative")
+    ax.grid(alpha=0.3)
+    fig.legend(loc="upper right", fontsize=8)
+    fig.suptitle(title)
+    return fig
+
+
+def fig_selected_estimates(r: Result, rho: float, title: str):
+    """Fig. 6: estimates of Z_wdot, K_pdot, N_rdot (divided by the water density)."""
+    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    _estimates(np.array(ax), r, ["Z_wdot", "K_pdot", "N_rdot"], rho, "abc")
+    ax[-1].set_xlabel("t, s")
+    fig.suptitle(title)
+    return fig

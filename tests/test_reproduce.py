@@ -1,0 +1,82 @@
+"""The paper's study: `auvrac reproduce` end to end, and its acceptance bounds.
+
+Bounds are derived from the physics (see auvrac/reproduce.py): per axis the
+closed loop is M S_dot = -K S + d, e_dot = -e + S, so white noise of intensity
+q gives an RMS error sqrt(q / (2 K (K + M))); the adaptive terms only add
+gain. Case II is ultimately bounded by the Remark 5 dead zone radius epsilon
+(plus the boundary layer of the robust term), here 3 epsilon on ||e||.
+"""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from auvrac.cli import main
+from auvrac.reproduce import CASES, SETTLE_TIME
+from auvrac.runtime.scenario import load_scenario
+from auvrac.runtime.simulate import simulate
+
+pytestmark = pytest.mark.slow
+
+ATTITUDE = ("roll", "pitch", "yaw")
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory, cache_dir):
+    out = tmp_path_factory.mktemp("reproduction")
+    assert main(["reproduce", "--out", str(out)]) == 0
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_every_promised_file_is_written(reproduction):
+    out, summary = reproduction
+    for k in range(1, 7):
+        assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
+    for case in CASES:
+        for ext in ("npz", "json", "csv"):
+            assert (out / "results" / f"{case}.{ext}").is_file()
+    md = (out / "summary.md").read_text()
+    assert "Where the result differs from the paper's claims" in md
+    assert set(summary["cases"]) == set(CASES)
+
+
+def test_case1_errors_settle_below_the_noise_bound(reproduction):
+    _, summary = reproduction
+    for case in ("case1-rho1", "case1-rho0.3"):
+        m = summary["cases"][case]
+        for axis in ATTITUDE:
+            predicted = m["noise_rms_prediction"][axis]
+            assert m["rms_error_after_settling"][axis] <= 1.5 * predicted, (case, axis)
+            assert m["max_abs_error_after_settling"][axis] <= 4 * predicted, (case, axis)  # 4 sigma
+
+
+def test_smaller_rho_gives_smaller_noise_driven_error(reproduction):
+    _, summary = reproduction
+    for axis in ATTITUDE:
+        assert summary["rho_rms_ratio"][axis] < 1.0, axis
+
+
+def test_case2_errors_stay_bounded_after_the_disturbance(reproduction):
+    out, summary = reproduction
+    data = np.load(out / "results" / "case2.npz")
+    eps = load_scenario("case2").controller.epsilon
+    after = data["t"] >= SETTLE_TIME
+    assert np.linalg.norm(data["e"][:, after], axis=0).max() <= 3 * eps
+    for name in ("theta_hat", "alpha_hat", "beta_hat"):
+        assert np.all(np.isfinite(data[name]))
+    assert np.abs(data["theta_hat"]).max() < 10 * np.abs(data["theta_true"]).max()
+    m = summary["cases"]["case2"]
+    assert m["beta_hat_final"] < 10 * m["beta_true"]
+
+
+def test_dead_zone_stops_beta_hat_where_theorem2_does_not(reproduction):
+    out, _ = reproduction
+    data = np.load(out / "results" / "case2.npz")
+    frozen = np.abs(np.diff(data["beta_hat"])) <= 1e-5 * data["beta_hat"].max()
+    base = load_scenario("case2")
+    no_dead_zone = dataclasses.replace(base, controller=dataclasses.replace(base.controller, law="theorem2"))
+    growing = simulate(no_dead_zone)["beta_hat"]
+    assert frozen.mean() > 0.3
+    assert (np.diff(growing) > 0).mean() > 0.99  # beta_hat_dot = gamma_b ||S|| never stops
