@@ -118,6 +118,52 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_OK if all(r.success for r in rep.results.values()) else EXIT_FAILED
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    import json
+
+    from auvrac.derive.controllers import ERRATA, declare, signals
+    from auvrac.derive.verifier import VERIFY_P, verify
+
+    names = [args.controller] if args.controller else ["theorem1", "theorem2", "remark5"]
+    jobs = []
+    for name in names:
+        jobs.append((name, ()))
+        if args.as_printed:
+            applicable = ERRATA if name == "theorem1" else tuple(e for e in ERRATA if e != "tau_s_sign")
+            jobs += [(name, (erratum,)) for erratum in applicable]
+    certificates = []
+    for name, errata in jobs:
+        law = declare(name, signals(6, VERIFY_P), errata)
+        cert = verify(law, points=args.points, seed=args.seed)
+        certificates.append(cert)
+        label = name + (f" as printed ({', '.join(errata)})" if errata else " (corrected)")
+        print(f"== {label}: {'ACCEPTED' if cert.passed else 'REJECTED'}  [{cert.seconds:.1f} s]")
+        print(f"   claim: {cert.claim}")
+        for step in cert.steps:
+            print(f"   {'ok  ' if step.passed else 'FAIL'} {step.step}"
+                  + (f"  [{step.lemma}]" if step.lemma else ""))
+            print(f"        {step.detail}")
+        if cert.counterexample:
+            shown = {k: round(v, 4) for k, v in list(cert.counterexample.items())[:12]}
+            print(f"   counterexample (first entries): {shown}")
+        print()
+    if args.json:
+        from pathlib import Path
+
+        from auvrac.runtime.build import atomic_write
+        atomic_write(Path(args.json), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
+    expected = [(not errata) for _, errata in jobs]
+    ok = all(c.passed == want for c, want in zip(certificates, expected, strict=True))
+    summary = ", ".join(f"{c.law}{'/' + '+'.join(c.errata) if c.errata else ''}: "
+                        f"{'accepted' if c.passed else 'rejected'}" for c in certificates)
+    print(f"summary: {summary}")
+    if args.as_printed:
+        print("as printed, every erratum must be rejected and every corrected law accepted: "
+              + ("yes" if ok else "NO"))
+        return EXIT_OK if ok else EXIT_FAILED
+    return EXIT_OK if all(c.passed for c in certificates) else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
@@ -153,6 +199,16 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--cache", help="cache folder for compiled libraries")
     rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
     rep.set_defaults(run=_cmd_reproduce)
+
+    ver = sub.add_parser("verify", help="verify the controllers' Lyapunov bounds symbolically")
+    ver.add_argument("--controller", choices=["theorem1", "theorem2", "remark5", "theorem2-alpha-dz",
+                                              "remark5-alpha-dz"], help="one controller (default: the three)")
+    ver.add_argument("--as-printed", action="store_true",
+                     help="also check each printed erratum of the paper (each must be rejected)")
+    ver.add_argument("--json", help="write the certificates as JSON")
+    ver.add_argument("--points", type=int, default=10_000, help="random points of the counterexample search")
+    ver.add_argument("--seed", type=int, default=0)
+    ver.set_defaults(run=_cmd_verify)
     return parser
 
 
