@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from .controllers import ControllerLaw, norm, signals
+from .controllers import ControllerLaw, norm
 from .lemmas import LemmaInstance, cauchy_schwarz, fraction_bound, rayleigh
 
 __all__ = ["PlantSymbols", "Certificate", "StepResult", "plant_symbols", "verify", "VERIFY_P"]
@@ -306,7 +306,7 @@ def _identity(prob: _Problem) -> tuple[bool, str]:
 
 def _sample(prob: _Problem, rng: np.random.Generator, N: int) -> dict:
     """N random points satisfying the assumptions, as arrays per symbol."""
-    law, plant, sig = prob.law, prob.plant, prob.law.sig
+    plant, sig = prob.plant, prob.law.sig
     n, p = sig.n, sig.p
     vals: dict = {}
 
@@ -465,6 +465,3 @@ def verify(law: ControllerLaw, points: int = 10_000, seed: int = 0, climb: int =
     cert.seconds = time.perf_counter() - t0
     return cert
 
-
-def _default_signals():
-    return signals(6, VERIFY_P)
