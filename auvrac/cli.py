@@ -118,12 +118,53 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_OK if all(r.success for r in rep.results.values()) else EXIT_FAILED
 
 
-def _cmd_verify(args: argparse.Namespace) -> int:
-    import json
+def _print_certificate(label: str, cert) -> None:
+    print(f"== {label}: {'ACCEPTED' if cert.passed else 'REJECTED'}  [{cert.seconds:.1f} s]")
+    print(f"   claim: {cert.claim}")
+    for step in cert.steps:
+        print(f"   {'ok  ' if step.passed else 'FAIL'} {step.step}" + (f"  [{step.lemma}]" if step.lemma else ""))
+        print(f"        {step.detail}")
+    if cert.counterexample:
+        shown = {k: round(v, 4) for k, v in list(cert.counterexample.items())[:12]}
+        print(f"   counterexample (first entries): {shown}")
+    print()
 
+
+def _write_json(path: str, certificates) -> None:
+    import json
+    from pathlib import Path
+
+    from auvrac.runtime.build import atomic_write
+
+    atomic_write(Path(path), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
+
+
+def _law_from_file(path: str, sig):
+    import importlib.util
+    from pathlib import Path
+
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"{path}: no such file; give a Python file that defines declare(sig)")
+    spec = importlib.util.spec_from_file_location(f"auvrac_user_law_{file.stem}", file)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    if not callable(getattr(module, "declare", None)):
+        raise ValueError(f"{path}: defines no declare(sig) -> ControllerLaw; see examples/sigma_modification.py")
+    return module.declare(sig)
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
     from auvrac.derive.controllers import ERRATA, declare, signals
     from auvrac.derive.verifier import VERIFY_P, verify
 
+    if args.file:
+        law = _law_from_file(args.file, signals(6, VERIFY_P))
+        cert = verify(law, points=args.points, seed=args.seed)
+        _print_certificate(f"{law.name} ({args.file})", cert)
+        if args.json:
+            _write_json(args.json, [cert])
+        return EXIT_OK if cert.passed else EXIT_FAILED
     names = [args.controller] if args.controller else ["theorem1", "theorem2", "remark5"]
     jobs = []
     for name in names:
@@ -136,22 +177,9 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         law = declare(name, signals(6, VERIFY_P), errata)
         cert = verify(law, points=args.points, seed=args.seed)
         certificates.append(cert)
-        label = name + (f" as printed ({', '.join(errata)})" if errata else " (corrected)")
-        print(f"== {label}: {'ACCEPTED' if cert.passed else 'REJECTED'}  [{cert.seconds:.1f} s]")
-        print(f"   claim: {cert.claim}")
-        for step in cert.steps:
-            print(f"   {'ok  ' if step.passed else 'FAIL'} {step.step}"
-                  + (f"  [{step.lemma}]" if step.lemma else ""))
-            print(f"        {step.detail}")
-        if cert.counterexample:
-            shown = {k: round(v, 4) for k, v in list(cert.counterexample.items())[:12]}
-            print(f"   counterexample (first entries): {shown}")
-        print()
+        _print_certificate(name + (f" as printed ({', '.join(errata)})" if errata else " (corrected)"), cert)
     if args.json:
-        from pathlib import Path
-
-        from auvrac.runtime.build import atomic_write
-        atomic_write(Path(args.json), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
+        _write_json(args.json, certificates)
     expected = [(not errata) for _, errata in jobs]
     ok = all(c.passed == want for c, want in zip(certificates, expected, strict=True))
     summary = ", ".join(f"{c.law}{'/' + '+'.join(c.errata) if c.errata else ''}: "
@@ -206,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     ver.add_argument("--as-printed", action="store_true",
                      help="also check each printed erratum of the paper (each must be rejected)")
     ver.add_argument("--json", help="write the certificates as JSON")
+    ver.add_argument("--file", help="verify a controller declared in a Python file (declare(sig) -> law)")
     ver.add_argument("--points", type=int, default=10_000, help="random points of the counterexample search")
     ver.add_argument("--seed", type=int, default=0)
     ver.set_defaults(run=_cmd_verify)

@@ -24,6 +24,7 @@ verified law are the same expression.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -160,6 +161,11 @@ class ControllerLaw:
         The switches w(||e||) on the beta_hat and alpha_hat updates.
     errata : tuple of str
         Printed errata reproduced (empty for the corrected law).
+    claim_extra : callable, optional
+        ``claim_extra(law, plant) -> (bound_terms, [LemmaInstance, ...])`` for a
+        law of one's own whose bound differs from the theorem's: the terms are
+        added to the claimed bound, the lemma instances to the remainders
+        (``plant`` is a :class:`~auvrac.derive.verifier.PlantSymbols`).
     """
 
     name: str
@@ -178,6 +184,7 @@ class ControllerLaw:
     dead_zone_beta: sp.Expr | None = None
     dead_zone_alpha: sp.Expr | None = None
     errata: tuple[str, ...] = field(default=())
+    claim_extra: Callable | None = None
 
 
 def _common(sig: Signals, errata: tuple[str, ...]):

@@ -271,6 +271,11 @@ def _build(law: ControllerLaw, plant: PlantSymbols) -> tuple[_Problem, list[Step
         w = law.dead_zone_beta
         bound = bound + (1 - w) * b_t * nS
         claim += "; with the dead zone: + (1 - w(||e||)) beta_tilde ||S||, which is 0 outside it (w = 1)"
+    if law.claim_extra is not None:
+        extra_bound, extra_remainders = law.claim_extra(law, plant)
+        bound = bound + extra_bound
+        remainders += list(extra_remainders)
+        claim += f"; declared with the law: + {sp.sstr(extra_bound)}"
     if law.dead_zone_alpha is not None:
         w = law.dead_zone_alpha
         bound = bound + (1 - w) * a_t * ((S.T * S)[0] / 2 + nS * nSr)
@@ -366,8 +371,14 @@ def _search(prob: _Problem, points: int, seed: int, climb: int) -> tuple[float, 
     g = sp.lambdify(symbols, scale_expr, "numpy", cse=True)
     rng = np.random.default_rng(seed)
     vals = _sample(prob, rng, points)
-    for s in symbols:
-        vals.setdefault(s, np.zeros(points))
+    for s in symbols:  # symbols a user's law brings: sampled by their assumptions
+        if s not in vals:
+            if s.is_positive:
+                vals[s] = rng.lognormal(0, 1, points)
+            elif s.is_nonnegative:
+                vals[s] = np.abs(rng.lognormal(0, 1, points))
+            else:
+                vals[s] = rng.standard_normal(points)
     state = list(vals)  # everything sampled, including bounds that f does not contain
 
     def evaluate(v):
@@ -406,7 +417,7 @@ def _search(prob: _Problem, points: int, seed: int, climb: int) -> tuple[float, 
     return margin, None
 
 
-def _impose(prob: _Problem, v: dict) -> None:
+def _impose(prob: _Problem, v: dict) -> None:  # noqa: C901
     """Re-impose the assumptions after mixing two samples (norm bounds, alpha = max)."""
     plant, n = prob.plant, prob.law.sig.n
     for M, bound_sym in ((plant.M_Delta, plant.alpha1), (plant.M_Delta_dot, plant.alpha2)):

@@ -95,3 +95,25 @@ def test_cli_verify_as_printed(capsys):
     out = capsys.readouterr().out
     assert out.count("REJECTED") == 4 and out.count("ACCEPTED") == 1
     assert "every erratum must be rejected and every corrected law accepted: yes" in out
+
+
+def test_user_declared_sigma_modification(tmp_path):
+    from auvrac.cli import _law_from_file
+
+    path = __import__("pathlib").Path(__file__).parents[1] / "examples" / "sigma_modification.py"
+    law_file = _law_from_file(str(path), signals(6, VERIFY_P))
+    assert verify(law_file, points=POINTS, climb=CLIMB).passed
+    # The same law claimed with Theorem 2's bound (no price for the modification) is wrong.
+    wrong = dataclasses.replace(law_file, claim_extra=None)
+    cert = verify(wrong, points=POINTS, climb=CLIMB)
+    assert not cert.passed and "sigma_theta" in next(
+        s.detail for s in cert.steps if s.step.startswith("decomposition"))
+
+
+def test_verify_file_errors(tmp_path, capsys):
+    from auvrac.cli import main
+
+    bad = tmp_path / "nothing.py"
+    bad.write_text("x = 1\n")
+    assert main(["verify", "--file", str(bad)]) == 2
+    assert "declare(sig)" in capsys.readouterr().err
