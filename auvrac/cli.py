@@ -14,6 +14,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+import numpy as np
+
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -154,6 +156,23 @@ def _law_from_file(path: str, sig):
     return module.declare(sig)
 
 
+def _verify_runs(args: argparse.Namespace) -> int:
+    from auvrac.reproduce import CASES, along_runs
+
+    report = along_runs([c for c in CASES], cache=args.cache)
+    mm = report["inertia_mismatch"]
+    print(f"nps-auv2, |phi|, |theta| <= {mm['envelope_deg']:.0f} deg, any yaw: max ||M_eta - M0|| = "
+          f"{mm['alpha1']:.4g} (at {np.round(mm['alpha1_at_deg'], 1)} deg), max ||dM_eta/dt|| per rad/s = "
+          f"{mm['alpha2_per_rad_s']:.4g}")
+    ok = True
+    for name, r in report["runs"].items():
+        ok &= r["holds"]
+        print(f"{name}: integrated inequality ({r['law']}) {'holds' if r['holds'] else 'VIOLATED'} at every "
+              f"output time; smallest margin {r['smallest']:.4g} at t = {r['at_t']:.2f} s "
+              f"(relative {r['relative']:.2e}); alpha = {r['alpha']:.4g}, beta = {r['beta']:.4g}")
+    return EXIT_OK if ok else EXIT_FAILED
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
     from auvrac.derive.controllers import ERRATA, declare, signals
     from auvrac.derive.verifier import VERIFY_P, verify
@@ -165,6 +184,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         if args.json:
             _write_json(args.json, [cert])
         return EXIT_OK if cert.passed else EXIT_FAILED
+    if args.runs:
+        return _verify_runs(args)
     names = [args.controller] if args.controller else ["theorem1", "theorem2", "remark5"]
     jobs = []
     for name in names:
@@ -235,6 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also check each printed erratum of the paper (each must be rejected)")
     ver.add_argument("--json", help="write the certificates as JSON")
     ver.add_argument("--file", help="verify a controller declared in a Python file (declare(sig) -> law)")
+    ver.add_argument("--runs", action="store_true",
+                     help="check the integrated inequalities along the shipped runs and alpha for nps-auv2")
+    ver.add_argument("--cache", help="cache folder for compiled libraries (with --runs)")
     ver.add_argument("--points", type=int, default=10_000, help="random points of the counterexample search")
     ver.add_argument("--seed", type=int, default=0)
     ver.set_defaults(run=_cmd_verify)

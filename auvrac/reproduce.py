@@ -26,7 +26,8 @@ from auvrac.runtime.scenario import Scenario, load_scenario
 from auvrac.runtime.simulate import simulate
 from auvrac.vehicle import load_vehicle
 
-__all__ = ["CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize"]
+__all__ = ["CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
+           "along_runs", "verifier_summary"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
@@ -198,13 +199,68 @@ def _markdown(summary: dict) -> str:
                   f"{ex['lambda_max_N2s']:.3g} N^2 s, ratio {ex['ratio']:.2e}"
                   + (" (rank deficient: some directions of Theta_p are not excited at all)."
                      if ex["ratio"] < 1e-12 else "."), ""]
+    if "verifier" in summary:
+        lines += ["## Lyapunov bounds (auvrac verify)", ""]
+        for name, v in summary["verifier"].items():
+            lines.append(f"- {name}: {'accepted' if v['passed'] else 'REJECTED'} ({v['claim']}); "
+                         f"largest (V_dot - bound)/scale found: {v['margin']:.2e}; {v['seconds']:.1f} s")
+        lines.append("- As printed, each of the paper's four errata is rejected: run `auvrac verify --as-printed`.")
+        lines.append("")
+    if "along_runs" in summary:
+        mm = summary["along_runs"]["inertia_mismatch"]
+        lines += ["## Along the runs", "",
+                  f"nps-auv2 over |phi|, |theta| <= {mm['envelope_deg']:.0f} deg and any yaw: max ||M_eta - M0|| = "
+                  f"{mm['alpha1']:.4g}, max ||dM_eta/dt|| = {mm['alpha2_per_rad_s']:.4g} per rad/s of attitude "
+                  "rate.", ""]
+        for name, r in summary["along_runs"]["runs"].items():
+            lines.append(f"- {name}: integrated inequality {'holds' if r['holds'] else 'VIOLATED'} at every output "
+                         f"time, smallest margin {r['smallest']:.4g} at t = {r['at_t']:.1f} s (relative "
+                         f"{r['relative']:.1e}), true alpha {r['alpha']:.4g}, beta {r['beta']:.4g}")
+        lines.append("")
     lines += ["## Where the result differs from the paper's claims", ""]
     lines += [f"- {c}" for c in summary["comparison_with_paper"]]
     return "\n".join(lines) + "\n"
 
 
+def along_runs(cases, cache=None, results: dict | None = None) -> dict:
+    """Integrated Lyapunov inequalities along runs, and alpha's size for nps-auv2."""
+    from auvrac.runtime.closed_loop import build_closed_loop
+    from auvrac.runtime.lyapunov import inertia_mismatch, integrated_inequality
+
+    out = {"runs": {}}
+    for name in cases:
+        sc = load_scenario(name)
+        vehicle = load_vehicle(sc.vehicle)
+        ensure_model(vehicle, cache=cache)
+        ensure_closed_loop(vehicle, sc.controller.law, cache=cache)
+        r = results[name] if results and name in results else simulate(sc, cache=cache)
+        check = integrated_inequality(r, sc)
+        out["runs"][name] = {"law": sc.controller.law, "holds": check["holds"], "smallest": check["smallest"],
+                             "at_t": check["at_t"], "relative": check["relative"],
+                             "alpha": r.metadata["alpha_true"]["alpha"], "beta": r.metadata["beta_true"]}
+    loop = build_closed_loop(load_scenario("case2"), cache)
+    out["inertia_mismatch"] = inertia_mismatch(
+        loop.model, loop.model.parameter_vector("p_model", loop.vehicle.nominal_values()), "nps-auv2",
+        loop.M0, steps=9)
+    return out
+
+
+def verifier_summary(points: int = 10_000) -> dict:
+    """The symbolic verifier on the corrected laws (auvrac verify)."""
+    from auvrac.derive.controllers import declare, signals
+    from auvrac.derive.verifier import VERIFY_P, verify
+
+    out = {}
+    for name in ("theorem1", "theorem2", "remark5"):
+        cert = verify(declare(name, signals(6, VERIFY_P)), points=points)
+        out[name] = {"passed": cert.passed, "claim": cert.claim, "margin": cert.margin,
+                     "seconds": cert.seconds}
+    return out
+
+
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
-              duration: float | None = None, log: Callable[[str], None] | None = None) -> Reproduction:
+              duration: float | None = None, log: Callable[[str], None] | None = None,
+              verify: bool = True) -> Reproduction:
     """Run the study and write figures, results and the summary under ``out``.
 
     Parameters
@@ -217,6 +273,9 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         Shorten every run (for tests), s.
     log : callable, optional
         Receives progress lines.
+    verify : bool
+        Also run the symbolic verifier on the three laws, and (for full-length
+        runs) the integrated Lyapunov inequalities along the runs.
 
     Returns
     -------
@@ -256,6 +315,11 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     for key, fig in figs.items():
         files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
     summary = summarize(results, scenarios)
+    if verify:
+        log("verifying the Lyapunov bounds (auvrac verify) ...")
+        summary["verifier"] = verifier_summary()
+        if duration is None:
+            summary["along_runs"] = along_runs(CASES, cache, results)
     summary["total_wall_time_s"] = time.perf_counter() - started
     atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     atomic_write(out / "summary.md", _markdown(summary))

@@ -80,3 +80,21 @@ def test_dead_zone_stops_beta_hat_where_theorem2_does_not(reproduction):
     growing = simulate(no_dead_zone)["beta_hat"]
     assert frozen.mean() > 0.3
     assert (np.diff(growing) > 0).mean() > 0.99  # beta_hat_dot = gamma_b ||S|| never stops
+
+
+def test_verifier_and_integrated_inequalities_in_the_summary(reproduction):
+    _, summary = reproduction
+    assert all(v["passed"] for v in summary["verifier"].values())
+    runs = summary["along_runs"]["runs"]
+    assert set(runs) == set(CASES) and all(r["holds"] for r in runs.values())
+    assert summary["along_runs"]["inertia_mismatch"]["alpha1"] > 0
+
+
+def test_integrated_inequality_can_fail(ensured):
+    from auvrac.runtime.lyapunov import integrated_inequality
+
+    scenario = ensured(load_scenario("case2")).replace_run(duration=10.0)
+    result = simulate(scenario)
+    assert integrated_inequality(result, scenario)["holds"]
+    result.signals["V"] = result["V"] + np.linspace(0, 10 * result["V"][0], result.t.size)  # V grows
+    assert not integrated_inequality(result, scenario)["holds"]
