@@ -31,11 +31,26 @@ def model_structure(vehicle: Vehicle) -> dict:
 
 
 def closed_loop_bundle_name(vehicle_name: str, law: str) -> str:
-    """Name of a closed-loop bundle (``nps_auv2_theorem2``)."""
+    """Name of a closed-loop bundle (``nps_auv2_theorem2``).
+
+    Parameters
+    ----------
+    vehicle_name : str
+        vehicle name, e.g. ``nps-auv2``
+    law : str
+        controller law, e.g. ``remark5``
+    """
     return f"{c_name(vehicle_name)}_{c_name(law)}"
 
 
 def closed_loop_structure(vehicle: Vehicle, law: str) -> dict:
-    """What the closed loop of ``vehicle`` under ``law`` is generated from."""
+    """What the closed loop of ``vehicle`` under ``law`` is generated from.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law : str
+        controller law
+    """
     return {"kind": "closed_loop", "law": law, "vehicle": vehicle.structure(),
             "theta_p": list(vehicle.controller.adapted)}

@@ -62,6 +62,13 @@ def noise_rms_prediction(scenario: Scenario, M_diag: np.ndarray) -> np.ndarray:
     white noise of intensity q, Var(e) = q / (2 K (K + M)) (the integral of
     q / (M^2 (w^2 + a^2)(w^2 + 1)) over w / (2 pi), a = K / M). The adaptive
     terms only add gain, so the measured RMS should not exceed this much.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        gives K and the noise intensity q
+    M_diag : ndarray (6,)
+        diagonal of M_eta along the run (kg, kg m^2)
     """
     K = np.diag(scenario.controller.K)
     q = scenario.disturbance.noise_intensity
@@ -105,7 +112,15 @@ def _metrics(r: Result, settle: float) -> dict:
 
 
 def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dict:
-    """Per-case metrics and the comparison with the paper's claims."""
+    """Per-case metrics and the comparison with the paper's claims.
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        runs by case name
+    scenarios : dict of str to Scenario
+        their scenarios
+    """
     summary: dict = {"cases": {}, "settle_time_s": SETTLE_TIME}
     for name, r in results.items():
         m = _metrics(r, SETTLE_TIME)
@@ -223,7 +238,17 @@ def _markdown(summary: dict) -> str:
 
 
 def along_runs(cases, cache=None, results: dict | None = None) -> dict:
-    """Integrated Lyapunov inequalities along runs, and alpha's size for nps-auv2."""
+    """Integrated Lyapunov inequalities along runs, and alpha's size for nps-auv2.
+
+    Parameters
+    ----------
+    cases : list of str
+        scenario names
+    cache : path, optional
+        cache of compiled libraries
+    results : dict of str to Result, optional
+        runs to reuse instead of simulating again
+    """
     from auvrac.runtime.closed_loop import build_closed_loop
     from auvrac.runtime.lyapunov import inertia_mismatch, integrated_inequality
 

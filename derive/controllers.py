@@ -108,7 +108,15 @@ class Signals:
 
 
 def signals(n: int = 6, p: int = 12) -> Signals:
-    """Fresh abstract signals for an n-DOF vehicle with p adapted parameters."""
+    """Fresh abstract signals for an n-DOF vehicle with p adapted parameters.
+
+    Parameters
+    ----------
+    n : int
+        degrees of freedom
+    p : int
+        number of adapted parameters
+    """
     col = lambda name, k: sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))  # noqa: E731
     pos = lambda name: sp.Symbol(name, positive=True)  # noqa: E731
     return Signals(
@@ -130,6 +138,15 @@ def smoothstep_dead_zone(r: sp.Expr, epsilon: sp.Expr, width: sp.Expr) -> sp.Exp
     The Remark 5 switch ("eta" in the paper: gamma_beta if ||e|| > epsilon,
     else 0), made continuously differentiable so that CVODES does not stall
     on a jump inside a step; it stays exactly 0 inside the dead zone.
+
+    Parameters
+    ----------
+    r : Expr
+        ||e||, m and rad
+    epsilon : Expr
+        dead-zone radius
+    width : Expr
+        transition width
     """
     u = (r - epsilon) / width
     return sp.Piecewise((0, r <= epsilon), (1, r >= epsilon + width), (3 * u**2 - 2 * u**3, True))
@@ -218,6 +235,13 @@ def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
     """Theorem 1: adaptive H-infinity control for d in L2 (paper eq. 6-10).
 
     tau_eta = K S + M0 S_r + H0 + tau_a1 + tau_s, tau_s = +S/(2 rho).
+
+    Parameters
+    ----------
+    sig : Signals
+        abstract signals
+    errata : tuple of str
+        printed errata to reproduce (see ERRATA)
     """
     S, S_r, c, _, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
     sign = -1 if "tau_s_sign" in errata else 1
@@ -233,6 +257,15 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
 
     tau_s = 0, tau_a = tau_a1 + beta_hat^2 S / (||S|| beta_hat + c(t)),
     beta_hat_dot = gamma_b ||S||.
+
+    Parameters
+    ----------
+    sig : Signals
+        abstract signals
+    errata : tuple of str
+        printed errata to reproduce
+    dead_zone_alpha : bool
+        also a dead zone on alpha_hat_dot
     """
     S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
     tau_a = tau_a1 + sig.beta_hat**2 * S / (nS * sig.beta_hat + c)  # eq. 22
@@ -250,6 +283,15 @@ def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = 
     """Remark 5: Theorem 2 with a dead zone on beta_hat (paper eq. 29).
 
     beta_hat_dot = gamma_b w(||e||) ||S||, w = 0 inside ||e|| <= epsilon.
+
+    Parameters
+    ----------
+    sig : Signals
+        abstract signals
+    errata : tuple of str
+        printed errata to reproduce
+    dead_zone_alpha : bool
+        also a dead zone on alpha_hat_dot
     """
     base = theorem2(sig, errata, dead_zone_alpha)
     w = smoothstep_dead_zone(norm(sig.e), sig.epsilon, sig.width)
@@ -266,6 +308,15 @@ LAWS = {"theorem1": theorem1, "theorem2": theorem2, "remark5": remark5}
 
 def declare(name: str, sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
     """The law called ``name`` (``theorem1``, ``theorem2``, ``remark5``, with ``-alpha-dz``).
+
+    Parameters
+    ----------
+    name : str
+        law name
+    sig : Signals
+        abstract signals
+    errata : tuple of str
+        printed errata to reproduce
 
     Raises
     ------

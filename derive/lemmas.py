@@ -67,6 +67,17 @@ def cauchy_schwarz(a: sp.Matrix, X: sp.Matrix | None, b: sp.Matrix, bound: sp.Ex
 
     With ``X = None``: a^T b - bound ||a|| <= 0 from Cauchy-Schwarz and ||b|| <= bound
     (then ``norm_b`` is ignored).
+
+    Parameters
+    ----------
+    a, b : Matrix (n, 1)
+    X : Matrix (n, n) or None
+    bound : Expr
+        bound on ||X|| (or on ||b||)
+    norm_a, norm_b : Expr
+        ||a|| and ||b||
+    assumption : str
+        for the report
     """
     if X is None:
         term = _dot(a, b) - bound * norm_a
@@ -79,25 +90,64 @@ def cauchy_schwarz(a: sp.Matrix, X: sp.Matrix | None, b: sp.Matrix, bound: sp.Ex
 
 def rayleigh(s: sp.Matrix, X: sp.Matrix, bound: sp.Expr, norm_s: sp.Expr, scale: sp.Expr,
              assumption: str) -> LemmaInstance:
-    """scale (s^T X s - bound ||s||^2) <= 0 for scale >= 0, from s^T X s <= ||X|| ||s||^2."""
+    """scale (s^T X s - bound ||s||^2) <= 0 for scale >= 0, from s^T X s <= ||X|| ||s||^2.
+
+    Parameters
+    ----------
+    s : Matrix (n, 1)
+    X : Matrix (n, n)
+        symmetric
+    bound : Expr
+        bound on ||X||
+    norm_s : Expr
+        ||s||
+    scale : Expr
+        non-negative factor
+    assumption : str
+        for the report
+    """
     term = scale * ((s.T * X * s)[0] - bound * norm_s**2)
     return LemmaInstance("Rayleigh quotient (induced norm)", "s^T X s <= ||X|| ||s||^2", term, term, None,
                          assumption)
 
 
 def fraction_bound(x: sp.Expr, c: sp.Expr) -> LemmaInstance:
-    """-x^2/(x + c) + x - c = -c^2/(x + c) <= 0 for x >= 0, c > 0 (paper eq. 15, 27)."""
+    """-x^2/(x + c) + x - c = -c^2/(x + c) <= 0 for x >= 0, c > 0 (paper eq. 15, 27).
+
+    Parameters
+    ----------
+    x : Expr
+        non-negative
+    c : Expr
+        positive
+    """
     term = -x**2 / (x + c) + x - c
     return LemmaInstance("x^2/(x + c) >= x - c", "x^2/(x + c) = x - c + c^2/(x + c), x >= 0, c > 0",
                          term, term, -c**2 / (x + c), "x >= 0 and c(t) > 0")
 
 
 def completing_square(v: sp.Matrix, scale: sp.Expr, assumption: str) -> LemmaInstance:
-    """-scale ||v||^2 <= 0 for scale > 0."""
+    """-scale ||v||^2 <= 0 for scale > 0.
+
+    Parameters
+    ----------
+    v : Matrix (n, 1)
+    scale : Expr
+        positive
+    assumption : str
+        for the report
+    """
     term = -scale * _dot(v, v)
     return LemmaInstance("completing the square", "-(scale) ||v||^2 <= 0", term, term, term, assumption)
 
 
 def nonpositive_factor(expr: sp.Expr, why: str) -> LemmaInstance:
-    """An expression SymPy decides to be <= 0 from the symbols' assumptions."""
+    """An expression SymPy decides to be <= 0 from the symbols' assumptions.
+
+    Parameters
+    ----------
+    expr : Expr
+    why : str
+        the assumption that decides its sign
+    """
     return LemmaInstance("sign from assumptions", why, expr, expr, expr, why)

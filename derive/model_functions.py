@@ -24,7 +24,14 @@ def parameter_table(body: BodyModel) -> list[dict]:
 
 
 def state_ports(body: BodyModel, p_name: str = "p") -> tuple[Port, Port, Port]:
-    """eta, nu and the parameter vector of ``body`` as input ports."""
+    """eta, nu and the parameter vector of ``body`` as input ports.
+
+    Parameters
+    ----------
+    body : BodyModel
+    p_name : str
+        name of the parameter-vector input
+    """
     return (Port("eta", body.eta, ETA_UNITS, "position and Euler angles, NED"),
             Port("nu", body.nu, NU_UNITS, "body-fixed velocities"),
             Port(p_name, sp.Matrix([p.symbol for p in body.parameters]),

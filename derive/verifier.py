@@ -80,7 +80,15 @@ class PlantSymbols:
 
 
 def plant_symbols(n: int = 6, p: int = VERIFY_P) -> PlantSymbols:
-    """Fresh plant symbols."""
+    """Fresh plant symbols.
+
+    Parameters
+    ----------
+    n : int
+        degrees of freedom
+    p : int
+        number of adapted parameters
+    """
     col = lambda name, k: sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))  # noqa: E731
     return PlantSymbols(M_Delta=_sym_matrix("MD", n), M_Delta_dot=_sym_matrix("MDdot", n),
                         Theta=col("Theta", p), d=col("d", n), Delta=col("Delta", n), eta_dd=col("eta_dd", n),

@@ -96,7 +96,13 @@ def find_compiler() -> str:
 
 
 def library_path(manifest: dict, cache: str | os.PathLike | None = None) -> Path:
-    """Where the compiled library of ``manifest`` lives in the cache."""
+    """Where the compiled library of ``manifest`` lives in the cache.
+
+    Parameters
+    ----------
+    manifest : dict
+    cache : path, optional
+    """
     return library_dir(cache) / manifest["library"]
 
 

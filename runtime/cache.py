@@ -75,6 +75,13 @@ def bundle_lock(directory: Path, exclusive: bool) -> Iterator[None]:
 
     Two processes generating the same bundle at once then cannot interleave
     their writes and clean-up.
+
+    Parameters
+    ----------
+    directory : Path
+        bundle folder
+    exclusive : bool
+        exclusive (writing) or shared (reading)
     """
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / ".lock", "a+") as handle:

@@ -51,7 +51,15 @@ def inertia_perturbation(M: np.ndarray, size: float, seed: int) -> np.ndarray:
 
 
 def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None) -> LoadedBundle:
-    """Load the closed-loop bundle of ``vehicle`` under ``law``."""
+    """Load the closed-loop bundle of ``vehicle`` under ``law``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law : str
+        controller law
+    cache : path, optional
+    """
     return load_bundle(closed_loop_bundle_name(vehicle.name, law), closed_loop_structure(vehicle, law),
                        cache, regenerate_hint=f"auvrac generate {vehicle.path} --controller {law}")
 

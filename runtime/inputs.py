@@ -16,7 +16,15 @@ __all__ = ["time_grid", "disturbance_inputs", "setpoint_inputs"]
 
 
 def time_grid(duration: float, output_step: float) -> np.ndarray:
-    """Uniform output times 0, dt, ..., duration, s."""
+    """Uniform output times 0, dt, ..., duration, s.
+
+    Parameters
+    ----------
+    duration : float
+        s
+    output_step : float
+        s
+    """
     n = int(round(duration / output_step))
     return np.arange(n + 1) * output_step
 
@@ -28,6 +36,12 @@ def disturbance_inputs(dist: Disturbance, grid: np.ndarray) -> np.ndarray:
     discretisation of white noise of two-sided intensity q, so that a scenario
     means the same at any output step. Sinusoid: its value at the interval's
     midpoint, from the onset on.
+
+    Parameters
+    ----------
+    dist : Disturbance
+    grid : ndarray
+        output times, s
     """
     dt = np.diff(grid)
     mid = grid[:-1] + dt / 2
@@ -44,7 +58,14 @@ def disturbance_inputs(dist: Disturbance, grid: np.ndarray) -> np.ndarray:
 
 
 def setpoint_inputs(ref: Reference, grid: np.ndarray) -> np.ndarray:
-    """Set-point r per interval, shape (6, len(grid)), m and rad."""
+    """Set-point r per interval, shape (6, len(grid)), m and rad.
+
+    Parameters
+    ----------
+    ref : Reference
+    grid : ndarray
+        output times, s
+    """
     mid = np.r_[grid[0], grid[:-1] + np.diff(grid) / 2]
     index = np.searchsorted(ref.times, mid, side="right") - 1
     return ref.setpoints[np.clip(index, 0, None)].T

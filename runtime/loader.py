@@ -95,7 +95,15 @@ class LoadedBundle:
 
 
 def structure_diff(expected: object, found: object, path: str = "") -> list[str]:
-    """Human-readable differences between two JSON-like structures."""
+    """Human-readable differences between two JSON-like structures.
+
+    Parameters
+    ----------
+    expected, found : JSON-like
+        structures to compare
+    path : str
+        dotted key prefix
+    """
     if isinstance(expected, dict) and isinstance(found, dict):
         out = []
         for key in sorted(set(expected) | set(found)):

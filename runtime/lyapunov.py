@@ -94,6 +94,13 @@ def integrated_inequality(result: Result, scenario: Scenario) -> dict:
     and with the Remark 5 dead zone the integral of (1 - w) beta_tilde ||S|| is added
     to the right side (what is lost inside the dead zone).
 
+    Parameters
+    ----------
+    result : Result
+        a simulated run
+    scenario : Scenario
+        its scenario (gains, law)
+
     Returns
     -------
     dict

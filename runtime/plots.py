@@ -21,7 +21,14 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 def save_figure(fig, path: Path) -> Path:
-    """Save as PNG atomically and close the figure."""
+    """Save as PNG atomically and close the figure.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    path : Path
+        PNG file
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
     os.close(fd)
@@ -35,7 +42,13 @@ def save_figure(fig, path: Path) -> Path:
 
 
 def fig_noise(result: Result, title: str):
-    """Fig. 1: the zero-mean white Gaussian noise disturbance (earth frame)."""
+    """Fig. 1: the zero-mean white Gaussian noise disturbance (earth frame).
+
+    Parameters
+    ----------
+    result : Result
+    title : str
+    """
     fig, ax = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
     t, d = result.t, result["d"]
     for i, label in enumerate(("X", "Y", "Z")):
@@ -53,7 +66,14 @@ def fig_noise(result: Result, title: str):
 
 
 def fig_attitude_errors(results: dict[str, Result], title: str):
-    """Fig. 2 / Fig. 4: roll angle, pitch error, yaw error (deg) for one or more runs."""
+    """Fig. 2 / Fig. 4: roll angle, pitch error, yaw error (deg) for one or more runs.
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        runs by legend label
+    title : str
+    """
     fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
     styles = ["--", "-", ":", "-."]
     for k, (label, r) in enumerate(results.items()):
@@ -84,7 +104,15 @@ def _estimates(ax, r: Result, names: list[str], rho: float, panels: str):
 
 
 def fig_added_mass(r: Result, rho: float, title: str):
-    """Fig. 3: the six added-mass estimates divided by the water density, m^3 / m^5."""
+    """Fig. 3: the six added-mass estimates divided by the water density, m^3 / m^5.
+
+    Parameters
+    ----------
+    r : Result
+    rho : float
+        water density, kg/m^3
+    title : str
+    """
     fig, ax = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
     _estimates(ax, r, ["X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"], rho, "abcdef")
     for a in ax[-1]:
@@ -94,7 +122,13 @@ def fig_added_mass(r: Result, rho: float, title: str):
 
 
 def fig_estimation_error(r: Result, title: str):
-    """Fig. 5: norm of the parameter estimation error, absolute and relative."""
+    """Fig. 5: norm of the parameter estimation error, absolute and relative.
+
+    Parameters
+    ----------
+    r : Result
+    title : str
+    """
     fig, ax = plt.subplots(figsize=(8, 3.5))
     err = r["theta_true"][:, None] - r["theta_hat"]
     rel = np.linalg.norm(err / np.abs(r["theta_true"])[:, None], axis=0)
@@ -111,7 +145,15 @@ def fig_estimation_error(r: Result, title: str):
 
 
 def fig_selected_estimates(r: Result, rho: float, title: str):
-    """Fig. 6: estimates of Z_wdot, K_pdot, N_rdot (divided by the water density)."""
+    """Fig. 6: estimates of Z_wdot, K_pdot, N_rdot (divided by the water density).
+
+    Parameters
+    ----------
+    r : Result
+    rho : float
+        water density, kg/m^3
+    title : str
+    """
     fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
     _estimates(np.array(ax), r, ["Z_wdot", "K_pdot", "N_rdot"], rho, "abc")
     ax[-1].set_xlabel("t, s")

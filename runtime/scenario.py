@@ -254,7 +254,15 @@ def _matrix_or_diag(table: TableReader, key: str, n: int, what: str) -> np.ndarr
 
 
 def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
-    """Validate a parsed scenario document (see :func:`load_scenario`)."""
+    """Validate a parsed scenario document (see :func:`load_scenario`).
+
+    Parameters
+    ----------
+    doc : dict
+        parsed TOML
+    path : str
+        file name for messages
+    """
     top = TableReader(doc, path, "", ScenarioError)
     name = top.string("name", "scenario name")
     description = top.string("description", "what the scenario shows and why its numbers")

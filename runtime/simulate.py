@@ -172,6 +172,16 @@ def post_process(loop: ClosedLoop, t: np.ndarray, x: np.ndarray, u: np.ndarray
     alpha = max(max ||M_eta - M0||, max ||d/dt M_eta||) and beta = max ||Delta||
     are measured over the run (their definitions after eq. 4 and 21); V uses
     them with the true Theta_p.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    t : ndarray (N,)
+        output times, s
+    x : ndarray (n_x, N)
+        states
+    u : ndarray (12, N)
+        inputs per interval
     """
     N = t.size
     bundle = loop.loop.manifest["bundle"]
