@@ -29,11 +29,16 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["Signals", "ControllerLaw", "signals", "norm", "smoothstep_dead_zone", "theorem1",
+__all__ = ["Signals", "ControllerLaw", "signals", "norm", "symbol_column", "smoothstep_dead_zone", "theorem1",
            "theorem2", "remark5", "LAWS", "ERRATA", "declare"]
 
 #: The printed errata of the paper that ``as_printed`` can reproduce.
 ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
+
+
+def symbol_column(name: str, k: int) -> sp.Matrix:
+    """A column of k real symbols ``name0 ... name{k-1}``."""
+    return sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))
 
 
 def norm(x: sp.Matrix) -> sp.Expr:
@@ -117,7 +122,7 @@ def signals(n: int = 6, p: int = 12) -> Signals:
     p : int
         number of adapted parameters
     """
-    col = lambda name, k: sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))  # noqa: E731
+    col = symbol_column
     pos = lambda name: sp.Symbol(name, positive=True)  # noqa: E731
     return Signals(
         n=n, p=p, t=sp.Symbol("t", nonnegative=True), e=col("e", n), e_dot=col("e_dot", n),

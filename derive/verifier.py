@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from .controllers import ControllerLaw, norm
+from .controllers import ControllerLaw, norm, symbol_column
 from .lemmas import LemmaInstance, cauchy_schwarz, fraction_bound, rayleigh
 
 __all__ = ["PlantSymbols", "Certificate", "StepResult", "plant_symbols", "verify", "VERIFY_P"]
@@ -89,7 +89,7 @@ def plant_symbols(n: int = 6, p: int = VERIFY_P) -> PlantSymbols:
     p : int
         number of adapted parameters
     """
-    col = lambda name, k: sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))  # noqa: E731
+    col = symbol_column
     return PlantSymbols(M_Delta=_sym_matrix("MD", n), M_Delta_dot=_sym_matrix("MDdot", n),
                         Theta=col("Theta", p), d=col("d", n), Delta=col("Delta", n), eta_dd=col("eta_dd", n),
                         alpha1=sp.Symbol("alpha1", nonnegative=True),
