@@ -393,6 +393,10 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
     )
     if run.pitch_limit >= np.pi / 2:
         raise s.fail("pitch_limit_deg", "must be below 90 (T_zyx is singular there)", "use e.g. 85")
+    if abs(eta0[4]) >= run.pitch_limit:
+        raise ScenarioError(path, "initial.attitude_deg", f"initial pitch {np.rad2deg(eta0[4]):.1f} deg is at or "
+                            f"beyond the pitch limit {np.rad2deg(run.pitch_limit):.1f} deg (the Euler-angle "
+                            "kinematics T_zyx is singular at +-90 deg)", "start with |pitch| below the limit")
     if run.rtol > 1e-2:
         raise s.fail("rtol", f"is {run.rtol}, too loose to mean anything", "use 1e-6 or tighter")
     steps = run.duration / run.output_step

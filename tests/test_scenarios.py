@@ -59,3 +59,11 @@ def test_sinusoid_onset_on_the_grid():
     d = disturbance_inputs(sc.disturbance, grid)
     k_on = int(round(10.0 / 0.05))
     assert np.all(d[:, 1:k_on + 1] == 0) and np.any(d[:, k_on + 1] != 0)
+
+
+def test_singular_initial_attitude_is_refused(tmp_path):
+    path = tmp_path / "singular.toml"
+    path.write_text(BASE.replace("[simulation]", "[initial]\nattitude_deg = [0.0, 90.0, 0.0]\n\n[simulation]", 1))
+    with pytest.raises(ScenarioError, match="singular") as info:
+        load_scenario(path)
+    assert info.value.key == "initial.attitude_deg"
