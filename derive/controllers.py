@@ -37,7 +37,15 @@ ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
 
 
 def symbol_column(name: str, k: int) -> sp.Matrix:
-    """A column of k real symbols ``name0 ... name{k-1}``."""
+    """A column of k real symbols ``name0 ... name{k-1}``.
+
+    Parameters
+    ----------
+    name : str
+        Prefix of the symbol names.
+    k : int
+        Number of symbols.
+    """
     return sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))
 
 
