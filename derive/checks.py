@@ -100,7 +100,7 @@ class NumericModel:
         return {n: np.array(v, dtype=float) for n, v in zip(self.names, out, strict=True)}
 
 
-def _random_states(rng: np.random.Generator, n: int, vehicle: Vehicle):
+def _random_states(rng: np.random.Generator, n: int):
     """Seeded states inside the domain: attitudes |theta| <= 80 deg, moderate speeds."""
     for _ in range(n):
         eta = np.concatenate([rng.normal(0, 10, 3),
@@ -133,7 +133,7 @@ def _exact_checks(body: BodyModel) -> list[CheckResult]:
     return results
 
 
-def _numeric_checks(num: NumericModel, vehicle: Vehicle, part: str, points: int, rtol: float,
+def _numeric_checks(num: NumericModel, part: str, points: int, rtol: float,
                     seed: int) -> list[CheckResult]:
     rng = np.random.default_rng(seed)
     worst = {k: (0.0, "") for k in ("JJinv", "Meta_spd", "skew_eta", "H_def", "frames", "split")}
@@ -144,7 +144,7 @@ def _numeric_checks(num: NumericModel, vehicle: Vehicle, part: str, points: int,
         if err > worst[key][0]:
             worst[key] = (err, where)
 
-    for eta, nu in _random_states(rng, points, vehicle):
+    for eta, nu in _random_states(rng, points):
         # Identities hold for any parameter values: perturb them too.
         params = num.nominal * rng.uniform(0.5, 1.5, num.nominal.size)
         m = num(eta, nu)
@@ -222,7 +222,6 @@ def run_checks(vehicle: Vehicle, points: int = DEFAULT_POINTS, rtol: float = DEF
     reg = regressor(ctrl, vehicle.controller.adapted)
     t1 = time.perf_counter()
     results = _exact_checks(plant_body) + _exact_checks(ctrl_body)
-    results += _numeric_checks(NumericModel(plant, with_M_eta_dot=True), vehicle, "plant", points,
-                               rtol, seed)
-    results += _numeric_checks(NumericModel(ctrl, reg), vehicle, "controller", points, rtol, seed + 1)
+    results += _numeric_checks(NumericModel(plant, with_M_eta_dot=True), "plant", points, rtol, seed)
+    results += _numeric_checks(NumericModel(ctrl, reg), "controller", points, rtol, seed + 1)
     return results, {"derive_s": t1 - t0, "check_s": time.perf_counter() - t1}

@@ -18,7 +18,7 @@ from pathlib import Path
 from .cache import bundle_lock, library_dir
 from .errors import BuildError, CompilerNotFoundError, ForeignCodeError
 
-__all__ = ["atomic_write", "write_bundle", "find_compiler", "compile_library", "library_path"]
+__all__ = ["atomic_write", "write_bundle", "verify_file", "find_compiler", "compile_library", "library_path"]
 
 
 def atomic_write(path: Path, text: str) -> None:
@@ -70,6 +70,34 @@ def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str
             if old.name not in keep and not old.name.startswith("."):
                 old.unlink(missing_ok=True)
     return folder
+
+
+def verify_file(folder: Path, name: str, digest: str) -> None:
+    """Check that a generated file exists and has the SHA-256 its manifest records.
+
+    Parameters
+    ----------
+    folder : Path
+        Bundle folder.
+    name : str
+        File name from the manifest.
+    digest : str
+        Expected SHA-256, hex.
+
+    Raises
+    ------
+    ForeignCodeError
+        If the file is missing, or was edited or corrupted.
+    """
+    path = folder / name
+    if not path.is_file():
+        raise ForeignCodeError(f"{path} is missing although its manifest lists it; "
+                               "regenerate with `auvrac generate VEHICLE`")
+    actual = hashlib.sha256(path.read_bytes()).hexdigest()
+    if actual != digest:
+        raise ForeignCodeError(f"{path} does not match its manifest (sha256 {actual[:12]}... != "
+                               f"{digest[:12]}...): generated files are never edited by hand; "
+                               "regenerate with `auvrac generate VEHICLE`")
 
 
 def find_compiler() -> str:
@@ -135,12 +163,8 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
     target = library_path(manifest, cache)
     if target.exists():
         return target, False
+    verify_file(source_folder, manifest["c_source"], manifest["c_sha256"])
     source = source_folder / manifest["c_source"]
-    digest = hashlib.sha256(source.read_bytes()).hexdigest()
-    if digest != manifest["c_sha256"]:
-        raise ForeignCodeError(f"{source} does not match its manifest (sha256 {digest[:12]}... "
-                               f"!= {manifest['c_sha256'][:12]}...): it was edited or corrupted; "
-                               "regenerate it with `auvrac generate VEHICLE`")
     cc = compiler or find_compiler()
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     os.close(fd)

@@ -14,7 +14,6 @@ CasADi's virtual machine instead, with a :class:`SlowFallbackWarning`.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import warnings
@@ -28,9 +27,9 @@ import numpy as np
 from auvrac.bundles import model_bundle_name, model_structure
 from auvrac.vehicle import Vehicle
 
-from .build import compile_library
+from .build import compile_library, verify_file
 from .cache import bundle_lock, package_generated_dir, sources_dir
-from .errors import CompilerNotFoundError, ForeignCodeError, StaleCodeError
+from .errors import CompilerNotFoundError, StaleCodeError
 
 __all__ = ["LoadedBundle", "SlowFallbackWarning", "find_manifest", "load_bundle", "load_model",
            "structure_diff", "MANIFEST_FORMAT"]
@@ -186,18 +185,6 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
                          f"Run `{regenerate_hint}` to generate it.")
 
 
-def _check_file(folder: Path, name: str, digest: str) -> None:
-    path = folder / name
-    if not path.is_file():
-        raise ForeignCodeError(f"{path} is missing although its manifest lists it; "
-                               "regenerate with `auvrac generate VEHICLE`")
-    actual = hashlib.sha256(path.read_bytes()).hexdigest()
-    if actual != digest:
-        raise ForeignCodeError(f"{path} does not match its manifest (sha256 {actual[:12]}... != "
-                               f"{digest[:12]}...): generated files are never edited by hand; "
-                               "regenerate with `auvrac generate VEHICLE`")
-
-
 def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
                 extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE"
                 ) -> LoadedBundle:
@@ -227,8 +214,8 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     """
     folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
     with bundle_lock(folder, exclusive=False):
-        _check_file(folder, manifest["c_source"], manifest["c_sha256"])
-        _check_file(folder, manifest["serialized"], manifest["serialized_sha256"])
+        verify_file(folder, manifest["c_source"], manifest["c_sha256"])
+        verify_file(folder, manifest["serialized"], manifest["serialized_sha256"])
         try:
             library, _ = compile_library(folder, manifest, cache)
         except CompilerNotFoundError as exc:

@@ -124,7 +124,6 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         if progress is not None:
             progress(float(grid[reached]), float(grid[-1]))
     keep = reached + 1
-    stats["wall_time"] = time.perf_counter() - wall
     result_t, result_x, result_u = grid[:keep], X[:, :keep], U[:, :keep]
     signals, extra = post_process(loop, result_t, result_x, result_u)
     metadata = {

@@ -34,8 +34,8 @@ def test_checks_catch_a_wrong_earth_frame_coriolis():
     earth = earth_model(body)
     # Drop the -M J^-1 J_dot term from C_eta: the identities must fail.
     wrong = dataclasses.replace(earth, C_eta=body.J_inv.T * body.C * body.J_inv)
-    results = {r.name: r for r in _numeric_checks(NumericModel(wrong, with_M_eta_dot=True), vehicle,
-                                                  "plant", 20, 1e-9, 0)}
+    results = {r.name: r for r in _numeric_checks(NumericModel(wrong, with_M_eta_dot=True), "plant", 20,
+                                                  1e-9, 0)}
     assert not results["s^T (M_eta_dot - 2 C_eta) s = 0"].passed
     assert not results["eta_dd(earth) = J nu_dot + J_dot nu"].passed
     assert not results["H = C_eta eta_dot + D_eta eta_dot"].passed
