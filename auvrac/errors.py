@@ -1,16 +1,86 @@
-"""Exceptions shared by every stage (vehicle files, derivation, generated code, runtime).
+"""The one exception tree of auvrac, shared by every stage.
 
-Every error names the input that caused it and, where there is one, the fix.
-They subclass builtins so that callers can catch ``ValueError`` without
-importing auvrac.
+Every error carries what a user needs to act on it: the file (if any), the
+key or item, the problem and the fix. Each also subclasses the builtin that
+describes its kind, so callers can catch ``ValueError`` or ``RuntimeError``
+without importing auvrac, and the command line catches :class:`AuvracError`
+alone: anything else is a bug and shows its traceback.
+
+======================  ==============  =====================================
+class                   builtin         raised for
+======================  ==============  =====================================
+BadInputError           ValueError      malformed or inconsistent input
+VehicleFileError        ValueError      a vehicle file
+ScenarioError           ValueError      a scenario file
+CampaignError           ValueError      a campaign file
+UserCodeError           ValueError      a user's law file (``verify --file``)
+ModelStructureError     ValueError      a model asked for what it lacks
+StaleCodeError          RuntimeError    generated code that does not fit
+ForeignCodeError        RuntimeError    generated files edited or damaged
+CompilerNotFoundError   RuntimeError    no C compiler
+BuildError              RuntimeError    the C compiler failed
+OutputPathError         RuntimeError    an output location that cannot be used
+RunFailedError          RuntimeError    a run that ended without a result
+======================  ==============  =====================================
 """
 
 from __future__ import annotations
 
-__all__ = ["VehicleFileError", "ModelStructureError"]
+__all__ = ["AuvracError", "BadInputError", "VehicleFileError", "ScenarioError", "CampaignError",
+           "UserCodeError", "ModelStructureError", "StaleCodeError", "ForeignCodeError",
+           "CompilerNotFoundError", "BuildError", "OutputPathError", "RunFailedError", "EXIT_CODES"]
 
 
-class VehicleFileError(ValueError):
+class AuvracError(Exception):
+    """Base of every auvrac error.
+
+    Parameters
+    ----------
+    problem : str
+        What is wrong.
+    fix : str, optional
+        What the user should do about it.
+    file : str, optional
+        The file the problem is in.
+    key : str, optional
+        The dotted key, item or line within it.
+    """
+
+    #: Exit status of the command line for this kind of error.
+    exit_code = 2
+
+    def __init__(self, problem: str, fix: str = "", *, file: str = "", key: str = "") -> None:
+        self.problem = problem
+        self.fix = fix
+        self.file = file
+        self.key = key
+        where = ""
+        if file and key:
+            where = f"{file}: [{key}]: "
+        elif file:
+            where = f"{file}: "
+        elif key:
+            where = f"[{key}]: "
+        super().__init__(f"{where}{problem}" + (f". Fix: {fix}" if fix else ""))
+
+    @property
+    def path(self) -> str:
+        """The file (alias of :attr:`file`)."""
+        return self.file
+
+
+class BadInputError(AuvracError, ValueError):
+    """Input that auvrac cannot use: exit status 2."""
+
+
+class _FileError(BadInputError):
+    """A file's key is wrong: ``(path, key, problem, fix)``, the strict TOML reader's signature."""
+
+    def __init__(self, path: str, key: str, problem: str, fix: str) -> None:
+        super().__init__(problem, fix, file=path, key=key)
+
+
+class VehicleFileError(_FileError):
     """A vehicle file is malformed or physically inconsistent.
 
     Parameters
@@ -25,14 +95,54 @@ class VehicleFileError(ValueError):
         What the user should do about it.
     """
 
-    def __init__(self, path: str, key: str, problem: str, fix: str) -> None:
-        self.path = path
-        self.key = key
-        self.problem = problem
-        self.fix = fix
-        where = f"{path}: [{key}]" if key else f"{path}"
-        super().__init__(f"{where}: {problem}. Fix: {fix}")
+
+class ScenarioError(_FileError):
+    """A scenario file is malformed; names the file, the key and the fix.
+
+    Parameters are those of :class:`VehicleFileError`.
+    """
 
 
-class ModelStructureError(ValueError):
+class CampaignError(_FileError):
+    """A campaign file is malformed; names the file, the key and the fix.
+
+    Parameters are those of :class:`VehicleFileError`.
+    """
+
+
+class UserCodeError(BadInputError):
+    """A user's Python file (``auvrac verify --file``) failed to load or declare a law."""
+
+
+class ModelStructureError(BadInputError):
     """A model was asked for something its structure does not contain."""
+
+
+class StaleCodeError(AuvracError, RuntimeError):
+    """The generated code does not match the vehicle, controller or CasADi in use."""
+
+
+class ForeignCodeError(StaleCodeError):
+    """A generated file differs from what its manifest says (edited by hand or damaged)."""
+
+
+class CompilerNotFoundError(AuvracError, RuntimeError):
+    """No C compiler was found (``$CC``, ``cc``, ``gcc``, ``clang``)."""
+
+
+class BuildError(AuvracError, RuntimeError):
+    """The C compiler failed; the message carries its stderr."""
+
+
+class OutputPathError(AuvracError, RuntimeError):
+    """An output location is not usable (a file where a folder is needed, read-only, taken)."""
+
+
+class RunFailedError(AuvracError, RuntimeError):
+    """A run ended without producing a result: exit status 1."""
+
+    exit_code = 1
+
+
+#: Exit statuses of the command line.
+EXIT_CODES = {"ok": 0, "failed": 1, "bad input": 2, "interrupted": 130}

@@ -1,24 +1,27 @@
-"""Regenerate what is stale, then load: the glue between derive and runtime.
+"""Regenerate what is stale, then compile: the glue between derive and runtime.
 
-With :mod:`auvrac.cli`, the only module that imports both stages.
+With :mod:`auvrac.cli` and :mod:`auvrac.reproduce`, the only modules that
+import both stages.
 """
 
 from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
+from auvrac.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.laws import law_info
 from auvrac.runtime.build import compile_library, write_bundle
 from auvrac.runtime.cache import sources_dir
-from auvrac.runtime.errors import StaleCodeError
-from auvrac.runtime.loader import find_manifest
+from auvrac.runtime.loader import FALLBACK_COST, SlowFallbackWarning, find_manifest
 from auvrac.vehicle import Vehicle
 
-__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop"]
+__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for"]
 
 
 @dataclass(frozen=True)
@@ -30,11 +33,12 @@ class GenerationReport:
     bundle : str
     status : str
         ``"up to date"``, ``"compiled"`` (sources were fresh, the library was
-        built) or ``"generated"`` (derived, generated and compiled).
+        built), ``"generated"`` (derived, generated and compiled), or with
+        ``" (no compiler)"`` when the library could not be built.
     folder : Path
         Where the sources are.
-    library : Path
-        The compiled library in the cache.
+    library : Path or None
+        The compiled library in the cache (None without a compiler).
     seconds : dict
         Wall time per stage.
     """
@@ -42,7 +46,7 @@ class GenerationReport:
     bundle: str
     status: str
     folder: Path
-    library: Path
+    library: Path | None
     seconds: dict
 
 
@@ -58,7 +62,7 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
         a checkout refreshes the committed files).
     cache : path, optional
     force : bool
-        Regenerate even when up to date.
+        Regenerate and rebuild even when up to date.
 
     Returns
     -------
@@ -74,13 +78,49 @@ def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None
                        cache: str | os.PathLike | None = None, force: bool = False) -> GenerationReport:
     """Make sure the closed loop of ``vehicle`` under ``law`` is generated and compiled.
 
-    Parameters are those of :func:`ensure_model`, plus ``law`` (``theorem1``,
-    ``theorem2``, ``remark5``, ``theorem2-alpha-dz``, ``remark5-alpha-dz``).
+    Parameters are those of :func:`ensure_model`, plus ``law`` (a registered law,
+    :mod:`auvrac.laws`).
     """
     from auvrac.derive.closed_loop import closed_loop_bundle
 
+    law_info(law)
     return _ensure(closed_loop_bundle_name(vehicle.name, law), closed_loop_structure(vehicle, law),
                    lambda: closed_loop_bundle(vehicle, law), out, cache, force)
+
+
+def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
+               log: Callable[[str], None] | None = None) -> list[GenerationReport]:
+    """The model and the closed loop a scenario needs, each up to date; reports what changed.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law : str
+    cache : path, optional
+    log : callable, optional
+        Receives a line per bundle that was not up to date.
+    """
+    reports = [ensure_model(vehicle, cache=cache), ensure_closed_loop(vehicle, law, cache=cache)]
+    for report in reports:
+        if report.status != "up to date" and log is not None:
+            log(f"{report.bundle}: {report.status} "
+                f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})")
+    return reports
+
+
+_WARNED_NO_COMPILER = False
+
+
+def _compile(folder: Path, manifest: dict, cache, force: bool) -> tuple[Path | None, bool]:
+    global _WARNED_NO_COMPILER
+    try:
+        return compile_library(folder, manifest, cache, force=force)
+    except CompilerNotFoundError as exc:
+        if not _WARNED_NO_COMPILER:
+            warnings.warn(f"{exc.problem}: the runs use CasADi's virtual machine instead, {FALLBACK_COST} "
+                          f"than compiled C. Fix: {exc.fix}", SlowFallbackWarning, stacklevel=3)
+            _WARNED_NO_COMPILER = True
+        return None, False
 
 
 def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: bool) -> GenerationReport:
@@ -94,11 +134,11 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
             fresh = manifest["versions"]["generator"] == GENERATOR_VERSION
             if fresh and (out is None or folder.parent.resolve() == Path(out).resolve()):
                 t = time.perf_counter()
-                library, compiled = compile_library(folder, manifest, cache)
+                library, compiled = _compile(folder, manifest, cache, False)
                 seconds["compile"] = time.perf_counter() - t
-                return GenerationReport(bundle, "compiled" if compiled else "up to date", folder,
-                                        library, seconds)
-        except StaleCodeError:
+                status = "compiled" if compiled else ("up to date" if library else "up to date (no compiler)")
+                return GenerationReport(bundle, status, folder, library, seconds)
+        except StaleCodeError:  # stale, foreign (edited or damaged) or missing: generate anew
             pass
     t = time.perf_counter()
     spec = make()
@@ -107,8 +147,9 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
     code = generate(spec)
     seconds["generate"] = time.perf_counter() - t
     folder = write_bundle(Path(out) if out is not None else sources_dir(cache), code.manifest,
-                          code.c_source, code.serialized)
+                          code.c_source, code.serialized, cache)
     t = time.perf_counter()
-    library, _ = compile_library(folder, code.manifest, cache)
+    library, _ = _compile(folder, code.manifest, cache, force)
     seconds["compile"] = time.perf_counter() - t
-    return GenerationReport(bundle, "generated", folder, library, seconds)
+    return GenerationReport(bundle, "generated" if library else "generated (no compiler)", folder, library,
+                            seconds)

@@ -8,6 +8,7 @@ exception class is the caller's.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from collections.abc import Callable, Mapping
@@ -33,10 +34,20 @@ def load_toml(path: Path, error: Callable[..., Exception]) -> dict:
         The parsed document.
     """
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
+    except IsADirectoryError as exc:
+        raise error(str(path), "", "is a folder, not a file", "give the path of a .toml file") from exc
     except OSError as exc:
         raise error(str(path), "", f"cannot be read ({exc.strerror})",
                     "check the path, or use a shipped name") from exc
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]  # a UTF-8 byte-order mark, as some editors write: harmless, dropped
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise error(str(path), "", f"is not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line})",
+                    "save the file as UTF-8 (TOML files must be UTF-8)") from exc
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -79,9 +90,19 @@ class TableReader:
         """Whether the table contains ``name``."""
         return name in self.table
 
+    def _misspelt(self, name: str) -> str | None:
+        """A key of the table that is not known and looks like ``name``."""
+        unknown = [k for k in self.table if k not in self._seen and k != name]
+        close = difflib.get_close_matches(name, unknown, n=1, cutoff=0.75)
+        return close[0] if close else None
+
     def _get(self, name: str, required: bool, what: str):
         self._seen.add(name)
         if name not in self.table:
+            typo = self._misspelt(name) if required else None
+            if typo is not None:
+                raise self.fail(typo, f"is not a known key; did you mean {name!r} ({what})?",
+                                f"rename it to {name}")
             if required:
                 raise self.fail(name, f"is missing (required: {what})",
                                 f"add `{name} = ...` to [{self.prefix or 'top level'}]")
@@ -194,6 +215,10 @@ class TableReader:
             raise self.fail(name, f"must be a table ({what})", f"write it as [{self.key(name)}]")
         return TableReader(value, self.path, self.key(name), self.error)
 
+    def mark(self, *names: str) -> None:
+        """Mark keys as read that the caller reads by hand (e.g. arrays of tables)."""
+        self._seen.update(names)
+
     def raw_items(self) -> list[tuple[str, Any]]:
         """All key/value pairs, marking every key as read (for name-keyed tables)."""
         self._seen.update(self.table)
@@ -204,6 +229,8 @@ class TableReader:
         unknown = sorted(set(self.table) - self._seen)
         if unknown:
             known = sorted(self._seen)
+            close = difflib.get_close_matches(unknown[0], known, n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]!r}? " if close else ""
             raise self.fail(unknown[0], "is not a known key"
                             + (f" (also unknown: {', '.join(unknown[1:])})" if unknown[1:] else ""),
-                            f"remove it or correct the spelling; keys here are: {', '.join(known)}")
+                            f"{hint}remove it or correct the spelling; keys here are: {', '.join(known)}")

@@ -1,196 +1,349 @@
-"""The closed loop: plant + controller + adaptation + reference filter as one DAE.
+"""The closed loop: plant + controller + adaptation + reference as one ODE, with named layouts.
 
-State x, in order (the manifest lists it):
+Vectors (their layouts go into the manifest; the runtime fills and slices
+them by name only):
 
-    eta (6), nu (6)                      plant, earth position/attitude and body velocity
-    Theta_hat (p), alpha_hat, beta_hat   controller states (beta_hat constant for Theorem 1)
-    eta_des, eta_des_dot, eta_des_ddot   third-order reference filter (Fossen 2021 eq. 12.12)
+- ``x``, state: eta, nu (plant), theta_hat, alpha_hat, beta_hat (controller),
+  filter, filter_dot, filter_ddot (reference filter, :mod:`~auvrac.derive.reference`);
+- ``p``, parameters fixed for a run: the plant's parameter vector, the plant's
+  M^-1 (it carries the unstructured inertia perturbation and avoids a symbolic
+  solve), the controller model's vector, M0, K, Gamma, the gains of
+  :data:`auvrac.laws.GAINS`, the reference filter and multi-sine, the
+  disturbance and the current (:mod:`~auvrac.derive.environment`);
+- ``s``, parameters of one segment of the run (between two known
+  discontinuities): the time offset, the onset gate and the set-point; the
+  integrator's parameter is [p; s];
+- ``u``, the integrator's piecewise-constant input: white noise only;
+- ``p_true``, for the outputs: the true Theta_p, the plant's M, and the
+  bounds alpha and beta measured over the run.
 
-Piecewise-constant input u: d_eta (6, earth frame, paper eq. 2) and the
-reference set-point r (6). Parameters p: the plant's vector, the plant's
-M^-1 (it carries the unstructured inertia perturbation and avoids a symbolic
-solve), the controller model's vector, M0, K, Gamma (upper triangles, row by
-row), the scalar gains, kappa_g (1: g_eta in H0), a time offset, the current
-and the reference filter's bandwidths and damping ratios.
-
-Plant with a constant irrotational current v_c (NED), Fossen 2021 eq. 10.x:
+Plant with a current v_c (NED), Fossen 2021 eq. 10.x:
 
     M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r + g
-        = tau + J^T d_eta,   nu_r = nu - [R^T v_c; 0],  nu_c_dot = [-S(w) R^T v_c; 0]
+        = tau + J^T d_eta,   nu_r = nu - nu_c.
+
+Functions of the bundle:
+
+- ``{bundle}_dae``: the right-hand side in CasADi's DAE signature;
+- ``jacF``: d ode / d x only, with its sparsity, under the name CasADi's
+  CVODES interface asks its oracle for (its factory takes a library function
+  of that name), so that CVODES never evaluates derivatives with respect to
+  the ~300 parameters;
+- ``{bundle}_outputs``: forces, errors, the reference, the disturbance and
+  current acting, dead-zone weights, c(t) at output times;
+- ``{bundle}_diagnostics``: the true M_eta and its rate, the lumped
+  uncertainty of eq. 21, the regressor and the accelerations;
+- ``{bundle}_lyapunov``: V (U), the claimed bound on its rate, and the
+  dissipation and supply terms of the integrated inequality (eq. 19), from
+  the same expressions the verifier proves (:mod:`~auvrac.derive.claims`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import sympy as sp
 
 from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
+from auvrac.laws import GAINS, law_info
 from auvrac.vehicle import Vehicle
 
+from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, declare, signals
+from .environment import current, disturbance
 from .functions import Bundle, FunctionSpec, Let, Port
-from .kinematics import Smtrx
-from .model import body_model, earth_model
-from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS, parameter_table
-from .regressor import regressor
+from .layouts import LayoutBuilder, matrix_symbols, symmetric_symbols
+from .model import BodyModel, body_model, earth_model
+from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
+from .reference import MULTISINE_COMPONENTS, reference
+from .regressor import Regressor, regressor
 
-__all__ = ["closed_loop_bundle", "upper", "SCALAR_GAINS"]
+__all__ = ["closed_loop_bundle"]
 
-#: Scalar parameters of the closed loop after the matrices, in order; in the parameter
-#: table they are named ``gain.<name>`` (the plant has a ``rho`` of its own: water density).
-SCALAR_GAINS = ("gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon", "width", "kappa_g",
-                "t_offset")
-
-
-def upper(M: sp.Matrix) -> list[sp.Expr]:
-    """Upper-triangle entries of a symmetric matrix, row by row."""
-    n = M.shape[0]
-    return [M[i, j] for i in range(n) for j in range(i, n)]
+RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
+ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
 
 
-def _table(names, unit, description):
-    return [{"name": n, "unit": unit, "description": description} for n in names]
+def _col(name: str, k: int, **assumptions) -> sp.Matrix:
+    return sp.Matrix([sp.Symbol(f"{name}[{i}]", real=True, **assumptions) for i in range(k)])
 
 
-def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
-    """Generate-ready closed loop of ``vehicle`` under the declared law ``law_name``.
+def _sym(name: str, **assumptions) -> sp.Symbol:
+    return sp.Symbol(name, real=True, **assumptions)
 
-    Parameters
-    ----------
-    vehicle : Vehicle
-    law_name : str
-        ``theorem1``, ``theorem2``, ``remark5``, ``theorem2-alpha-dz``, ``remark5-alpha-dz``.
 
-    Returns
-    -------
-    Bundle
-        ``{bundle}_dae`` (CVODES right-hand side with its Jacobian) and
-        ``{bundle}_outputs`` (forces, errors and what V needs, per output time).
-    """
+@dataclass
+class _Parts:
+    """Everything the functions of the bundle are assembled from."""
+
+    x: LayoutBuilder
+    p: LayoutBuilder
+    s: LayoutBuilder
+    u: LayoutBuilder
+    p_true: LayoutBuilder
+    t_int: sp.Symbol
+    lets: tuple
+    ode: sp.Matrix
+    outputs: tuple
+    diagnostics: tuple
+    lyapunov: tuple
+    lyapunov_lets: tuple
+
+
+def _state(x: LayoutBuilder, plant_b: BodyModel, law: ControllerLaw, reg: Regressor):
+    sig = law.sig
+    eta = x.add("eta", plant_b.eta, ETA_UNITS, "position and Euler angles (zyx), NED",
+                elements=["x", "y", "z", "phi", "theta", "psi"])
+    nu = x.add("nu", plant_b.nu, NU_UNITS, "body-fixed velocities",
+               elements=["u", "v", "w", "p", "q", "r"])
+    x.add("theta_hat", sig.Theta_hat, "SI of each parameter", "estimates of Theta_p (eq. 9)",
+          elements=[f"theta_hat[{q.name}]" for q in reg.adapted])
+    x.add("alpha_hat", sp.Matrix([sig.alpha_hat]), "N m", "estimate of alpha (eq. 10)")
+    x.add("beta_hat", sp.Matrix([sig.beta_hat]), "N", "estimate of beta (eq. 23); constant without it")
+    x_f = x.add("filter", _col("x_f", 6), ETA_UNITS, "reference filter state (Fossen 2021 eq. 12.12)")
+    x_f_dot = x.add("filter_dot", _col("x_f_dot", 6), RATES, "its first derivative")
+    x_f_ddot = x.add("filter_ddot", _col("x_f_ddot", 6), ACCELERATIONS, "its second derivative")
+    return eta, nu, x_f, x_f_dot, x_f_ddot
+
+
+def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: ControllerLaw):
+    sig = law.sig
+    p.add("plant", sp.Matrix([q.symbol for q in plant_b.parameters]), "see elements",
+          "the plant's parameter vector (its model bundle's p, same order)",
+          elements=[q.name for q in plant_b.parameters])
+    M_inv = p.add("M_plant_inv", matrix_symbols("M_plant_inv", 6, 6), "1/kg, 1/(kg m), 1/(kg m^2)",
+                  "inverse of the plant's (perturbed) inertia M, row by row", packing="matrix")
+    own = {q.symbol: _sym(f"model.{q.name}") for q in model_b.parameters}
+    p.add("model", sp.Matrix([own[q.symbol] for q in model_b.parameters]), "see elements",
+          "the controller's nominal model's parameter vector (model bundle's p_model)",
+          elements=[q.name for q in model_b.parameters])
+    # The law's matrix gains become symmetric parameter blocks; its symbols are replaced.
+    M0 = symmetric_symbols("M0", 6)
+    K = symmetric_symbols("K", 6)
+    Gamma = symmetric_symbols("Gamma", sig.p)
+    p.add("M0", M0, "kg, kg m, kg m^2", "nominal M0 = M_eta of the model at an attitude", packing="symmetric")
+    p.add("K", K, "N/m, N m/rad (on S)", "gain K = K^T > 0", packing="symmetric")
+    p.add("Gamma", Gamma, "per parameter", "adaptation gain Gamma = Gamma^T > 0", packing="symmetric")
+    gains = {}
+    for g in GAINS:
+        gains[g.signal] = p.add(f"gain.{g.key}", sp.Matrix([_sym(f"gain.{g.key}")]), g.unit, g.description)[0]
+    kappa_g = p.add("kappa_g", sp.Matrix([_sym("kappa_g")]), "-", "1: the model's g_eta is in H0; 0: in d")[0]
+    return M_inv, own, M0, K, Gamma, gains, kappa_g
+
+
+def _environment_parameters(p: LayoutBuilder):
+    ref = {
+        "omega": p.add("ref.omega", _col("ref.omega", 6), "rad/s", "reference filter bandwidth per axis"),
+        "zeta": p.add("ref.zeta", _col("ref.zeta", 6), "-", "reference filter damping ratio per axis"),
+        "amplitude": p.add("ref.amplitude", matrix_symbols("ref.amplitude", 6, MULTISINE_COMPONENTS),
+                           ETA_UNITS, "multi-sine amplitudes, axis by component", packing="matrix"),
+        "frequency": p.add("ref.frequency", matrix_symbols("ref.frequency", 6, MULTISINE_COMPONENTS),
+                           "rad/s", "multi-sine frequencies", packing="matrix"),
+        "phase": p.add("ref.phase", matrix_symbols("ref.phase", 6, MULTISINE_COMPONENTS), "rad",
+                       "multi-sine phases", packing="matrix"),
+    }
+    dist = {
+        "bias": p.add("dist.bias", _col("dist.bias", 6), TAU_UNITS, "bias of the periodic disturbance, earth frame"),
+        "amplitude": p.add("dist.amplitude", _col("dist.amplitude", 6), TAU_UNITS, "its amplitude"),
+        "phase": p.add("dist.phase", _col("dist.phase", 6), "rad", "its phase per axis"),
+        "omega": p.add("dist.omega", sp.Matrix([_sym("dist.omega")]), "rad/s", "its frequency")[0],
+    }
+    cur = {
+        "v0": p.add("current.velocity", _col("current.velocity", 3), "m/s", "mean current, NED"),
+        "amplitude": p.add("current.amplitude", _col("current.amplitude", 3), "m/s",
+                           "amplitude of its slow variation, NED"),
+        "omega": p.add("current.omega", sp.Matrix([_sym("current.omega")]), "rad/s",
+                       "frequency of its slow variation")[0],
+    }
+    return ref, dist, cur
+
+
+def _segment(s: LayoutBuilder):
+    t_offset = s.add("t_offset", sp.Matrix([_sym("t_offset")]), "s", "run time at the segment's start")[0]
+    gate0 = s.add("gate", sp.Matrix([_sym("gate")]), "-", "disturbance onset gate at the segment's start")[0]
+    gate_rate = s.add("gate_rate", sp.Matrix([_sym("gate_rate")]), "1/s", "its rate within the segment")[0]
+    setpoint = s.add("setpoint", _col("setpoint", 6), ETA_UNITS, "set-point in force on the segment")
+    return t_offset, gate0, gate_rate, setpoint
+
+
+def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regressor]:
     plant_b = body_model(vehicle, "plant")
     plant = earth_model(plant_b)
     model_b = body_model(vehicle, "controller")
     model = earth_model(model_b)
     reg = regressor(model, vehicle.controller.adapted)
-    p = len(reg.adapted)
-    sig = signals(6, p)
-    law: ControllerLaw = declare(law_name, sig)
-    name = closed_loop_bundle_name(vehicle.name, law_name)
+    sig0 = signals(6, len(reg.adapted))
+    law = declare(law_name, sig0)
+    sig = law.sig
+    x, p, s, u, p_true = (LayoutBuilder(v) for v in ("x", "p", "s", "u", "p_true"))
+    eta, nu, x_f, x_f_dot, x_f_ddot = _state(x, plant_b, law, reg)
+    M_inv, own, M0, K, Gamma, gains, kappa_g = _parameters(p, plant_b, model_b, law)
+    ref_p, dist_p, cur_p = _environment_parameters(p)
+    t_offset, gate0, gate_rate, setpoint = _segment(s)
+    noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
+    theta_true = p_true.add("theta_true", _col("theta_true", sig.p), "SI", "the plant's Theta_p")
+    M_plant = p_true.add("M_plant", matrix_symbols("M_plant", 6, 6), "kg...", "the plant's (perturbed) M",
+                         packing="matrix")
+    alpha = p_true.add("alpha", sp.Matrix([_sym("alpha")]), "kg...", "max(alpha1, alpha2) over the run")[0]
+    beta = p_true.add("beta", sp.Matrix([_sym("beta")]), "N", "max ||Delta|| over the run")[0]
 
-    eta, nu = plant_b.eta, plant_b.nu
+    t_int = _sym("t_int")
+    t_run = t_int + t_offset
     J, J_inv = plant_b.J, plant_b.J_inv
-    ref = [sp.Matrix(sp.symbols(f"{n}0:6", real=True)) for n in ("eta_des", "eta_des_dot", "eta_des_ddot")]
-    x_syms = sp.Matrix.vstack(eta, nu, sig.Theta_hat, sp.Matrix([sig.alpha_hat, sig.beta_hat]), *ref)
-    d_eta = sp.Matrix(sp.symbols("d_eta0:6", real=True))
-    r_set = sp.Matrix(sp.symbols("r0:6", real=True))
-    t_int = sp.Symbol("t_int", real=True)
+    ref = reference(sig.t, x_f, x_f_dot, x_f_ddot, setpoint, ref_p["omega"], ref_p["zeta"], ref_p["amplitude"],
+                    ref_p["frequency"], ref_p["phase"])
+    d = disturbance(sig.t, gate0 + gate_rate * t_int, dist_p["bias"], dist_p["amplitude"], dist_p["omega"],
+                    dist_p["phase"], noise)
+    cur = current(sig.t, J[:3, :3], nu[3:, :], cur_p["v0"], cur_p["amplitude"], cur_p["omega"])
 
-    p_plant = [q.symbol for q in plant_b.parameters]
-    M_inv = sp.Matrix(6, 6, sp.symbols("M_plant_inv0:36", real=True))
-    # The controller's nominal values are its own parameters, distinct from the plant's.
-    own = {q.symbol: sp.Symbol(f"model.{q.name}", real=True) for q in model_b.parameters}
-    p_model = [own[q.symbol] for q in model_b.parameters]
-    kappa_g, t_offset = sp.symbols("kappa_g t_offset", real=True)
-    v_c = sp.Matrix(sp.symbols("v_c0:3", real=True))
-    omega_ref = sp.Matrix(sp.symbols("omega_ref0:6", positive=True))
-    zeta_ref = sp.Matrix(sp.symbols("zeta_ref0:6", positive=True))
-    gains = [sig.gamma_a, sig.gamma_b, sig.rho, sig.delta, sig.sigma, sig.epsilon, sig.width,
-             kappa_g, t_offset]
-    p_syms = sp.Matrix(p_plant + list(M_inv) + p_model + upper(sig.M0) + upper(sig.K)
-                       + upper(sig.Gamma) + gains + list(v_c) + list(omega_ref) + list(zeta_ref))
+    # The law's symbols bound to the loop's: gains to parameter blocks, signals to lets.
+    # (The declared law is an expression in sig0's symbols, whatever it makes of its gains.)
+    binding = {sig0.K[i, j]: K[i, j] for i in range(6) for j in range(6)}
+    binding |= {sig0.M0[i, j]: M0[i, j] for i in range(6) for j in range(6)}
+    binding |= {sig0.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
+    binding |= {getattr(sig0, name): value for name, value in gains.items()}
+    bind = lambda e: e.xreplace(binding)  # noqa: E731
 
-    # --- plant, body frame, with current (relative velocity) ---
-    R = J[:3, :3]
-    nu_c = sp.Matrix.vstack(R.T * v_c, sp.zeros(3, 1))
-    nu_r_sym = sp.Matrix(sp.symbols("nu_r0:6", real=True))
+    eta_dot_sym = _col("eta_dot", 6)
+    nu_r_sym = _col("nu_r", 6)
+    d_sym = _col("d_eta", 6)
+    tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
+    H0_total = (reg.H0 + kappa_g * model.g_eta).xreplace(own)
     to_rel = dict(zip(nu, nu_r_sym, strict=True))
     hydro = plant_b.C_A.xreplace(to_rel) * nu_r_sym + plant_b.D.xreplace(to_rel) * nu_r_sym
-    nu_c_dot = sp.Matrix.vstack(-Smtrx(nu[3:, :]) * (R.T * v_c), sp.zeros(3, 1))
-    eta_dot_sym = sp.Matrix(sp.symbols("eta_dot0:6", real=True))
-
-    # --- controller on the nominal model, measured eta, eta_dot = J nu, nu ---
-    H0_total = (reg.H0 + kappa_g * model.g_eta).xreplace(own)
-    zeta_model = reg.zeta.xreplace(own)
-    tau_eta_sym = sp.Matrix(sp.symbols("tau_eta0:6", real=True))
-    tau_sym = sp.Matrix(sp.symbols("tau0:6", real=True))
-    nu_dot_sym = sp.Matrix(sp.symbols("nu_dot0:6", real=True))
+    w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
+    w_alpha = law.dead_zone_alpha if law.dead_zone_alpha is not None else sp.S.One
     lets = (
+        Let(sp.Matrix([sig.t]), value=sp.Matrix([t_run])),
         Let(eta_dot_sym, value=J * nu),
-        Let(nu_r_sym, value=nu - nu_c),
-        Let(sig.zeta.reshape(6 * p, 1), value=zeta_model.reshape(6 * p, 1)),
+        Let(nu_r_sym, value=nu - cur.nu_c),
+        Let(d_sym, value=d.d_eta),
+        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
         Let(sig.H0, value=H0_total),
-        Let(sig.e, value=ref[0] - eta),
-        Let(sig.e_dot, value=ref[1] - eta_dot_sym),
-        Let(sig.eta_des_dot, value=ref[1]),
-        Let(sig.eta_des_ddot, value=ref[2]),
-        Let(sp.Matrix([sig.t]), value=sp.Matrix([t_int + t_offset])),
-        Let(tau_eta_sym, value=law.tau_eta),                   # paper eq. 6
-        Let(tau_sym, value=J.T * tau_eta_sym),                 # tau = J^T tau_eta
-        Let(nu_dot_sym, value=M_inv * (tau_sym + J.T * d_eta - plant_b.C_RB * nu - hydro - plant_b.g
-                                       + plant_b.M_A * nu_c_dot)),
+        Let(sig.e, value=ref.eta_des - eta),
+        Let(sig.e_dot, value=ref.eta_des_dot - eta_dot_sym),
+        Let(sig.eta_des_dot, value=ref.eta_des_dot),
+        Let(sig.eta_des_ddot, value=ref.eta_des_ddot),
+        Let(tau_eta_sym, value=law.tau_eta.applyfunc(bind)),            # paper eq. 6
+        Let(tau_sym, value=J.T * tau_eta_sym),                           # tau = J^T tau_eta
+        Let(nu_dot_sym, value=M_inv * (tau_sym + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
+                                       + plant_b.M_A * cur.nu_c_dot)),
     )
-    W, Z = sp.diag(*omega_ref), sp.diag(*zeta_ref)
-    I6 = sp.eye(6)
-    # Third-order reference filter, Fossen 2021 eq. 12.12 (per axis).
-    eta_des_dddot = W**3 * (r_set - ref[0]) - (2 * Z + I6) * W * ref[2] - (2 * Z + I6) * W**2 * ref[1]
-    ode = sp.Matrix.vstack(eta_dot_sym, nu_dot_sym, law.Theta_hat_dot,
-                           sp.Matrix([law.alpha_hat_dot, law.beta_hat_dot if law.uses_beta else 0]),
-                           ref[1], ref[2], eta_des_dddot)
-    empty = sp.zeros(0, 1)
-    x_units = f"{ETA_UNITS}, {NU_UNITS}, Theta_p units, -, -, {ETA_UNITS} (and rates)"
-    t_port = Port("t", sp.Matrix([t_int]), "s", "integrator time (t + t_offset is the run's time)")
-    x_port = Port("x", x_syms, x_units, "closed-loop state")
-    p_port = Port("p", p_syms, "see parameters.p", "closed-loop parameters")
-    u_port = Port("u", sp.Matrix.vstack(d_eta, r_set), f"{TAU_UNITS}, {ETA_UNITS}",
-                  "earth-frame disturbance d_eta and reference set-point r")
-    dae = FunctionSpec(f"{name}_dae",
-                       (t_port, x_port, Port("z", empty, "", "none"), p_port, u_port),
-                       (Port("ode", ode, "d/dt of x", "closed-loop right-hand side"),
-                        Port("alg", empty, "", ""), Port("quad", empty, "", ""), Port("zero", empty, "", "")),
-                       f"{law.description}: closed loop for CVODES", lets=lets, jacobian=True, dae=True)
+    ode = sp.Matrix.vstack(
+        eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
+        sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
+        x_f_dot, x_f_ddot, ref.x_f_dddot)
 
-    # --- outputs per output time: forces, errors, and what V and alpha, beta need ---
-    theta_true = sp.Matrix(sp.symbols(f"theta_true0:{p}", real=True))
-    M_plant = sp.Matrix(6, 6, sp.symbols("M_plant0:36", real=True))
+    # Outputs: the true inertia in the earth frame and its rate, the lumped uncertainty of
+    # eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta.
     M_eta_true = J_inv.T * M_plant * J_inv
+    J_inv_dot = sp.zeros(6, 6)
+    for k in (3, 4, 5):
+        J_inv_dot += J_inv.diff(eta[k]) * eta_dot_sym[k]
+    M_eta_dot_true = J_inv_dot.T * M_plant * J_inv + J_inv.T * M_plant * J_inv_dot
     eta_dd = J * nu_dot_sym + plant.J_dot * nu
-    # Lumped uncertainty of eq. 20-21: (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta,
-    # M_Delta = M_eta(true) - M0; everything the controller's model misses (unmodelled terms,
-    # current, disturbance, g_eta unless in H0) is in Delta.
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
-    p_out = Port("p_out", sp.Matrix.vstack(theta_true, M_plant.reshape(36, 1)), "Theta_p, kg...",
-                 "true Theta_p and the plant's (perturbed) M, row by row")
-    outputs = FunctionSpec(
-        f"{name}_outputs", (t_port, x_port, p_port, u_port, p_out),
-        (Port("tau", tau_sym, TAU_UNITS, "body-frame control force"),
-         Port("tau_eta", tau_eta_sym, "earth frame", "paper eq. 6"),
-         Port("e", sig.e, ETA_UNITS, "eta_des - eta"),
-         Port("e_dot", sig.e_dot, "rates", "eta_des_dot - eta_dot"),
-         Port("S", law.S, "rates", "e_dot + e"),
-         Port("S_r", law.S_r, "rates", "eta_des_ddot + e_dot"),
-         Port("M_eta", M_eta_true, "mixed", "true M_eta = J^-T M J^-1"),
-         Port("Delta", Delta, "earth frame", "lumped uncertainty H_Delta - d (eq. 21)"),
-         Port("eta_dd", eta_dd, "m/s^2, rad/s^2", "earth-frame acceleration"),
-         Port("zeta", sig.zeta, "per Theta_p", "regressor"),
-         Port("nu_dot", nu_dot_sym, "m/s^2, rad/s^2", "body acceleration")),
-        "closed-loop signals at an output time", lets=lets)
+    outputs = (
+        Port("tau", tau_sym, TAU_UNITS, "body-frame control force"),
+        Port("tau_eta", tau_eta_sym, TAU_UNITS + " (earth frame)", "paper eq. 6"),
+        Port("e", sig.e, ETA_UNITS, "eta_des - eta"),
+        Port("e_dot", sig.e_dot, RATES, "eta_des_dot - eta_dot"),
+        Port("S", law.S, RATES, "e_dot + e"),
+        Port("S_r", law.S_r, ACCELERATIONS, "eta_des_ddot + e_dot"),
+        Port("eta_des", ref.eta_des, ETA_UNITS, "desired trajectory"),
+        Port("eta_des_dot", ref.eta_des_dot, RATES, "its rate"),
+        Port("eta_des_ddot", ref.eta_des_ddot, ACCELERATIONS, "its acceleration"),
+        Port("d", d_sym, TAU_UNITS, "earth-frame disturbance acting"),
+        Port("v_c", cur.v_c, "m/s", "current, NED"),
+        Port("w_alpha", sp.Matrix([bind(w_alpha)]), "-", "dead-zone weight on alpha_hat_dot (1: none)"),
+        Port("w_beta", sp.Matrix([bind(w_beta)]), "-", "dead-zone weight on beta_hat_dot (1: none)"),
+        Port("c", sp.Matrix([bind(law.c)]), "W", "c(t)"),
+    )
+    diagnostics = (
+        Port("eta_dd", eta_dd, ACCELERATIONS, "earth-frame acceleration"),
+        Port("nu_dot", nu_dot_sym, ACCELERATIONS, "body acceleration"),
+        Port("M_eta", M_eta_true, "mixed", "true M_eta = J^-T M J^-1"),
+        Port("M_eta_dot", M_eta_dot_true, "mixed", "its rate along the motion"),
+        Port("Delta", Delta, TAU_UNITS, "lumped uncertainty H_Delta - d (eq. 21); d = -Delta in eq. 5"),
+        Port("zeta", sig.zeta, "per unit of Theta_p", "regressor"),
+    )
 
-    params = (parameter_table(plant_b)
-              + _table([f"M_plant_inv[{i}][{j}]" for i in range(6) for j in range(6)], "1/kg...",
-                       "plant M^-1 (perturbed), row by row")
-              + [dict(e, name=f"model.{e['name']}") for e in parameter_table(model_b)]
-              + _table([f"M0[{i}][{j}]" for i in range(6) for j in range(i, 6)], "kg...", "nominal M0")
-              + _table([f"K[{i}][{j}]" for i in range(6) for j in range(i, 6)], "N/m...", "gain K")
-              + _table([f"Gamma[{i}][{j}]" for i in range(p) for j in range(i, p)], "-", "adaptation gain")
-              + _table([f"gain.{g}" for g in SCALAR_GAINS], "-", "scalar gain or option")
-              + _table(["v_c[0]", "v_c[1]", "v_c[2]"], "m/s", "current, NED")
-              + _table([f"omega_ref[{i}]" for i in range(6)], "rad/s", "reference bandwidth")
-              + _table([f"zeta_ref[{i}]" for i in range(6)], "-", "reference damping ratio"))
-    state = (["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-             + [f"theta_hat[{q.name}]" for q in reg.adapted] + ["alpha_hat", "beta_hat"]
-             + [f"{n}[{i}]" for n in ("eta_des", "eta_des_dot", "eta_des_ddot") for i in range(6)])
-    return Bundle(name=name, functions=(dae, outputs),
-                  parameter_vectors={"p": params, "x": _table(state, "-", "state"),
-                                     "p_out": _table([f"theta_true[{q.name}]" for q in reg.adapted]
-                                                     + [f"M_plant[{i}][{j}]" for i in range(6)
-                                                        for j in range(6)], "-", "")},
-                  structure=closed_loop_structure(vehicle, law_name))
+    # Lyapunov function and claimed bound: the claim's plant symbols are the run's truths.
+    M_Delta_sym = matrix_symbols("M_Delta", 6, 6)
+    M_Delta_dot_sym = matrix_symbols("M_Delta_dot", 6, 6)
+    Delta_sym = _col("Delta", 6)
+    y_sym = _col("Gamma_inv_theta_tilde", sig.p)
+    psym = PlantSymbols(M_Delta=M_Delta_sym, M_Delta_dot=M_Delta_dot_sym, Theta=theta_true, d=-Delta_sym,
+                        Delta=Delta_sym, eta_dd=eta_dd, alpha1=alpha, alpha2=alpha, alpha=alpha, beta=beta)
+    lyapunov_lets = lets + (
+        Let(M_Delta_sym.reshape(36, 1), value=(M_eta_true - sig.M0).reshape(36, 1)),
+        Let(M_Delta_dot_sym.reshape(36, 1), value=M_eta_dot_true.reshape(36, 1)),
+        Let(Delta_sym, value=Delta),
+        Let(y_sym, solve=(sig.Gamma, theta_true - sig.Theta_hat)),
+    )
+    claim = claimed_bound(law, psym, with_user_terms=False)
+    V = lyapunov_function(law, psym, Gamma_inv_Theta_tilde=y_sym)
+    lyapunov = (
+        Port("V", sp.Matrix([bind(V)]), "J", "V (eq. 11), or U = V + beta_tilde^2/(2 gamma_b) (eq. 24)"),
+        Port("bound", sp.Matrix([bind(claim.bound)]), "W", "the claimed bound on its rate: " + claim.text),
+        Port("dissipation", sp.Matrix([bind(claim.dissipation)]), "W", "its dissipation term (>= 0)"),
+        Port("supply", sp.Matrix([bind(claim.supply)]), "W", "its supply term"),
+        Port("extra", sp.Matrix([bind(claim.extra)]), "W", "its dead-zone terms"),
+    )
+    lyapunov_lets = tuple(Let(let.symbols, value=let.value.applyfunc(bind)) if let.value is not None else
+                          Let(let.symbols, solve=tuple(m.applyfunc(bind) for m in let.solve))
+                          for let in lyapunov_lets)
+    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode, outputs, diagnostics, lyapunov, lyapunov_lets)
+    return parts, law, reg
+
+
+def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
+    """Generate-ready closed loop of ``vehicle`` under the registered law ``law_name``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law_name : str
+        A law of :mod:`auvrac.laws` (``theorem1``, ``theorem2``, ``remark5``, ...).
+
+    Returns
+    -------
+    Bundle
+        The functions of the module docstring, with the layouts of x, p, s, u
+        and p_true and the law's metadata.
+    """
+    info = law_info(law_name)
+    parts, law, reg = _parts(vehicle, law_name)
+    name = closed_loop_bundle_name(vehicle.name, law_name)
+    empty = sp.zeros(0, 1)
+    t_port = Port("t", sp.Matrix([parts.t_int]), "s", "integrator time (t + t_offset is the run's time)")
+    x_port = Port("x", parts.x.column(), "see layouts.x", "closed-loop state")
+    ps_port = Port("p", sp.Matrix.vstack(parts.p.column(), parts.s.column()), "see layouts.p, layouts.s",
+                   "run parameters p, then segment parameters s")
+    p_port = Port("p", parts.p.column(), "see layouts.p", "run parameters")
+    s_port = Port("s", parts.s.column(), "see layouts.s", "segment parameters")
+    u_port = Port("u", parts.u.column(), "see layouts.u", "white noise, piecewise constant")
+    true_port = Port("p_true", parts.p_true.column(), "see layouts.p_true", "true values for the outputs")
+    dae = FunctionSpec(f"{name}_dae", (t_port, x_port, Port("z", empty, "", "none"), ps_port, u_port),
+                       (Port("ode", parts.ode, "d/dt of x", "closed-loop right-hand side"),
+                        Port("alg", empty, "", ""), Port("quad", empty, "", ""), Port("zero", empty, "", "")),
+                       f"{law.description}: closed loop for CVODES", lets=parts.lets, dae=True,
+                       integrator_jacobian=True)
+    signature = (t_port, x_port, p_port, s_port, u_port, true_port)
+    outputs = FunctionSpec(f"{name}_outputs", signature, parts.outputs,
+                           "closed-loop signals at an output time", lets=parts.lets)
+    diagnostics = FunctionSpec(f"{name}_diagnostics", signature, parts.diagnostics,
+                               "true inertia and its rate, lumped uncertainty, regressor, accelerations",
+                               lets=parts.lets)
+    lyapunov = FunctionSpec(f"{name}_lyapunov", signature, parts.lyapunov,
+                            "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets)
+    metadata = {
+        "name": law_name, "description": info.description, "uses_beta": law.uses_beta,
+        "dead_zone_alpha": law.dead_zone_alpha is not None, "dead_zone_beta": law.dead_zone_beta is not None,
+        "gains": list(info.gains), "adapted": [q.name for q in reg.adapted],
+        "dae_parameter": ["p", "s"],
+    }
+    return Bundle(name=name, functions=(dae, outputs, diagnostics, lyapunov),
+                  layouts={k: getattr(parts, k).layout() for k in ("x", "p", "s", "u", "p_true")},
+                  structure=closed_loop_structure(vehicle, law_name),
+                  metadata={"prefix": name, "law": metadata})

@@ -4,16 +4,18 @@ Each law is a :class:`ControllerLaw` of SymPy expressions over the symbols of
 :class:`Signals`: the closed-loop code generator binds ``zeta`` and ``H0`` to
 the vehicle model's expressions (``Let``), and the Lyapunov verifier treats
 them as free symbols under the stated assumptions, so that both read the very
-same declaration.
+same declaration. The registry of laws (names, options, gains) is
+:mod:`auvrac.laws`; :func:`declare` looks a name up there.
 
 Laws as corrected in ``shared/paper/CORRECTIONS.md`` (paper eq. 6-10, 22, 23,
-29); ``as_printed`` flags reproduce each printed erratum for the verifier:
+29); ``errata`` reproduce each printed erratum for the verifier:
 
-- erratum 1: S_r = eta_des_dot + e_dot (printed) vs eta_des_ddot + e_dot;
-- erratum 2: c = delta exp(-sigma) (printed) vs c(t) = delta exp(-sigma t);
-- erratum 3: tau_s = -S/(2 rho) (printed) vs +S/(2 rho);
-- erratum 4: Theta_hat_dot = Gamma S zeta with Gamma < 0 (printed; shapes do
-  not even match, read as -Gamma zeta^T S with Gamma > 0) vs Gamma zeta^T S.
+- erratum 1 ``S_r``: S_r = eta_des_dot + e_dot (printed) vs eta_des_ddot + e_dot;
+- erratum 2 ``c_constant``: c = delta exp(-sigma) (printed) vs c(t) = delta exp(-sigma t);
+- erratum 3 ``tau_s_sign``: tau_s = -S/(2 rho) (printed) vs +S/(2 rho);
+- erratum 4 ``gamma_update``: Theta_hat_dot = Gamma S zeta with Gamma < 0
+  (printed; the shapes do not match, the conformable reading is
+  Gamma zeta^T S with Gamma negative definite) vs Gamma zeta^T S, Gamma > 0.
 
 Norms are the exact Euclidean norm sqrt(x^T x); the generated code uses a
 square root whose derivative at 0 is 0, equal in value everywhere. The
@@ -24,16 +26,28 @@ verified law are the same expression.
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["Signals", "ControllerLaw", "signals", "norm", "symbol_column", "smoothstep_dead_zone", "theorem1",
-           "theorem2", "remark5", "LAWS", "ERRATA", "declare"]
+from auvrac.laws import GAINS, law_info
 
-#: The printed errata of the paper that ``as_printed`` can reproduce.
+from .matrices import positive_definite_matrix
+
+__all__ = ["Signals", "ControllerLaw", "signals", "norm", "symbol_column", "smoothstep_dead_zone", "theorem1",
+           "theorem2", "remark5", "ERRATA", "declare", "IMPLEMENTABLE"]
+
+#: The printed errata of the paper that ``errata`` can reproduce.
 ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
+
+#: Fields of :class:`Signals` a law may read: what a vehicle's computer has (measurements,
+#: reference, estimates, model, gains, time). The plant's true values are not among them.
+IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "Theta_hat", "alpha_hat",
+                 "beta_hat", "K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon",
+                 "width")
 
 
 def symbol_column(name: str, k: int) -> sp.Matrix:
@@ -46,21 +60,12 @@ def symbol_column(name: str, k: int) -> sp.Matrix:
     k : int
         Number of symbols.
     """
-    return sp.Matrix(sp.symbols(f"{name}0:{k}", real=True))
+    return sp.Matrix(sp.symbols(f"{name}0:{k}", real=True)) if k else sp.zeros(0, 1)
 
 
 def norm(x: sp.Matrix) -> sp.Expr:
     """Euclidean norm sqrt(x^T x) of a column of real expressions."""
     return sp.sqrt(sum((xi**2 for xi in x), sp.S.Zero))
-
-
-def _symmetric(name: str, n: int, positive_diagonal: bool = True) -> sp.Matrix:
-    entries = {}
-    for i in range(n):
-        for j in range(i, n):
-            entries[i, j] = sp.Symbol(f"{name}_{i}{j}", real=True,
-                                      positive=(i == j and positive_diagonal) or None)
-    return sp.Matrix(n, n, lambda i, j: entries[min(i, j), max(i, j)])
 
 
 @dataclass(frozen=True)
@@ -83,13 +88,16 @@ class Signals:
         Known part of H (optionally with g_eta).
     Theta_hat : Matrix (p, 1)
     alpha_hat, beta_hat : Symbol
+        Real: their signs are derived by the verifier from the update laws.
     K, M0 : Matrix (n, n)
-        Symmetric gain and nominal inertia.
+        Gain (declared positive definite) and nominal inertia (symmetric,
+        declared positive definite: it is the nominal model's M_eta).
     Gamma : Matrix (p, p)
-        Symmetric adaptation gain.
+        Adaptation gain, declared positive definite.
     gamma_a, gamma_b, rho, delta, sigma, epsilon, width : Symbol
         Positive constants (adaptation gains, attenuation level, c(t) = delta
-        exp(-sigma t), dead-zone radius and transition width).
+        exp(-sigma t), dead-zone radius and transition width); see
+        :data:`auvrac.laws.GAINS`.
     """
 
     n: int
@@ -115,9 +123,9 @@ class Signals:
     epsilon: sp.Symbol
     width: sp.Symbol
 
-    def gains(self) -> list[sp.Symbol]:
-        """The scalar positive constants."""
-        return [self.gamma_a, self.gamma_b, self.rho, self.delta, self.sigma, self.epsilon, self.width]
+    def gains(self) -> list[sp.Expr]:
+        """The scalar gains, in the order of :data:`auvrac.laws.GAINS`."""
+        return [getattr(self, g.signal) for g in GAINS]
 
 
 def signals(n: int = 6, p: int = 12) -> Signals:
@@ -137,11 +145,10 @@ def signals(n: int = 6, p: int = 12) -> Signals:
         eta_des_dot=col("eta_des_dot", n), eta_des_ddot=col("eta_des_ddot", n),
         zeta=sp.Matrix(n, p, lambda i, j: sp.Symbol(f"zeta_{i}_{j}", real=True)),
         H0=col("H0_", n), Theta_hat=col("Theta_hat", p),
-        alpha_hat=sp.Symbol("alpha_hat", nonnegative=True),
-        beta_hat=sp.Symbol("beta_hat", nonnegative=True),
-        K=_symmetric("K", n), M0=_symmetric("M0", n), Gamma=_symmetric("Gamma", p),
-        gamma_a=pos("gamma_a"), gamma_b=pos("gamma_b"), rho=pos("rho"), delta=pos("delta"),
-        sigma=pos("sigma"), epsilon=pos("epsilon"), width=pos("width"),
+        alpha_hat=sp.Symbol("alpha_hat", real=True), beta_hat=sp.Symbol("beta_hat", real=True),
+        K=positive_definite_matrix("K", n), M0=positive_definite_matrix("M0", n),
+        Gamma=positive_definite_matrix("Gamma", p),
+        **{g.signal: pos(g.signal) for g in GAINS},
     )
 
 
@@ -175,6 +182,7 @@ class ControllerLaw:
         ``theorem1``, ``theorem2`` or ``remark5`` (with suffixes for options).
     description : str
     sig : Signals
+        The signals and gains the law is written in (a law may scale the gains).
     S, S_r : Matrix (n, 1)
         Error metrics.
     c : Expr
@@ -188,14 +196,16 @@ class ControllerLaw:
     uses_beta : bool
         Whether beta_hat and U = V + beta_tilde^2/(2 gamma_b) belong to the law.
     dead_zone_beta, dead_zone_alpha : Expr or None
-        The switches w(||e||) on the beta_hat and alpha_hat updates.
+        The switches w(||e||) on the beta_hat and alpha_hat updates. The claim
+        adds (1 - w) times the update's term, and promises w = 1 wherever
+        ||e|| >= epsilon + width (outside the dead zone).
     errata : tuple of str
         Printed errata reproduced (empty for the corrected law).
     claim_extra : callable, optional
         ``claim_extra(law, plant) -> (bound_terms, [LemmaInstance, ...])`` for a
         law of one's own whose bound differs from the theorem's: the terms are
         added to the claimed bound, the lemma instances to the remainders
-        (``plant`` is a :class:`~auvrac.derive.verifier.PlantSymbols`).
+        (``plant`` is a :class:`~auvrac.derive.claims.PlantSymbols`).
     """
 
     name: str
@@ -221,6 +231,10 @@ def _common(sig: Signals, errata: tuple[str, ...]):
     for name in errata:
         if name not in ERRATA:
             raise ValueError(f"unknown erratum {name!r}; known: {', '.join(ERRATA)}")
+    if "gamma_update" in errata:
+        # Printed "Gamma S zeta" with "Gamma < 0": the conformable reading, Gamma zeta^T S
+        # with a negative definite Gamma; V (eq. 11) then carries that Gamma's inverse.
+        sig = dataclasses.replace(sig, Gamma=-sig.Gamma)
     S = sig.e_dot + sig.e                                         # paper, after eq. 5
     if "S_r" in errata:
         S_r = sig.eta_des_dot + sig.e_dot                         # as printed (erratum 1)
@@ -234,14 +248,9 @@ def _common(sig: Signals, errata: tuple[str, ...]):
     # tau_a1, paper eq. 7 with c(t)
     tau_a1 = sig.zeta * sig.Theta_hat + sig.alpha_hat * (
         S / 2 + sig.alpha_hat * S * nSr**2 / (sig.alpha_hat * nSr * nS + c))
-    if "gamma_update" in errata:
-        # Printed "Gamma S zeta" with "Gamma < 0": shapes do not match; the only
-        # conformable reading with a negative definite gain is -Gamma zeta^T S, Gamma > 0.
-        Theta_hat_dot = -sig.Gamma * sig.zeta.T * S
-    else:
-        Theta_hat_dot = sig.Gamma * sig.zeta.T * S                # eq. 9, corrected
+    Theta_hat_dot = sig.Gamma * sig.zeta.T * S                    # eq. 9, corrected
     alpha_rate = sig.gamma_a * ((S.T * S)[0] / 2 + nSr * nS)      # eq. 10
-    return S, S_r, c, nS, nSr, tau_a1, Theta_hat_dot, alpha_rate
+    return sig, S, S_r, c, nS, nSr, tau_a1, Theta_hat_dot, alpha_rate
 
 
 def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
@@ -256,7 +265,7 @@ def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
     errata : tuple of str
         printed errata to reproduce (see ERRATA)
     """
-    S, S_r, c, _, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
+    sig, S, S_r, c, _, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
     sign = -1 if "tau_s_sign" in errata else 1
     tau_s = sign * S / (2 * sig.rho)                               # eq. 8 (corrected sign)
     tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a1 + tau_s   # eq. 6
@@ -280,7 +289,9 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
     dead_zone_alpha : bool
         also a dead zone on alpha_hat_dot
     """
-    S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
+    if "tau_s_sign" in errata:
+        raise ValueError("erratum 'tau_s_sign' concerns Theorem 1 only (Theorem 2 has tau_s = 0)")
+    sig, S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
     tau_a = tau_a1 + sig.beta_hat**2 * S / (nS * sig.beta_hat + c)  # eq. 22
     tau_s = sp.zeros(sig.n, 1)
     tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a             # eq. 6
@@ -307,20 +318,23 @@ def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = 
         also a dead zone on alpha_hat_dot
     """
     base = theorem2(sig, errata, dead_zone_alpha)
-    w = smoothstep_dead_zone(norm(sig.e), sig.epsilon, sig.width)
-    return ControllerLaw("remark5" + ("-alpha-dz" if dead_zone_alpha else ""),
-                         "Remark 5, Theorem 2 with a dead zone on beta_hat", sig, base.S, base.S_r,
-                         base.c, base.tau_a, base.tau_s, base.tau_eta, base.Theta_hat_dot,
-                         base.alpha_hat_dot, sig.gamma_b * w * norm(base.S), True, w,
-                         base.dead_zone_alpha, tuple(errata))
+    w = smoothstep_dead_zone(norm(base.sig.e), base.sig.epsilon, base.sig.width)
+    return dataclasses.replace(base, name="remark5" + ("-alpha-dz" if dead_zone_alpha else ""),
+                               description="Remark 5, Theorem 2 with a dead zone on beta_hat",
+                               beta_hat_dot=base.sig.gamma_b * w * norm(base.S), dead_zone_beta=w)
 
 
-#: Shipped laws by name.
-LAWS = {"theorem1": theorem1, "theorem2": theorem2, "remark5": remark5}
+def _declaration(path: str) -> Callable:
+    module, _, function = path.rpartition(":")
+    target = importlib.import_module(module) if module else importlib.import_module(__name__)
+    try:
+        return getattr(target, function)
+    except AttributeError:
+        raise ValueError(f"the law registry names {path!r}, which does not exist") from None
 
 
 def declare(name: str, sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
-    """The law called ``name`` (``theorem1``, ``theorem2``, ``remark5``, with ``-alpha-dz``).
+    """The registered law called ``name`` (:mod:`auvrac.laws`), declared over ``sig``.
 
     Parameters
     ----------
@@ -333,13 +347,9 @@ def declare(name: str, sig: Signals, errata: tuple[str, ...] = ()) -> Controller
 
     Raises
     ------
-    ValueError
+    BadInputError
         For an unknown name, listing the known ones.
     """
-    base, _, option = name.partition("-")
-    if base not in LAWS or option not in ("", "alpha-dz") or (option and base == "theorem1"):
-        raise ValueError(f"unknown controller {name!r}; known: theorem1, theorem2, remark5, "
-                         "theorem2-alpha-dz, remark5-alpha-dz")
-    if option:
-        return LAWS[base](sig, errata, dead_zone_alpha=True)
-    return LAWS[base](sig, errata)
+    info = law_info(name)
+    law = _declaration(info.declaration)(sig, tuple(errata), **info.options)
+    return law if law.name == name else dataclasses.replace(law, name=name)

@@ -88,6 +88,9 @@ class FunctionSpec:
     dae : bool
         Inputs and outputs follow CasADi's DAE signature
         (t, x, z, p, u) -> (ode, alg, quad, zero).
+    integrator_jacobian : bool
+        Also generate ``jacF``, d ode / d x with its sparsity, the function CasADi's
+        CVODES interface asks the DAE for by that name (only one per library).
     """
 
     name: str
@@ -98,6 +101,7 @@ class FunctionSpec:
     jacobian: bool = False
     forward: bool = False
     dae: bool = False
+    integrator_jacobian: bool = False
 
     def lambdify(self):
         """A NumPy evaluation of this spec straight from SymPy (the reference for tests).
@@ -149,13 +153,33 @@ class Bundle:
     functions : tuple of FunctionSpec
     parameter_vectors : dict
         Input name -> list of ``{"name", "unit", "description"}`` giving the
-        order of a parameter-vector input (e.g. ``p`` of the plant).
+        order of a vector of named scalars (e.g. ``p`` of the plant); each
+        becomes a :class:`~auvrac.layout.Layout` of one block per name.
     structure : dict
         What the bundle was generated from (vehicle structure, controller);
         the runtime refuses the code when this no longer matches.
+    layouts : dict of str to Layout
+        Named layouts of vectors with blocks (the closed loop's x, p, s, u, ...).
+    metadata : dict
+        What the runtime needs to know of the bundle besides its layouts (a law's
+        estimates, dead zones, ...), written into the manifest.
     """
 
     name: str
     functions: tuple[FunctionSpec, ...]
     parameter_vectors: dict[str, list[dict]] = field(default_factory=dict)
     structure: dict = field(default_factory=dict)
+    layouts: dict = field(default_factory=dict)
+    metadata: dict = field(default_factory=dict)
+
+    def all_layouts(self) -> dict:
+        """Every layout of the bundle: the named-scalar vectors' and :attr:`layouts`."""
+        from auvrac.layout import Block, Layout
+
+        out = {}
+        for vector, table in self.parameter_vectors.items():
+            blocks = tuple(Block(e["name"], k, (), "vector", e["unit"], e["description"], (e["name"],))
+                           for k, e in enumerate(table))
+            out[vector] = Layout(vector, blocks)
+        out.update(self.layouts)
+        return out

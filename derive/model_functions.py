@@ -118,5 +118,5 @@ def model_bundle(vehicle: Vehicle) -> Bundle:
     return Bundle(
         name=model_bundle_name(vehicle.name), functions=functions,
         parameter_vectors={"p": parameter_table(plant_body), "p_model": parameter_table(model_body)},
-        structure=model_structure(vehicle),
+        structure=model_structure(vehicle), metadata={"prefix": v},
     )

@@ -1,12 +1,16 @@
-"""Where generated sources and compiled libraries live.
+"""Where generated sources, compiled libraries and locks live.
 
-Compiled libraries go to a user-writable cache, never into site-packages:
+Everything auvrac writes goes to a user-writable cache, never into the
+installed package:
 
 - ``$AUVRAC_CACHE`` if set, else ``$XDG_CACHE_HOME/auvrac``, else
   ``~/.cache/auvrac``;
-- ``<cache>/lib``: ``lib{bundle}_{hash16}.so``, named by content;
+- ``<cache>/lib``: ``lib{bundle}_{hash16}.so``, named by content, each with a
+  record ``lib{bundle}_{hash16}.so.json`` of its size and SHA-256;
 - ``<cache>/sources/{bundle}``: sources generated for vehicles that are not
-  shipped (or whose structure was edited).
+  shipped (or whose structure was edited);
+- ``<cache>/locks``: one lock file per bundle, so that two processes never
+  write the same bundle at once.
 
 The shipped vehicles' sources are package data of :mod:`auvrac.generated`.
 """
@@ -20,11 +24,28 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "bundle_lock"]
+from auvrac.errors import OutputPathError
+
+__all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "bundle_lock", "file_mode"]
+
+
+def _usable_dir(path: Path, what: str) -> Path:
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(f"{path} ({what}) is a file, not a folder",
+                              "remove or rename it, or point AUVRAC_CACHE / --cache elsewhere")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputPathError(f"cannot create {path} ({what}): {exc.strerror}",
+                              "set AUVRAC_CACHE or pass --cache to a writable folder") from exc
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise OutputPathError(f"{path} ({what}) is not writable",
+                              "set AUVRAC_CACHE or pass --cache to a writable folder")
+    return path
 
 
 def cache_dir(override: str | os.PathLike | None = None) -> Path:
-    """The cache root (created if missing).
+    """The cache root (created if missing, checked to be a writable folder).
 
     Parameters
     ----------
@@ -34,6 +55,11 @@ def cache_dir(override: str | os.PathLike | None = None) -> Path:
     Returns
     -------
     Path
+
+    Raises
+    ------
+    OutputPathError
+        If it is a file, cannot be created or is not writable.
     """
     if override is not None:
         root = Path(override)
@@ -42,26 +68,17 @@ def cache_dir(override: str | os.PathLike | None = None) -> Path:
     else:
         base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
         root = Path(base) / "auvrac"
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RuntimeError(f"cannot create the auvrac cache at {root} ({exc.strerror}); set "
-                           "AUVRAC_CACHE or pass --cache to a writable directory") from exc
-    return root
+    return _usable_dir(root, "the auvrac cache")
 
 
 def library_dir(cache: str | os.PathLike | None = None) -> Path:
     """``<cache>/lib``, created if missing."""
-    path = cache_dir(cache) / "lib"
-    path.mkdir(exist_ok=True)
-    return path
+    return _usable_dir(cache_dir(cache) / "lib", "compiled libraries")
 
 
 def sources_dir(cache: str | os.PathLike | None = None) -> Path:
     """``<cache>/sources``, created if missing."""
-    path = cache_dir(cache) / "sources"
-    path.mkdir(exist_ok=True)
-    return path
+    return _usable_dir(cache_dir(cache) / "sources", "generated sources")
 
 
 def package_generated_dir() -> Path:
@@ -70,23 +87,40 @@ def package_generated_dir() -> Path:
 
 
 @contextlib.contextmanager
-def bundle_lock(directory: Path, exclusive: bool) -> Iterator[None]:
-    """Hold a file lock on a bundle folder while writing (exclusive) or reading (shared).
+def bundle_lock(bundle: str, exclusive: bool, cache: str | os.PathLike | None = None) -> Iterator[None]:
+    """Hold the cache's lock of a bundle while writing (exclusive) or reading (shared).
 
-    Two processes generating the same bundle at once then cannot interleave
-    their writes and clean-up.
+    Two processes generating or compiling the same bundle at once then cannot
+    interleave their writes and clean-up. The lock file lives in
+    ``<cache>/locks``, never beside the sources (which may be read-only).
 
     Parameters
     ----------
-    directory : Path
-        bundle folder
+    bundle : str
+        bundle name
     exclusive : bool
         exclusive (writing) or shared (reading)
+    cache : path, optional
     """
-    directory.mkdir(parents=True, exist_ok=True)
-    with open(directory / ".lock", "a+") as handle:
+    folder = _usable_dir(cache_dir(cache) / "locks", "lock files")
+    with open(folder / f"{bundle}.lock", "a+") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
         try:
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def file_mode(executable: bool = False) -> int:
+    """The mode a new file gets under the user's umask (0666 or 0777 masked)."""
+    mask = None
+    try:  # Linux: read it without changing it (os.umask would, briefly, for every thread)
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                mask = int(line.split()[1], 8)
+    except OSError:
+        pass
+    if mask is None:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return (0o777 if executable else 0o666) & ~mask

@@ -1,9 +1,10 @@
 """A compiled closed loop with its numbers: parameters, initial state, true values.
 
 Assembles, from a scenario, everything the generated closed-loop code takes
-as input (the manifest documents the order): the plant's perturbed values,
-the plant's M^-1 with the unstructured inertia perturbation, the nominal
-model's values, M0, K, Gamma, gains, current, reference filter.
+as input, block by block through the layouts in the code's manifest: the
+plant's perturbed values, the plant's M^-1 with the unstructured inertia
+perturbation, the nominal model's values, M0, K, Gamma, gains, reference,
+disturbance, current.
 """
 
 from __future__ import annotations
@@ -13,11 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auvrac.bundles import c_name, closed_loop_bundle_name, closed_loop_structure
+from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
+from auvrac.errors import ScenarioError, StaleCodeError
+from auvrac.laws import GAINS
 from auvrac.vehicle import Vehicle, load_vehicle
 
 from .loader import LoadedBundle, load_bundle, load_model
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario
 
 __all__ = ["ClosedLoop", "build_closed_loop", "inertia_perturbation", "load_closed_loop"]
 
@@ -75,11 +78,11 @@ class ClosedLoop:
     model, loop : LoadedBundle
         The vehicle's model bundle and the closed-loop bundle.
     p : ndarray
-        Closed-loop parameter vector (``t_offset`` at 0).
-    p_out : ndarray
-        True Theta_p and the plant's M, for the outputs function.
+        The run's parameter vector (layout ``p``).
+    p_true : ndarray
+        True Theta_p and the plant's M; alpha and beta at 0 until measured.
     x0 : ndarray
-        Initial state.
+        Initial state (layout ``x``).
     theta_true, theta_nominal : ndarray
         The plant's and the controller model's values of Theta_p.
     adapted : list of str
@@ -91,7 +94,7 @@ class ClosedLoop:
     model: LoadedBundle
     loop: LoadedBundle
     p: np.ndarray
-    p_out: np.ndarray
+    p_true: np.ndarray
     x0: np.ndarray
     theta_true: np.ndarray
     theta_nominal: np.ndarray
@@ -104,13 +107,74 @@ class ClosedLoop:
     """Integrators and mapped functions built for this loop, reused across runs."""
 
     @property
-    def t_offset_index(self) -> int:
-        """Index of ``t_offset`` in :attr:`p`."""
-        return self.loop.parameter_names("p").index("gain.t_offset")
+    def law(self) -> dict:
+        """The law's metadata from the manifest (uses_beta, dead zones, adapted, ...)."""
+        return self.loop.manifest["metadata"]["law"]
 
     def state_names(self) -> list[str]:
         """Names of the state entries."""
-        return self.loop.parameter_names("x")
+        return self.loop.layout("x").element_names()
+
+    def segment_vector(self, t_offset: float, gate: float, gate_rate: float, setpoint: np.ndarray) -> np.ndarray:
+        """The segment parameters s (layout ``s``).
+
+        Parameters
+        ----------
+        t_offset : float
+            run time at the segment's start, s
+        gate, gate_rate : float
+            disturbance onset gate and its rate, 1/s
+        setpoint : ndarray (6,)
+            m and rad
+        """
+        return self.loop.layout("s").pack({"t_offset": t_offset, "gate": gate, "gate_rate": gate_rate,
+                                           "setpoint": setpoint})
+
+    def with_p_true(self, alpha: float, beta: float) -> np.ndarray:
+        """p_true with the measured bounds alpha and beta."""
+        layout = self.loop.layout("p_true")
+        out = self.p_true.copy()
+        out[layout.slice("alpha")] = alpha
+        out[layout.slice("beta")] = beta
+        return out
+
+
+def _plant_values(scenario: Scenario, vehicle: Vehicle) -> dict[str, float]:
+    nominal = vehicle.nominal_values()
+    plant_values = dict(nominal)
+    for key, factor in scenario.uncertainty.scale.items():
+        if key not in vehicle.added_mass and key not in vehicle.damping:
+            raise ScenarioError(scenario.path, f"uncertainty.scale.{key}",
+                                f"{vehicle.name} has no hydrodynamic derivative {key!r}",
+                                "scale only coefficients of the plant: "
+                                + ", ".join([*vehicle.added_mass, *vehicle.damping]))
+        plant_values[key] = nominal[key] * factor
+    return plant_values
+
+
+def _multisine(scenario: Scenario, loop: LoadedBundle) -> dict[str, np.ndarray]:
+    shape = loop.layout("p").block("ref.amplitude").shape
+    amplitude, frequency, phase = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    used = [0] * 6
+    for k, sine in enumerate(scenario.reference.sines):
+        if used[sine.axis] >= shape[1]:
+            raise ScenarioError(scenario.path, f"reference.sines[{k}]",
+                                f"more than {shape[1]} sines on one axis", f"use at most {shape[1]} per axis "
+                                "(the generated code's multi-sine has that many components)")
+        j = used[sine.axis]
+        amplitude[sine.axis, j], frequency[sine.axis, j], phase[sine.axis, j] = (
+            sine.amplitude, sine.frequency, sine.phase)
+        used[sine.axis] += 1
+    return {"ref.amplitude": amplitude, "ref.frequency": frequency, "ref.phase": phase}
+
+
+def _gamma(scenario: Scenario, vehicle: Vehicle, n_p: int) -> np.ndarray:
+    diag = scenario.controller.Gamma_diag
+    if len(diag) not in (1, n_p):
+        raise ScenarioError(scenario.path, "controller.Gamma", f"has {len(diag)} entries, "
+                            f"but {vehicle.name} adapts {n_p} parameters ({', '.join(vehicle.controller.adapted)})",
+                            f"give one number or {n_p}")
+    return np.diag(np.broadcast_to(np.array(diag), (n_p,)).astype(float))
 
 
 def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None) -> ClosedLoop:
@@ -128,68 +192,51 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     Raises
     ------
     ScenarioError
-        For a scale factor naming a coefficient the plant does not have, or a
-        Gamma of the wrong size.
+        For a scale factor naming a coefficient the plant does not have, a
+        Gamma or theta_hat0 of the wrong size, too many sines on an axis.
     StaleCodeError
         If the code for this vehicle and law has not been generated.
     """
     vehicle = load_vehicle(scenario.vehicle)
     model = load_model(vehicle, cache)
     loop = load_closed_loop(vehicle, scenario.controller.law, cache)
-    ctl = scenario.controller
+    ctl, dist, ref = scenario.controller, scenario.disturbance, scenario.reference
+    plant_values = _plant_values(scenario, vehicle)
     nominal = vehicle.nominal_values()
-    plant_values = dict(nominal)
-    for key, factor in scenario.uncertainty.scale.items():
-        if key not in vehicle.added_mass and key not in vehicle.damping:
-            raise ScenarioError(scenario.path, f"uncertainty.scale.{key}",
-                                f"{vehicle.name} has no hydrodynamic derivative {key!r}",
-                                "scale only coefficients of the plant: "
-                                + ", ".join([*vehicle.added_mass, *vehicle.damping]))
-        plant_values[key] = nominal[key] * factor
     adapted = list(vehicle.controller.adapted)
+    if loop.manifest["metadata"]["law"]["adapted"] != adapted:
+        raise StaleCodeError(f"{loop.name} adapts {loop.manifest['metadata']['law']['adapted']}, the vehicle "
+                             f"{adapted}", f"run `auvrac generate {vehicle.path} --controller {ctl.law}`")
     p_plant = model.parameter_vector("p", plant_values)
     p_model = model.parameter_vector("p_model", nominal)
-    prefix = c_name(vehicle.name)
-    M = np.array(model[f"{prefix}_M"](p_plant))
+    M = np.array(model.function("M")(p_plant))
     M_plant = inertia_perturbation(M, scenario.uncertainty.inertia, scenario.uncertainty.inertia_seed)
-    eta_M0 = np.r_[0.0, 0.0, 0.0, ctl.M0_attitude]
-    M0 = np.array(model[f"{prefix}_M_eta_model"](eta_M0, p_model))
+    M0 = np.array(model.function("M_eta_model")(np.r_[0.0, 0.0, 0.0, ctl.M0_attitude], p_model))
     M0 = (M0 + M0.T) / 2
-    n_p = len(adapted)
-    if len(ctl.Gamma_diag) not in (1, n_p):
-        raise ScenarioError(scenario.path, "controller.Gamma", f"has {len(ctl.Gamma_diag)} entries, "
-                            f"but {vehicle.name} adapts {n_p} parameters ({', '.join(adapted)})",
-                            f"give one number or {n_p}")
-    Gamma = np.diag(np.broadcast_to(np.array(ctl.Gamma_diag), (n_p,)).astype(float))
-    values: dict[str, float] = dict(zip(model.parameter_names("p"), p_plant, strict=True))
-    values.update({f"M_plant_inv[{i}][{j}]": v for (i, j), v in np.ndenumerate(np.linalg.inv(M_plant))})
-    values.update({f"model.{k}": v for k, v in zip(model.parameter_names("p_model"), p_model, strict=True)})
-    for label, A in (("M0", M0), ("K", ctl.K), ("Gamma", Gamma)):
-        n = A.shape[0]
-        values.update({f"{label}[{i}][{j}]": float(A[i, j]) for i in range(n) for j in range(i, n)})
-    gains = {"gamma_a": ctl.gamma_alpha, "gamma_b": ctl.gamma_beta, "rho": ctl.rho, "delta": ctl.delta,
-             "sigma": ctl.sigma, "epsilon": ctl.epsilon, "width": ctl.dead_zone_width,
-             "kappa_g": 1.0 if ctl.g_eta_in_H0 else 0.0, "t_offset": 0.0}
-    values.update({f"gain.{k}": v for k, v in gains.items()})
-    values.update({f"v_c[{i}]": v for i, v in enumerate(scenario.disturbance.current)})
-    values.update({f"omega_ref[{i}]": v for i, v in enumerate(scenario.reference.omega)})
-    values.update({f"zeta_ref[{i}]": v for i, v in enumerate(scenario.reference.zeta)})
-    p = loop.parameter_vector("p", values)
-
+    Gamma = _gamma(scenario, vehicle, len(adapted))
+    values = {
+        "plant": p_plant, "M_plant_inv": np.linalg.inv(M_plant), "model": p_model, "M0": M0, "K": ctl.K,
+        "Gamma": Gamma, "kappa_g": 1.0 if ctl.g_eta_in_H0 else 0.0,
+        **{f"gain.{g.key}": getattr(ctl, g.key) for g in GAINS},
+        "ref.omega": ref.omega, "ref.zeta": ref.zeta, **_multisine(scenario, loop),
+        "dist.bias": dist.bias, "dist.amplitude": dist.amplitude, "dist.phase": dist.phase,
+        "dist.omega": dist.omega, "current.velocity": dist.current, "current.amplitude": dist.current_amplitude,
+        "current.omega": dist.current_omega,
+    }
+    p = loop.layout("p").pack(values)
     theta_true = np.array([plant_values[a] for a in adapted])
     theta_nominal = np.array([nominal[a] for a in adapted])
     if ctl.theta_hat0 == "nominal":
         theta0 = theta_nominal
     else:
         theta0 = np.array(ctl.theta_hat0)
-        if theta0.size != n_p:
+        if theta0.size != len(adapted):
             raise ScenarioError(scenario.path, "controller.theta_hat0", f"has {theta0.size} values, "
-                                f"{vehicle.name} adapts {n_p}", f"give {n_p} values or \"nominal\"")
-    eta0 = scenario.eta0
-    x0 = np.concatenate([eta0, scenario.nu0, theta0, [ctl.alpha_hat0, ctl.beta_hat0],
-                         eta0, np.zeros(6), np.zeros(6)])
-    p_out = np.concatenate([theta_true, M_plant.ravel()])
-    return ClosedLoop(scenario, vehicle, model, loop, p, p_out, x0, theta_true, theta_nominal, adapted,
+                                f"{vehicle.name} adapts {len(adapted)}", f"give {len(adapted)} values or \"nominal\"")
+    x0 = loop.layout("x").pack({
+        "eta": scenario.eta0, "nu": scenario.nu0, "theta_hat": theta0, "alpha_hat": ctl.alpha_hat0,
+        "beta_hat": ctl.beta_hat0, "filter": scenario.eta0, "filter_dot": np.zeros(6),
+        "filter_ddot": np.zeros(6)})
+    p_true = loop.layout("p_true").pack({"theta_true": theta_true, "M_plant": M_plant, "alpha": 0.0, "beta": 0.0})
+    return ClosedLoop(scenario, vehicle, model, loop, p, p_true, x0, theta_true, theta_nominal, adapted,
                       M0, ctl.K, Gamma, M_plant)
-
-

@@ -4,12 +4,13 @@ The runtime refuses code that does not match what it is asked to run:
 
 - a manifest whose ``structure`` differs from the vehicle's (a coefficient
   added or removed, another adapted set) is stale: run ``auvrac generate``;
-- a manifest written by another CasADi version is stale (the DAE signature,
-  Jacobian naming and codegen options change between versions);
-- a source file whose SHA-256 differs from its manifest is foreign.
+- a manifest written by another CasADi version or manifest format is stale;
+- a source file whose SHA-256 differs from its manifest is foreign;
+- a manifest that cannot be read is named and skipped: other candidates
+  (the package's committed sources) still serve.
 
 Without a C compiler the serialised CasADi functions are evaluated by
-CasADi's virtual machine instead, with a :class:`SlowFallbackWarning`.
+CasADi's virtual machine instead, with one :class:`SlowFallbackWarning`.
 """
 
 from __future__ import annotations
@@ -18,26 +19,30 @@ import json
 import os
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from auvrac.bundles import model_bundle_name, model_structure
+from auvrac.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.layout import Layout
 from auvrac.vehicle import Vehicle
 
 from .build import compile_library, verify_file
-from .cache import bundle_lock, package_generated_dir, sources_dir
-from .errors import CompilerNotFoundError, StaleCodeError
+from .cache import package_generated_dir, sources_dir
 
 __all__ = ["LoadedBundle", "SlowFallbackWarning", "find_manifest", "load_bundle", "load_model",
-           "structure_diff", "MANIFEST_FORMAT"]
+           "structure_diff", "MANIFEST_FORMAT", "FALLBACK_COST"]
 
 #: Manifest layout this runtime reads.
-MANIFEST_FORMAT = 1
+MANIFEST_FORMAT = 2
 #: Measured slowdown of CasADi's VM against compiled C (closed-loop RHS, see README).
 FALLBACK_COST = "about 5 to 10 times slower"
+_REQUIRED_KEYS = ("manifest_format", "bundle", "hash", "c_source", "c_sha256", "serialized",
+                  "serialized_sha256", "library", "versions", "compiler_flags", "structure", "layouts",
+                  "functions")
 
 
 class SlowFallbackWarning(RuntimeWarning):
@@ -64,6 +69,7 @@ class LoadedBundle:
     functions: dict[str, ca.Function]
     compiled: bool
     library: Path | None
+    _layouts: dict = field(default_factory=dict, repr=False)
 
     def __getitem__(self, name: str) -> ca.Function:
         try:
@@ -72,12 +78,31 @@ class LoadedBundle:
             raise KeyError(f"bundle {self.manifest['bundle']} has no function {name!r}; it has "
                            f"{', '.join(self.functions)}") from None
 
+    @property
+    def name(self) -> str:
+        """The bundle's name."""
+        return self.manifest["bundle"]
+
+    def function(self, quantity: str) -> ca.Function:
+        """The function ``{prefix}_{quantity}`` (the prefix is the manifest's: vehicle or bundle)."""
+        return self[f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}"]
+
+    def layout(self, vector: str) -> Layout:
+        """The named layout of vector ``vector`` (from the manifest)."""
+        if vector not in self._layouts:
+            try:
+                self._layouts[vector] = Layout.from_json(self.manifest["layouts"][vector])
+            except KeyError:
+                raise StaleCodeError(f"bundle {self.name} has no layout {vector!r}",
+                                     "regenerate it with `auvrac generate VEHICLE --force`") from None
+        return self._layouts[vector]
+
     def parameter_names(self, vector: str) -> list[str]:
-        """Names of a parameter vector's entries, in order."""
-        return [entry["name"] for entry in self.manifest["parameters"][vector]]
+        """Names of a vector's entries, in order."""
+        return self.layout(vector).element_names()
 
     def parameter_vector(self, vector: str, values: Mapping[str, float]) -> np.ndarray:
-        """Arrange ``values`` in the order of parameter vector ``vector``.
+        """Arrange named scalars ``values`` in the order of ``vector`` (extra names are ignored).
 
         Raises
         ------
@@ -87,9 +112,8 @@ class LoadedBundle:
         names = self.parameter_names(vector)
         missing = [n for n in names if n not in values]
         if missing:
-            raise StaleCodeError(f"bundle {self.manifest['bundle']} needs parameters "
-                                 f"{', '.join(missing)}, which the vehicle does not define: "
-                                 "run `auvrac generate VEHICLE`")
+            raise StaleCodeError(f"bundle {self.name} needs parameters {', '.join(missing)}, which the "
+                                 "vehicle does not define", "run `auvrac generate VEHICLE`")
         return np.array([float(values[n]) for n in names])
 
 
@@ -130,6 +154,36 @@ def _candidates(bundle: str, cache, extra_dirs) -> list[Path]:
     return [f for f in folders if (f / "manifest.json").is_file()]
 
 
+def read_manifest(folder: Path) -> dict:
+    """Read and minimally check a bundle folder's manifest.
+
+    Parameters
+    ----------
+    folder : Path
+
+    Raises
+    ------
+    StaleCodeError
+        Naming the file, if it is not JSON or lacks a key this runtime needs.
+    """
+    path = folder / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise StaleCodeError(f"{path} cannot be read ({exc})", "regenerate it with `auvrac generate "
+                             "VEHICLE --force` or delete the folder") from exc
+    if not isinstance(manifest, dict):
+        raise StaleCodeError(f"{path} is not a manifest", "delete the folder and regenerate")
+    if manifest.get("manifest_format") != MANIFEST_FORMAT:
+        raise StaleCodeError(f"{path}: manifest format {manifest.get('manifest_format')}, this runtime "
+                             f"reads {MANIFEST_FORMAT}", "regenerate it with `auvrac generate VEHICLE --force`")
+    missing = [k for k in _REQUIRED_KEYS if k not in manifest]
+    if missing:
+        raise StaleCodeError(f"{path} lacks {', '.join(missing)}",
+                             "regenerate it with `auvrac generate VEHICLE --force` or delete the folder")
+    return manifest
+
+
 def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
                   extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE"
                   ) -> tuple[Path, dict]:
@@ -137,7 +191,8 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
 
     Searched in order: ``extra_dirs``, ``<cache>/sources``, the package's
     ``generated/`` folder; of the manifests that match, the newest generator
-    version wins (the first found among equals).
+    version wins (the first found among equals). Unreadable manifests are
+    skipped and named in the error if nothing fits.
 
     Parameters
     ----------
@@ -162,14 +217,13 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
     """
     reasons, matches = [], []
     for folder in _candidates(bundle, cache, extra_dirs):
-        with bundle_lock(folder, exclusive=False):
-            manifest = json.loads((folder / "manifest.json").read_text())
-        if manifest.get("manifest_format") != MANIFEST_FORMAT:
-            reasons.append(f"{folder}: manifest format {manifest.get('manifest_format')}, "
-                           f"this runtime reads {MANIFEST_FORMAT}")
+        try:
+            manifest = read_manifest(folder)
+        except StaleCodeError as exc:
+            reasons.append(exc.problem)
             continue
-        if manifest["versions"]["casadi"] != ca.__version__:
-            reasons.append(f"{folder}: generated with CasADi {manifest['versions']['casadi']}, "
+        if manifest["versions"].get("casadi") != ca.__version__:
+            reasons.append(f"{folder}: generated with CasADi {manifest['versions'].get('casadi')}, "
                            f"installed is {ca.__version__}")
             continue
         diff = structure_diff(structure, manifest["structure"])
@@ -181,8 +235,17 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
         # Sources left in the cache by an older auvrac lose to newer ones (e.g. the package's).
         return max(matches, key=lambda m: int(m[1]["versions"]["generator"]))
     found = "\n  ".join(reasons) if reasons else "no generated code found"
-    raise StaleCodeError(f"no up-to-date generated code for {bundle}:\n  {found}\n"
-                         f"Run `{regenerate_hint}` to generate it.")
+    raise StaleCodeError(f"no up-to-date generated code for {bundle}:\n  {found}",
+                         f"run `{regenerate_hint}` to generate it")
+
+
+def _fallback(bundle: str, folder: Path, manifest: dict, reason: str) -> LoadedBundle:
+    warnings.warn(f"{reason}. Falling back to CasADi's virtual machine for {bundle}: {FALLBACK_COST} than "
+                  "compiled C; install a C compiler (e.g. `apt-get install gcc`) for full speed.",
+                  SlowFallbackWarning, stacklevel=3)
+    table = json.loads((folder / manifest["serialized"]).read_text())
+    functions = {name: ca.Function.deserialize(text) for name, text in table.items()}
+    return LoadedBundle(manifest, folder, functions, compiled=False, library=None)
 
 
 def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
@@ -210,22 +273,16 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     Warns
     -----
     SlowFallbackWarning
-        When no C compiler is available and no compiled library is cached.
+        When no C compiler is available and no intact compiled library is cached.
     """
     folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
-    with bundle_lock(folder, exclusive=False):
-        verify_file(folder, manifest["c_source"], manifest["c_sha256"])
-        verify_file(folder, manifest["serialized"], manifest["serialized_sha256"])
-        try:
-            library, _ = compile_library(folder, manifest, cache)
-        except CompilerNotFoundError as exc:
-            warnings.warn(f"{exc}. Falling back to CasADi's virtual machine for {bundle}: "
-                          f"{FALLBACK_COST} than compiled C.", SlowFallbackWarning, stacklevel=2)
-            table = json.loads((folder / manifest["serialized"]).read_text())
-            functions = {name: ca.Function.deserialize(text) for name, text in table.items()}
-            return LoadedBundle(manifest, folder, functions, compiled=False, library=None)
-    functions = {entry["name"]: ca.external(entry["name"], str(library))
-                 for entry in manifest["functions"]}
+    verify_file(folder, manifest["c_source"], manifest["c_sha256"], regenerate_hint)
+    verify_file(folder, manifest["serialized"], manifest["serialized_sha256"], regenerate_hint)
+    try:
+        library, _ = compile_library(folder, manifest, cache)
+    except CompilerNotFoundError as exc:
+        return _fallback(bundle, folder, manifest, str(exc))
+    functions = {entry["name"]: ca.external(entry["name"], str(library)) for entry in manifest["functions"]}
     return LoadedBundle(manifest, folder, functions, compiled=True, library=library)
 
 

@@ -5,7 +5,8 @@
   paper's alpha (eq. 4) is a number for a given vehicle.
 - :func:`integrated_inequality`: eq. (19) for Theorem 1, and its Theorem 2 /
   Remark 5 analogue, evaluated at every output time of a simulated run with
-  the true alpha, beta and Theta_p.
+  the true alpha, beta and Theta_p; V and the bound are generated code, the
+  same expressions the verifier proves.
 """
 
 from __future__ import annotations
@@ -77,59 +78,59 @@ def inertia_mismatch(model, p_model: np.ndarray, vehicle_name: str, M0: np.ndarr
             "alpha2_at_deg": np.rad2deg(at2).tolist() if at2 is not None else None}
 
 
-def _cumtrapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(t)
-    out[1:] = np.cumsum((y[1:] + y[:-1]) / 2 * np.diff(t))
-    return out
+def _interval_integrals(t: np.ndarray, right: np.ndarray, left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Trapezoid integrals of a rate over each output interval, and a bound on their error.
+
+    ``right[k]`` is the rate just after t_k and ``left[k]`` just before it (they
+    differ where an input jumps at t_k); the error bound is dt^3/12 |f''| from
+    second differences.
+    """
+    dt = np.diff(t)
+    pieces = (right[:-1] + left[1:]) / 2 * dt
+    second = np.zeros_like(pieces)
+    if t.size > 2:
+        d2 = np.abs(np.diff(right, 2))
+        second[1:] = d2
+        second[0] = d2[0]
+    return pieces, dt * second / 12
 
 
-def integrated_inequality(result: Result, scenario: Scenario) -> dict:
+def integrated_inequality(result: Result, scenario: Scenario | None = None) -> dict:
     """Margin of the integrated Lyapunov inequality at every output time.
 
-    Theorem 1, eq. (19):
-        V(0) + (delta/sigma)(1 - exp(-sigma T)) + rho/2 int ||d||^2 - int e^T K e - V(T) >= 0,
-    with d = d_eta - g_eta - H_Delta the equivalent disturbance of eq. (5), here the
-    negative of the run's lumped ``Delta``. Theorem 2 (from eq. 28):
-        U(0) + 2 (delta/sigma)(1 - exp(-sigma T)) - int (e^T K e + e_dot^T K e_dot) - U(T) >= 0,
-    and with the Remark 5 dead zone the integral of (1 - w) beta_tilde ||S|| is added
-    to the right side (what is lost inside the dead zone).
+    V(T) - V(0) <= int_0^T bound dt, with V and the bound generated from the
+    declarations the verifier proves (:mod:`auvrac.derive.claims`), evaluated
+    with the run's true Theta_p and its measured alpha and beta. For Theorem 1
+    the bound is that of eq. (16), whose integral is eq. (19) with the squared
+    term kept; for Theorem 2 that of eq. (28); with a dead zone its term is in
+    the bound. Rates are integrated by the trapezoid rule over the output grid.
 
     Parameters
     ----------
     result : Result
         a simulated run
-    scenario : Scenario
-        its scenario (gains, law)
+    scenario : Scenario, optional
+        unused (kept for callers of auvrac 0.1)
 
     Returns
     -------
     dict
-        ``margin`` (array), ``smallest`` (over t > 0), ``at_t``, ``relative``
-        (smallest margin over V(0) + the integrals) and ``holds`` (no margin below
-        -1e-6 of that scale: the output grid's trapezoidal integrals).
+        ``margin`` (array: V(0) + int bound - V(t)), ``smallest`` (over t > 0), ``at_t``,
+        ``relative`` (smallest margin over V(0) + the integrals of |dissipation| and
+        |supply|), ``tolerance`` (the trapezoid rule's error bound plus 1e-9 of the scale)
+        and ``holds`` (no margin below minus the tolerance).
     """
     t = result.t
-    c = scenario.controller
-    K = c.K
-    e, e_dot, S = result["e"], result["e_dot"], result["S"]
-    V = result["V"]
-    eKe = np.einsum("in,ij,jn->n", e, K, e)
-    decay = c.delta / c.sigma * (1 - np.exp(-c.sigma * t))
-    if c.law == "theorem1":
-        d = -result["Delta"]
-        supply = decay + c.rho / 2 * _cumtrapz(np.sum(d**2, axis=0), t)
-        dissipated = _cumtrapz(eKe, t)
-    else:
-        supply = 2 * decay
-        dissipated = _cumtrapz(eKe + np.einsum("in,ij,jn->n", e_dot, K, e_dot), t)
-        if c.law.startswith("remark5"):
-            r = np.linalg.norm(e, axis=0)
-            u = np.clip((r - c.epsilon) / c.dead_zone_width, 0, 1)
-            w = 3 * u**2 - 2 * u**3
-            beta = result.metadata["beta_true"]
-            supply = supply + _cumtrapz((1 - w) * (beta - result["beta_hat"]) * np.linalg.norm(S, axis=0), t)
-    margin = V[0] + supply - dissipated - V
+    V, bound, left = result["V"], result["bound"], result["bound_left"]
+    pieces, errors = _interval_integrals(t, bound, left)
+    integral = np.r_[0.0, np.cumsum(pieces)]
+    error = np.r_[0.0, np.cumsum(errors)]
+    margin = V[0] + integral - V
     k = 1 + int(np.argmin(margin[1:])) if t.size > 1 else 0   # at t = 0 the margin is 0 by definition
-    scale = V[0] + np.abs(supply).max() + np.abs(dissipated).max()
+    diss, sup = result["dissipation"], result["supply"]
+    scale = V[0] + np.sum(np.abs(_interval_integrals(t, diss, diss)[0])) + np.sum(
+        np.abs(_interval_integrals(t, sup, sup)[0])) + 1e-300
+    tolerance = error + 1e-9 * scale
     return {"margin": margin, "smallest": float(margin[k]), "at_t": float(t[k]),
-            "relative": float(margin[k] / scale), "holds": bool(np.all(margin >= -1e-6 * scale))}
+            "relative": float(margin[k] / scale), "tolerance": float(tolerance[k]),
+            "holds": bool(np.all(margin >= -tolerance))}

@@ -1,4 +1,12 @@
-"""Simulation results, shaped like ``scipy.integrate.solve_ivp``'s, and their files."""
+"""Simulation results, shaped like ``scipy.integrate.solve_ivp``'s, and their files.
+
+Signals come in groups computed when first asked for: the state's blocks and
+the forces and errors at once, the diagnostics (true M_eta and its rate, the
+lumped uncertainty, the regressor, accelerations) and the Lyapunov
+quantities (V, the claimed bound, the terms of the integrated inequality)
+from generated functions when a signal of theirs is read or the result is
+saved.
+"""
 
 from __future__ import annotations
 
@@ -6,26 +14,43 @@ import csv
 import io
 import json
 import os
-import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .build import atomic_write
+from auvrac.errors import OutputPathError
 
-__all__ = ["Result", "STATUS", "NPZ_ARRAYS"]
+from .build import atomic_write, atomic_write_bytes
 
-#: Status codes: 0 reached the end, negative failed, positive stopped by a guard.
-STATUS = {0: "success", -1: "integrator failure", 1: "pitch limit", 2: "non-finite state"}
+__all__ = ["Result", "STATUS", "NPZ_ARRAYS", "result_paths"]
+
+#: Status codes: 0 reached the end, negative failed or interrupted, positive stopped by a guard.
+STATUS = {0: "success", -1: "integrator failure", -2: "interrupted", 1: "pitch limit", 2: "non-finite state",
+          3: "attitude diverged", 4: "implausible magnitude"}
 #: Arrays every NPZ file holds.
 NPZ_ARRAYS = ("t", "eta", "nu", "eta_des", "eta_des_dot", "eta_des_ddot", "tau", "tau_eta", "d",
               "theta_hat", "theta_true", "alpha_hat", "beta_hat", "V")
+#: Units of the CSV columns (angles in degrees there, everything else SI).
+CSV_UNITS = {"t": "s", "eta": ("m", "m", "m", "deg", "deg", "deg"), "tau": ("N", "N", "N", "N m", "N m", "N m")}
+
+
+def result_paths(directory: str | os.PathLike, stem: str) -> dict[str, Path]:
+    """The files :meth:`Result.save` writes for ``stem`` in ``directory``.
+
+    Parameters
+    ----------
+    directory : path
+    stem : str
+    """
+    folder = Path(directory)
+    return {"npz": folder / f"{stem}.npz", "json": folder / f"{stem}.json", "csv": folder / f"{stem}.csv"}
 
 
 @dataclass
 class Result:
-    """Outcome of :func:`auvrac.runtime.simulate`.
+    """Outcome of :func:`auvrac.runtime.simulate.simulate`.
 
     Attributes
     ----------
@@ -38,16 +63,17 @@ class Result:
     message : str
     signals : dict of str to ndarray
         Named trajectories, time along the last axis: ``eta``, ``nu``, ``eta_des``
-        (and its derivatives), ``theta_hat``, ``alpha_hat``, ``beta_hat``,
-        ``tau``, ``tau_eta``, ``d``, ``e``, ``S``, ``V``, ``Delta`` ...
+        (and its derivatives), ``theta_hat``, ``alpha_hat``, ``beta_hat``, ``tau``,
+        ``tau_eta``, ``d``, ``e``, ``S``; on demand ``V``, ``bound``, ``Delta``,
+        ``M_eta`` ... (see :meth:`available`).
     stats : dict
         Solver statistics summed over the integrator calls (``nsteps``,
         ``nfevals``, ``njevals``, ``netfails``, ...), and ``wall_time`` in s.
     metadata : dict
-        Scenario, versions, code hashes, true alpha and beta.
+        Scenario, versions, code hashes, true alpha and beta once measured.
     state_names : list of str
     failure : dict or None
-        ``{"t": ..., "state": ...}`` where the run stopped early.
+        ``{"t": ..., "state": ..., "status": ...}`` where the run stopped early.
     """
 
     t: np.ndarray
@@ -59,11 +85,18 @@ class Result:
     metadata: dict
     state_names: list[str] = field(default_factory=list)
     failure: dict | None = None
+    lazy: dict[str, Callable[[Result], dict]] = field(default_factory=dict, repr=False)
+    """Signal name -> function computing its group (and adding it to ``signals``)."""
 
     @property
     def success(self) -> bool:
         """True when the run reached the end time."""
         return self.status == 0
+
+    @property
+    def status_text(self) -> str:
+        """The status's name (see :data:`STATUS`)."""
+        return STATUS[self.status]
 
     @property
     def nfev(self) -> int:
@@ -75,15 +108,33 @@ class Result:
         """Jacobian evaluations."""
         return int(self.stats.get("njevals", 0))
 
+    def available(self) -> list[str]:
+        """Names of every signal, computed or on demand."""
+        return ["t", *self.signals, *[k for k in self.lazy if k not in self.signals]]
+
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
             return self.t
+        if name not in self.signals and name in self.lazy:
+            self.signals.update(self.lazy[name](self))
         try:
             return self.signals[name]
         except KeyError:
-            raise KeyError(f"no signal {name!r}; available: t, {', '.join(self.signals)}") from None
+            raise KeyError(f"no signal {name!r}; available: {', '.join(self.available())}") from None
 
-    def save(self, directory: str | os.PathLike, stem: str | None = None) -> dict[str, Path]:
+    def compute_all(self) -> None:
+        """Compute every on-demand signal."""
+        for name in list(self.lazy):
+            self[name]
+
+    def __getstate__(self):
+        self.compute_all()
+        state = dict(self.__dict__)
+        state["lazy"] = {}
+        return state
+
+    def save(self, directory: str | os.PathLike, stem: str | None = None,
+             overwrite: bool = False) -> dict[str, Path]:
         """Write ``{stem}.npz``, ``{stem}.json`` and ``{stem}.csv`` atomically.
 
         Parameters
@@ -92,33 +143,40 @@ class Result:
             Created if missing.
         stem : str, optional
             Defaults to the scenario's name.
+        overwrite : bool
+            Replace existing files of the same stem (otherwise that is an error).
 
         Returns
         -------
         dict
             ``{"npz": path, "json": path, "csv": path}``.
+
+        Raises
+        ------
+        OutputPathError
+            If a file of that stem exists and ``overwrite`` is False, or the folder
+            cannot be written.
         """
-        folder = Path(directory)
-        folder.mkdir(parents=True, exist_ok=True)
         stem = stem or self.metadata["scenario"]["name"]
-        paths = {"npz": folder / f"{stem}.npz", "json": folder / f"{stem}.json",
-                 "csv": folder / f"{stem}.csv"}
-        arrays = {"t": self.t, **{k: v for k, v in self.signals.items()}}
+        paths = result_paths(directory, stem)
+        existing = [str(p) for p in paths.values() if p.exists()]
+        if existing and not overwrite:
+            raise OutputPathError(f"{', '.join(existing)} exist already",
+                                  "pass overwrite=True (--overwrite) or write elsewhere (--out)")
+        self.compute_all()
+        arrays = {"t": self.t, **self.signals}
         missing = [k for k in NPZ_ARRAYS if k not in arrays]
         if missing:
             raise RuntimeError(f"result lacks arrays {missing}")
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{stem}.", suffix=".npz.tmp")
-        try:
-            with os.fdopen(fd, "wb") as handle:
-                np.savez_compressed(handle, **arrays)
-            os.replace(tmp, paths["npz"])
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)
+        atomic_write_bytes(paths["npz"], buffer.getvalue())
         meta = {**self.metadata, "status": self.status, "status_text": STATUS[self.status],
                 "message": self.message, "success": self.success, "stats": self.stats,
                 "failure": self.failure, "state_names": self.state_names,
-                "arrays": {k: list(np.shape(v)) for k, v in arrays.items()}}
+                "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
+                "csv_units": "t in s; eta and eta_des: x, y, z in m, angles in deg (columns *_deg); "
+                             "tau and d: X, Y, Z in N, K, M, N in N m; alpha_hat in N m, beta_hat in N, V in J"}
         atomic_write(paths["json"], json.dumps(meta, indent=1, default=_json_default) + "\n")
         atomic_write(paths["csv"], self._csv())
         return paths
@@ -126,21 +184,20 @@ class Result:
     def _csv(self) -> str:
         columns = [("t", self.t)]
         labels = ["x", "y", "z", "phi", "theta", "psi"]
-        for name, unit_angle in (("eta", True), ("eta_des", True)):
+        for name in ("eta", "eta_des"):
             for i, label in enumerate(labels):
-                values = self.signals[name][i]
+                values = self[name][i]
                 columns.append((f"{name}.{label}" + ("_deg" if i >= 3 else ""),
-                                np.rad2deg(values) if i >= 3 and unit_angle else values))
+                                np.rad2deg(values) if i >= 3 else values))
         for name in ("tau", "d"):
             for i, label in enumerate(("X", "Y", "Z", "K", "M", "N")):
-                columns.append((f"{name}.{label}", self.signals[name][i]))
-        columns += [("alpha_hat", self.signals["alpha_hat"]), ("beta_hat", self.signals["beta_hat"]),
-                    ("V", self.signals["V"])]
+                columns.append((f"{name}.{label}", self[name][i]))
+        columns += [("alpha_hat", self["alpha_hat"]), ("beta_hat", self["beta_hat"]), ("V", self["V"])]
         buffer = io.StringIO()
         writer = csv.writer(buffer)
         writer.writerow([c[0] for c in columns])
         for k in range(self.t.size):
-            writer.writerow([f"{c[1][k]:.10g}" for c in columns])
+            writer.writerow([f"{c[1][k]:.17g}" for c in columns])
         return buffer.getvalue()
 
 

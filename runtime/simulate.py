@@ -1,12 +1,17 @@
-"""Closed-loop simulation with CasADi's CVODES over the output grid.
+"""Closed-loop simulation with CasADi's CVODES, segment by segment, dense output.
 
-The run is split into a few integrator calls (``simulation.chunks``), each
-over many output points in one call: no Python loop per step. One
-integrator object serves every chunk (the closed loop's ``t_offset``
-parameter shifts its clock). Between calls the run is checked: a
-non-finite state or |pitch| beyond the limit ends it with a status, keeping
-what was computed; an integrator failure is located to the output interval
-where it happened.
+A run is split only where its inputs jump (:func:`~auvrac.runtime.inputs.segments`);
+each segment is one integrator call over its output times (CVODES
+interpolates them, no restart), with the segment's parameters. CVODES gets
+the Jacobian with respect to the state alone (``jacF`` of the generated
+code). The outputs are computed in one batched call per group of signals.
+
+Every output is checked, whatever path the run took: a non-finite value,
+|pitch| beyond the limit, an attitude error beyond 180 deg, or a force,
+moment or velocity beyond a physical sanity bound for the vehicle ends the
+run at the first output past the limit, with that status; nothing past it is
+kept. An integrator failure is located to the output interval where it
+happened; Ctrl-C ends the run at the last output reached, marked interrupted.
 """
 
 from __future__ import annotations
@@ -21,30 +26,236 @@ import numpy as np
 from auvrac import __version__
 
 from .closed_loop import ClosedLoop, build_closed_loop
-from .inputs import disturbance_inputs, setpoint_inputs, time_grid
+from .evaluate import BatchEvaluator, Bound
+from .inputs import Segment, noise_inputs, segments, time_grid
+from .interrupt import InterruptFlag, interruptible
 from .result import Result
 from .scenario import Scenario
 
-__all__ = ["simulate", "INTEGRATOR_OPTIONS", "post_process"]
+__all__ = ["simulate", "INTEGRATOR_OPTIONS", "sanity_bounds"]
 
 #: CVODES options besides the tolerances. Measured on the nps-auv2 Remark 5 closed loop
-#: (100 s, rtol 1e-6, one call): dense LU 26.9 ms, csparse 34.5 ms, qr 31.6 ms.
+#: (Case II, 100 s, rtol 1e-6, x-only sparse Jacobian): see README, "Speed".
 INTEGRATOR_OPTIONS = {"linear_solver": "lapacklu"}
 _STAT_KEYS = {"nsteps": "nsteps", "nfevals": "nfevals", "n_call_jacF": "njevals", "netfails": "netfails",
               "nniters": "nniters", "nncfails": "nncfails", "nlinsetups": "nlinsetups"}
+#: Progress mode: the share of the run integrated first to estimate the rest's cost.
+PROBE = 0.05
+#: Progress mode: split the rest into calls when it would take longer than this, s.
+LONG_RUN = 2.0
 
 
-def _integrator(loop: ClosedLoop, n_intervals: int, dt: float) -> ca.Function:
+def sanity_bounds(loop: ClosedLoop) -> dict[str, float]:
+    """Physical sanity bounds of a run: beyond them the numbers mean nothing.
+
+    A force of a thousand times the vehicle's weight, a moment of that times
+    ten radii of gyration (at least 1 m), 1000 m/s, 1000 rad/s.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    """
+    v = loop.vehicle
+    weight = max(v.weight, v.mass * v.gravity)
+    radius = max(1.0, 10.0 * float(np.sqrt(np.max(np.linalg.eigvalsh(v.inertia_tensor())) / v.mass)))
+    return {"force_N": 1e3 * weight, "moment_Nm": 1e3 * weight * radius, "speed_m_s": 1e3, "rate_rad_s": 1e3}
+
+
+def _integrator(loop: ClosedLoop, n_intervals: int) -> Bound:
     run = loop.scenario.run
-    key = ("integrator", n_intervals, dt, run.rtol, run.atol, run.max_num_steps)
-    cache = loop.functions
-    if key not in cache:
-        local = np.arange(n_intervals + 1) * dt
-        cache[key] = ca.integrator(
-            "closed_loop", "cvodes", loop.loop.functions[f"{loop.loop.manifest['bundle']}_dae"], 0.0,
-            local, {"abstol": run.atol, "reltol": run.rtol, "max_num_steps": run.max_num_steps,
-                    **INTEGRATOR_OPTIONS})
-    return cache[key]
+    key = ("integrator", n_intervals, run.output_step, run.rtol, run.atol, run.max_num_steps)
+    if key not in loop.functions:
+        local = np.arange(n_intervals + 1) * run.output_step
+        F = ca.integrator("closed_loop", "cvodes", loop.loop.function("dae"), 0.0, local,
+                          {"abstol": run.atol, "reltol": run.rtol, "max_num_steps": run.max_num_steps,
+                           **INTEGRATOR_OPTIONS})
+        loop.functions[key] = [Bound(F, ["xf"]), {}]
+    return loop.functions[key]
+
+
+def _add_stats(total: dict, entry: list) -> None:
+    """Add the integrator's statistics of its last call.
+
+    CVODES's counters are per call; CasADi's function-call counters (``n_call_*``)
+    accumulate over the buffer's calls, so their differences are taken.
+    """
+    bound, seen = entry
+    stats = bound.stats()
+    for key, name in _STAT_KEYS.items():
+        value = int(stats.get(key, 0) or 0)
+        if key.startswith("n_call_"):
+            value, seen[key] = value - seen.get(key, 0), value
+        total[name] += value
+
+
+class _Run:
+    """The state of one simulation: the grid, the states reached, statistics, the outcome."""
+
+    def __init__(self, loop: ClosedLoop, flag: InterruptFlag) -> None:
+        self.loop = loop
+        run = loop.scenario.run
+        self.grid = time_grid(run.duration, run.output_step)
+        self.U = noise_inputs(loop.scenario.disturbance, self.grid)
+        self.X = np.full((loop.x0.size, self.grid.size), np.nan)
+        self.X[:, 0] = loop.x0
+        self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
+        self.reached = 0
+        self.status, self.message = 0, "The run reached the end time."
+        self.flag = flag
+
+    def parameters(self, seg: Segment, k0: int) -> np.ndarray:
+        t0 = self.grid[k0]
+        s = self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
+                                     seg.setpoint)
+        return np.concatenate([self.loop.p, s])
+
+    def call(self, seg: Segment, k0: int, k1: int) -> bool:
+        """Integrate outputs k0 -> k1 within a segment; False when the run must stop.
+
+        On a failure or an interrupt, the outputs the integrator completed before it
+        are kept (it writes them in place as it goes).
+        """
+        entry = _integrator(self.loop, k1 - k0)
+        F = entry[0]
+        F.set("x0", self.X[:, k0])
+        F.set("p", self.parameters(seg, k0))
+        F.set("u", self.U[:, k0:k1 + 1])
+        xf = F.res["xf"]                    # (k1 - k0 + 1, n_x), rows written as CVODES reaches them
+        xf[:] = np.nan
+        try:
+            F()
+        except (RuntimeError, KeyboardInterrupt) as exc:
+            done = np.flatnonzero(np.isnan(xf).all(axis=1))
+            good = int(done[0]) - 1 if done.size else k1 - k0
+            self.X[:, k0 + 1:k0 + good + 1] = xf[1:good + 1].T
+            self.reached = k0 + max(good, 0)
+            _add_stats(self.stats, entry)
+            if self.flag.set or isinstance(exc, KeyboardInterrupt):
+                self._stop(-2, f"Interrupted (Ctrl-C) at t = {self.grid[self.reached]:.6g} s; the results up to "
+                               "there are kept.")
+                return False
+            lines = [s for s in str(exc).splitlines() if s.strip()]
+            self._stop(-1, f"CVODES failed after t = {self.grid[self.reached]:.6g} s (within the next "
+                           f"{self.loop.scenario.run.output_step} s): {lines[-1] if lines else exc}")
+            return False
+        _add_stats(self.stats, entry)
+        self.X[:, k0 + 1:k1 + 1] = xf[1:].T
+        self.reached = k1
+        return True
+
+    def _stop(self, status: int, message: str) -> None:
+        self.status, self.message = status, message
+
+
+def _pieces(k0: int, k1: int, parts: int) -> list[tuple[int, int]]:
+    edges = np.unique(np.linspace(k0, k1, parts + 1).round().astype(int))
+    return list(zip(edges[:-1], edges[1:], strict=True))
+
+
+def _integrate(run: _Run, progress: Callable[[float, float], None] | None) -> None:
+    scenario = run.loop.scenario
+    t_end = float(run.grid[-1])
+    segs = segments(scenario, run.grid)
+    n = run.grid.size - 1
+    parts_per_segment = max(1, scenario.run.chunks)
+    starts = {id(seg): seg.k0 for seg in segs}
+    if progress is not None:
+        # Progress mode: integrate the first few percent, then split the rest if it would be long.
+        probe = max(1, int(round(PROBE * n)))
+        first = segs[0]
+        if probe < first.k1 - first.k0:
+            started = time.perf_counter()
+            if not run.call(first, first.k0, first.k0 + probe):
+                return
+            progress(float(run.grid[run.reached]), t_end)
+            projected = (time.perf_counter() - started) * n / probe
+            starts[id(first)] = first.k0 + probe
+            if projected > LONG_RUN:
+                parts_per_segment = max(parts_per_segment, int(np.ceil(1 / PROBE)))
+    for seg in segs:
+        k_start = starts[id(seg)]
+        parts = parts_per_segment
+        if progress is not None:
+            parts = max(1, int(round(parts_per_segment * (seg.k1 - k_start) / n)))
+        for k0, k1 in _pieces(k_start, seg.k1, parts):
+            if run.flag.set:
+                run._stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to "
+                              "there are kept.")
+                return
+            if not run.call(seg, k0, k1):
+                return
+            if progress is not None:
+                progress(float(run.grid[run.reached]), t_end)
+
+
+def _segment_matrix(loop: ClosedLoop, grid: np.ndarray, keep: int) -> np.ndarray:
+    """Segment parameters in force at each output time (right-continuous, the last at the end).
+
+    The outputs are evaluated at the run's time itself, so the time offset is 0.
+    """
+    segs = segments(loop.scenario, grid)
+    S = np.empty((loop.loop.layout("s").size, keep))
+    gate_row = loop.loop.layout("s").slice("gate").start
+    for seg in segs:
+        hi = min(seg.k1 + (1 if seg is segs[-1] else 0), keep)
+        if hi <= seg.k0:
+            continue
+        S[:, seg.k0:hi] = loop.segment_vector(0.0, seg.gate, seg.gate_rate, seg.setpoint)[:, None]
+        S[gate_row, seg.k0:hi] += seg.gate_rate * (grid[seg.k0:hi] - grid[seg.k0])
+    return S
+
+
+def _noise_at_outputs(U: np.ndarray, keep: int) -> tuple[np.ndarray, np.ndarray]:
+    """The noise in force just after each output time (just before, at the last one), and just before.
+
+    Column k of U acts on (t_{k-1}, t_k]: just before t_k that is U[:, k], just after U[:, k + 1].
+    """
+    left = U[:, :keep].copy()
+    right = np.empty_like(left)
+    right[:, :keep - 1] = U[:, 1:keep]
+    right[:, keep - 1] = U[:, keep - 1]
+    return right, left
+
+
+def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.ndarray, U: np.ndarray,
+              p_true: np.ndarray, wanted: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """One batched call of a generated function of the loop at every output time."""
+    N = t.size
+    key = ("map", name, N, wanted)
+    if key not in loop.functions:
+        # p and p_true are the same at every output time; s, u, x and t are not.
+        loop.functions[key] = BatchEvaluator(loop.loop.function(name), N, {"p", "p_true"},
+                                             list(wanted) if wanted is not None else None)
+    return loop.functions[key](t=t, x=X, p=loop.p, s=S, u=U, p_true=p_true)
+
+
+def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[int, int, str]:
+    """The first output index past a limit, its status and message (keep, 0, '' if none)."""
+    run = loop.scenario.run
+    layout = loop.loop.layout("x")
+    eta, nu = layout.get(X, "eta"), layout.get(X, "nu")
+    bounds = sanity_bounds(loop)
+    tau, e = signals["tau"], signals["e"]
+    checks = [
+        (2, ~np.all(np.isfinite(X), axis=0) | ~np.all(np.isfinite(tau), axis=0), "the state became non-finite"),
+        (1, np.abs(eta[4]) > run.pitch_limit, f"|pitch| passed the limit of {np.rad2deg(run.pitch_limit):.1f} "
+                                              "deg (T_zyx is singular at 90 deg)"),
+        (3, np.any(np.abs(e[3:]) > np.pi, axis=0), "an attitude error passed 180 deg (the vehicle turned over "
+                                                   "or spun away from its reference)"),
+        (4, np.linalg.norm(tau[:3], axis=0) > bounds["force_N"],
+         f"the control force passed {bounds['force_N']:.3g} N (1000 times the weight)"),
+        (4, np.linalg.norm(tau[3:], axis=0) > bounds["moment_Nm"],
+         f"the control moment passed {bounds['moment_Nm']:.3g} N m"),
+        (4, (np.linalg.norm(nu[:3], axis=0) > bounds["speed_m_s"]) | (np.linalg.norm(nu[3:], axis=0)
+                                                                      > bounds["rate_rad_s"]),
+         "a velocity passed 1000 m/s or 1000 rad/s"),
+    ]
+    first, status, message = keep, 0, ""
+    for code, bad, text in checks:
+        hits = np.flatnonzero(bad[:keep])
+        if hits.size and hits[0] < first:
+            first, status, message = int(hits[0]), code, text
+    return first, status, message
 
 
 def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
@@ -58,15 +269,17 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     cache : path, optional
         Cache of compiled libraries.
     progress : callable, optional
-        ``progress(t_reached, t_end)``, called after each integrator call.
+        ``progress(t_reached, t_end)`` (s), called after each integrator call. With it,
+        a run that would take more than a few seconds is split into more calls so that
+        progress shows (the results agree with an unsplit run to the integration tolerance).
     closed_loop : ClosedLoop, optional
         Reuse an assembled closed loop (e.g. for repeated runs).
 
     Returns
     -------
     Result
-        ``status`` 0 when the end was reached; otherwise the run stopped
-        early and ``failure`` holds the time and state (see
+        ``status`` 0 when the end was reached; otherwise the run stopped early
+        and ``failure`` holds the time, state and status (see
         :data:`~auvrac.runtime.result.STATUS`).
 
     Raises
@@ -76,56 +289,32 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     """
     wall = time.perf_counter()
     loop = closed_loop or build_closed_loop(scenario, cache)
-    run = scenario.run
-    grid = time_grid(run.duration, run.output_step)
-    U = np.vstack([disturbance_inputs(scenario.disturbance, grid),
-                   setpoint_inputs(scenario.reference, grid)])
-    n = grid.size - 1
-    per_chunk = int(np.ceil(n / run.chunks))
-    X = np.empty((loop.x0.size, grid.size))
-    X[:, 0] = loop.x0
-    stats = dict.fromkeys(_STAT_KEYS.values(), 0)
-    status, message, failure, reached = 0, "The run reached the end time.", None, 0
-    p = loop.p.copy()
-    k0 = 0
-    while k0 < n and status == 0:
-        length = min(per_chunk, n - k0)
-        p[loop.t_offset_index] = grid[k0]
-        F = _integrator(loop, length, run.output_step)
+    if closed_loop is not None and closed_loop.scenario is not scenario:
+        loop = ClosedLoop(**{**closed_loop.__dict__, "scenario": scenario})
+    with interruptible() as flag:
+        run = _Run(loop, flag)
         try:
-            out = np.array(F(x0=X[:, k0], p=p, u=U[:, k0:k0 + length + 1])["xf"])
-            _add_stats(stats, F.stats())
-        except RuntimeError as exc:
-            good, text = _locate_failure(loop, X, U, p, grid, k0, length, stats)
-            reached = k0 + good
-            status, message = -1, (f"CVODES failed after t = {grid[reached]:.6g} s (within the next "
-                                   f"{run.output_step} s): {text or str(exc).splitlines()[-1]}")
-            failure = {"t": float(grid[reached]), "state": X[:, reached].tolist()}
-            break
-        X[:, k0 + 1:k0 + length + 1] = out[:, 1:]
-        chunk = X[:, k0:k0 + length + 1]
-        bad = np.flatnonzero(~np.all(np.isfinite(chunk), axis=0))
-        over = np.flatnonzero(np.abs(chunk[4]) > run.pitch_limit)
-        if bad.size and (not over.size or bad[0] <= over[0]):
-            reached = k0 + bad[0] - 1
-            status = 2
-            message = f"The state became non-finite after t = {grid[reached]:.6g} s."
-        elif over.size:
-            reached = k0 + over[0]
-            status = 1
-            message = (f"|pitch| reached {np.rad2deg(abs(X[4, reached])):.1f} deg at "
-                       f"t = {grid[reached]:.6g} s, beyond the limit of "
-                       f"{np.rad2deg(run.pitch_limit):.1f} deg (T_zyx is singular at 90 deg).")
-        else:
-            reached = k0 + length
-        if status:
-            failure = {"t": float(grid[reached]), "state": X[:, reached].tolist()}
-        k0 += length
-        if progress is not None:
-            progress(float(grid[reached]), float(grid[-1]))
-    keep = reached + 1
-    result_t, result_x, result_u = grid[:keep], X[:, :keep], U[:, :keep]
-    signals, extra = post_process(loop, result_t, result_x, result_u)
+            _integrate(run, progress)
+        except KeyboardInterrupt:
+            run._stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to there "
+                          "are kept.")
+    keep = run.reached + 1
+    t, X = run.grid[:keep], run.X[:, :keep]
+    S = _segment_matrix(loop, run.grid, keep)
+    U, U_left = _noise_at_outputs(run.U, keep)
+    signals = _evaluate(loop, "outputs", t, X, S, U, loop.p_true)
+    first, code, text = _guard(loop, X, signals, keep)
+    if code:
+        keep = first + 1
+        run.status, run.message = code, f"Stopped at t = {t[first]:.6g} s: {text}."
+        t, X, S, U, U_left = t[:keep], X[:, :keep], S[:, :keep], U[:, :keep], U_left[:, :keep]
+        signals = {k: v[..., :keep] if v.ndim <= 2 else v[:keep] for k, v in signals.items()}
+    failure = None if run.status == 0 else {"t": float(t[-1]), "state": X[:, -1].tolist(),
+                                            "status": run.status}
+    layout = loop.loop.layout("x")
+    for block in layout.names:
+        signals[block] = layout.get(X, block)
+    signals["theta_true"], signals["theta_nominal"] = loop.theta_true, loop.theta_nominal
     metadata = {
         "scenario": {"name": scenario.name, "path": scenario.path, "description": scenario.description,
                      "document": scenario.document},
@@ -133,100 +322,58 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "versions": {"auvrac": __version__, "casadi": ca.__version__, "numpy": np.__version__},
         "code": {b.manifest["bundle"]: {"hash": b.manifest["hash"], "compiled": b.compiled}
                  for b in (loop.model, loop.loop)},
-        "integrator": {"solver": "cvodes", "rtol": run.rtol, "atol": run.atol,
-                       "max_num_steps": run.max_num_steps, **INTEGRATOR_OPTIONS},
-        "adapted": loop.adapted, **extra,
+        "integrator": {"solver": "cvodes", "rtol": scenario.run.rtol, "atol": scenario.run.atol,
+                       "max_num_steps": scenario.run.max_num_steps, **INTEGRATOR_OPTIONS},
+        "adapted": loop.adapted, "law": loop.law,
     }
-    stats["wall_time"] = time.perf_counter() - wall
-    return Result(result_t, result_x, status, message, signals, stats, metadata, loop.state_names(),
-                  failure)
+    stats = {**run.stats, "wall_time": time.perf_counter() - wall}
+    result = Result(t, X, run.status, run.message, signals, stats, metadata, loop.state_names(), failure)
+    _attach_lazy(result, loop, S, U, U_left)
+    return result
 
 
-def _add_stats(total: dict, stats: dict) -> None:
-    for key, name in _STAT_KEYS.items():
-        total[name] += int(stats.get(key, 0) or 0)
+DIAGNOSTICS = ("eta_dd", "nu_dot", "M_eta", "M_eta_dot", "Delta", "zeta")
+LYAPUNOV = ("V", "bound", "dissipation", "supply", "extra", "bound_left")
 
 
-def _locate_failure(loop, X, U, p, grid, k0, length, stats) -> tuple[int, str]:
-    """Integrate a failed chunk one output interval at a time; return the good intervals."""
-    F1 = _integrator(loop, 1, loop.scenario.run.output_step)
-    for j in range(length):
-        p[loop.t_offset_index] = grid[k0 + j]
-        try:
-            out = np.array(F1(x0=X[:, k0 + j], p=p, u=U[:, k0 + j:k0 + j + 2])["xf"])
-        except RuntimeError as exc:
-            lines = [s for s in str(exc).splitlines() if s.strip()]
-            return j, lines[-1] if lines else ""
-        _add_stats(stats, F1.stats())
-        if not np.all(np.isfinite(out[:, 1])):
-            return j, "non-finite state"
-        X[:, k0 + j + 1] = out[:, 1]
-    return length, ""
+def _attach_lazy(result: Result, loop: ClosedLoop, S: np.ndarray, U: np.ndarray, U_left: np.ndarray) -> None:
+    """Register the diagnostic and Lyapunov groups, computed when first read."""
+    def diagnostics(r: Result) -> dict:
+        out = _evaluate(loop, "diagnostics", r.t, r.y, S, U, loop.p_true)
+        out.update(_bounds(loop, r.t, out))
+        r.metadata["alpha_true"] = {k: out.pop(k) for k in ("alpha", "alpha1", "alpha2")}
+        r.metadata["beta_true"] = out.pop("beta")
+        return out
+
+    def lyapunov(r: Result) -> dict:
+        r["M_eta"]  # measures alpha and beta
+        p_true = loop.with_p_true(r.metadata["alpha_true"]["alpha"], r.metadata["beta_true"])
+        out = _evaluate(loop, "lyapunov", r.t, r.y, S, U, p_true)
+        out = {k: v.ravel() for k, v in out.items()}
+        # With white noise the input jumps at every output time: the bound just before
+        # each output (its left limit) completes the trapezoid of each interval.
+        if np.any(U_left != U):
+            out["bound_left"] = _evaluate(loop, "lyapunov", r.t, r.y, S, U_left, p_true, ("bound",))["bound"].ravel()
+        else:
+            out["bound_left"] = out["bound"]
+        return out
+
+    for name in DIAGNOSTICS:
+        result.lazy[name] = diagnostics
+    for name in LYAPUNOV:
+        result.lazy[name] = lyapunov
 
 
-def post_process(loop: ClosedLoop, t: np.ndarray, x: np.ndarray, u: np.ndarray
-                 ) -> tuple[dict[str, np.ndarray], dict]:
-    """Named signals from the state, and the true alpha, beta and V (paper eq. 11, 24).
+def _bounds(loop: ClosedLoop, t: np.ndarray, out: dict) -> dict:
+    """alpha1 = max ||M_eta - M0||, alpha2 = max ||dM_eta/dt||, beta = max ||Delta|| over the run.
 
-    alpha = max(max ||M_eta - M0||, max ||d/dt M_eta||) and beta = max ||Delta||
-    are measured over the run (their definitions after eq. 4 and 21); V uses
-    them with the true Theta_p.
-
-    Parameters
-    ----------
-    loop : ClosedLoop
-    t : ndarray (N,)
-        output times, s
-    x : ndarray (n_x, N)
-        states
-    u : ndarray (12, N)
-        inputs per interval
+    Their definitions after paper eq. 4 and 21, measured (spectral norms of
+    symmetric matrices: largest |eigenvalue|).
     """
-    N = t.size
-    bundle = loop.loop.manifest["bundle"]
-    outputs = loop.loop.functions[f"{bundle}_outputs"]
-    key = ("outputs", N)
-    if key not in loop.functions:
-        # p and p_out are the same at every output time: not repeated in the map.
-        loop.functions[key] = outputs.map(N, [False, False, True, False, True], [False] * outputs.n_out())
-    f = loop.functions[key]
-    u_at = u.copy()
-    if N > 1:
-        u_at[:, 0] = u[:, 1]
-    P = loop.p.copy()
-    P[loop.t_offset_index] = 0.0
-    names = [outputs.name_out(i) for i in range(outputs.n_out())]
-    outs = f(t[None, :], x, P, u_at, loop.p_out)
-    raw = dict(zip(names, (np.array(o) for o in outs), strict=True))
-    p = loop.theta_true.size
-    M_eta = raw["M_eta"].reshape(6, N, 6).transpose(1, 0, 2)
-    zeta = raw["zeta"].reshape(6, N, p).transpose(1, 0, 2)
-    # Spectral norms of symmetric matrices: largest |eigenvalue|, batched.
-    alpha1 = float(np.abs(np.linalg.eigvalsh(M_eta - loop.M0)).max()) if N else 0.0
-    M_dot = np.gradient(M_eta, t, axis=0) if N > 2 else np.zeros_like(M_eta)
-    alpha2 = float(np.abs(np.linalg.eigvalsh((M_dot + M_dot.transpose(0, 2, 1)) / 2)).max()) if N else 0.0
-    alpha = max(alpha1, alpha2)
-    Delta = raw["Delta"]
-    beta = float(np.max(np.linalg.norm(Delta, axis=0))) if N else 0.0
-    ctl = loop.scenario.controller
-    e, S = raw["e"], raw["S"]
-    theta_hat = x[12:12 + p]
-    alpha_hat, beta_hat = x[12 + p], x[13 + p]
-    theta_err = loop.theta_true[:, None] - theta_hat
-    Gamma_inv = np.linalg.inv(loop.Gamma)
-    V = (np.einsum("in,ij,jn->n", e, loop.K, e) + 0.5 * np.einsum("ni,nij,nj->n", S.T, M_eta, S.T)
-         + (alpha - alpha_hat) ** 2 / (2 * ctl.gamma_alpha)
-         + 0.5 * np.einsum("in,ij,jn->n", theta_err, Gamma_inv, theta_err))
-    if ctl.law != "theorem1":
-        V = V + (beta - beta_hat) ** 2 / (2 * ctl.gamma_beta)
-    signals = {
-        "eta": x[:6], "nu": x[6:12], "eta_des": x[14 + p:20 + p], "eta_des_dot": x[20 + p:26 + p],
-        "eta_des_ddot": x[26 + p:32 + p], "theta_hat": theta_hat, "alpha_hat": alpha_hat,
-        "beta_hat": beta_hat, "theta_true": loop.theta_true, "theta_nominal": loop.theta_nominal,
-        "tau": raw["tau"], "tau_eta": raw["tau_eta"], "d": u_at[:6], "setpoint": u_at[6:],
-        "e": e, "e_dot": raw["e_dot"], "S": S, "S_r": raw["S_r"], "Delta": Delta, "V": V,
-        "zeta": zeta, "M_eta": M_eta, "eta_dd": raw["eta_dd"],
-    }
-    extra = {"alpha_true": {"alpha": alpha, "alpha1": alpha1, "alpha2": alpha2},
-             "beta_true": beta}
-    return signals, extra
+    if t.size == 0:
+        return {"alpha": 0.0, "alpha1": 0.0, "alpha2": 0.0, "beta": 0.0}
+    M_eta, M_dot = out["M_eta"], out["M_eta_dot"]
+    alpha1 = float(np.abs(np.linalg.eigvalsh(M_eta - loop.M0)).max())
+    alpha2 = float(np.abs(np.linalg.eigvalsh((M_dot + M_dot.transpose(0, 2, 1)) / 2)).max())
+    beta = float(np.max(np.linalg.norm(out["Delta"], axis=0)))
+    return {"alpha": max(alpha1, alpha2), "alpha1": alpha1, "alpha2": alpha2, "beta": beta}
