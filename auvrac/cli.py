@@ -1,24 +1,55 @@
 """The ``auvrac`` command line: a thin layer over auvrac.derive and auvrac.runtime.
 
-This module is the one place that calls both stages. Library code raises;
-only here are exceptions turned into messages and exit codes:
+With :mod:`auvrac.pipeline` and :mod:`auvrac.reproduce`, the one place that
+calls both stages. Library code raises; only here are exceptions turned into
+messages and exit statuses:
 
 - 0: success;
-- 1: the requested check, verification or run failed;
-- 2: bad input (a malformed file, an unknown name, a missing compiler).
+- 1: the requested check, verification or run failed (results are kept);
+- 2: bad input (a malformed file, an unknown name, an unusable output path,
+  a missing or stale piece of generated code);
+- 130: interrupted by Ctrl-C (what was computed is kept, marked interrupted);
+- 70: an internal error, a bug in auvrac (its traceback is shown).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import traceback
 from collections.abc import Sequence
 
-import numpy as np
+from auvrac.errors import AuvracError, BadInputError
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
+           "EXIT_INTERNAL"]
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_INTERNAL = 0, 1, 2, 130, 70
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -29,7 +60,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print("\n".join(shipped_vehicles()))
         return EXIT_OK
     if args.vehicle is None:
-        raise ValueError("give a vehicle: a shipped name (auvrac check --list) or a path to a .toml file")
+        raise BadInputError("no vehicle given", "give a shipped name (auvrac check --list) or a path to a .toml file")
     vehicle = load_vehicle(args.vehicle)
     results, timings = run_checks(vehicle, points=args.points, seed=args.seed)
     width = max(len(r.name) for r in results)
@@ -48,55 +79,75 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
-    from auvrac.pipeline import ensure_model
+    from auvrac.laws import law_info
+    from auvrac.paths import check_output_folder
+    from auvrac.pipeline import ensure_closed_loop, ensure_model
     from auvrac.vehicle import load_vehicle, shipped_vehicles
 
     names = shipped_vehicles() if args.all else args.vehicle
     if not names:
-        raise ValueError("give a vehicle (shipped name or .toml path), or --all for the shipped ones")
-    from auvrac.pipeline import ensure_closed_loop
-    from auvrac.runtime.scenario import LAWS
-
+        raise BadInputError("no vehicle given", "give a vehicle (shipped name or .toml path), or --all")
     for law in args.controller:
-        if law not in LAWS:
-            raise ValueError(f"unknown controller {law!r}; known: {', '.join(LAWS)}")
-    for name in names:
-        vehicle = load_vehicle(name)
+        law_info(law)
+    if args.out:
+        check_output_folder(args.out, "folder for the sources")
+    vehicles = [load_vehicle(name) for name in names]
+    for vehicle in vehicles:
         reports = [ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)]
         reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force)
                     for law in args.controller]
         for report in reports:
             timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
-            if report.status == "up to date":
-                print(f"{report.bundle}: up to date ({report.folder}, library {report.library})")
+            if report.status.startswith("up to date"):
+                print(f"{report.bundle}: {report.status} ({report.folder}, library {report.library})")
             else:
                 print(f"{report.bundle}: {report.status} ({timing})\n  sources: {report.folder}\n"
                       f"  library: {report.library}")
     return EXIT_OK
 
 
+class _Progress:
+    """A tqdm bar on stderr for runs that take a while (tqdm hides itself on short ones)."""
+
+    def __init__(self, label: str) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=None, desc=label, unit="s", file=sys.stderr, delay=1.0, leave=False,
+                        bar_format="{desc}: t = {n:.1f} / {total:.1f} s [{elapsed}<{remaining}]")
+        self.last = 0.0
+
+    def __call__(self, t: float, t_end: float) -> None:
+        self.bar.total = t_end
+        self.bar.update(t - self.last)
+        self.last = t
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from auvrac.pipeline import ensure_closed_loop, ensure_model
+    from auvrac.paths import check_not_overwriting, check_output_folder
+    from auvrac.pipeline import ensure_for
+    from auvrac.runtime.result import result_paths
     from auvrac.runtime.scenario import load_scenario
     from auvrac.runtime.simulate import simulate
     from auvrac.vehicle import load_vehicle
 
     scenario = load_scenario(args.scenario)
+    check_output_folder(args.out, "folder for the results")
+    check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
+                          f"results of scenario {scenario.name!r}")
     vehicle = load_vehicle(scenario.vehicle)
-    for report in (ensure_model(vehicle, cache=args.cache),
-                   ensure_closed_loop(vehicle, scenario.controller.law, cache=args.cache)):
-        if report.status != "up to date":
-            print(f"{report.bundle}: {report.status} "
-                  f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})", file=sys.stderr)
-
-    def progress(t: float, t_end: float) -> None:
-        print(f"\r  simulating {scenario.name}: t = {t:7.2f} / {t_end:.2f} s", end="", file=sys.stderr)
-
-    result = simulate(scenario, cache=args.cache, progress=progress)
-    print(file=sys.stderr)
-    paths = result.save(args.out)
+    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr)
+    _stderr(f"simulating {scenario.name}: {scenario.run.duration:g} s of simulated time")
+    progress = _Progress(f"simulating {scenario.name}")
+    try:
+        result = simulate(scenario, cache=args.cache, progress=progress)
+    finally:
+        progress.close()
+    paths = result.save(args.out, overwrite=args.overwrite)
     e = result["e"][:, -1]
     print(f"{scenario.name}: {result.message}")
     print(f"  wall time {result.stats['wall_time'] * 1e3:.1f} ms, {result.stats['nsteps']} steps, "
@@ -104,6 +155,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     print(f"  final error: position {np.array2string(e[:3], precision=4)} m, "
           f"attitude {np.array2string(np.rad2deg(e[3:]), precision=3)} deg")
     print("  wrote " + ", ".join(str(p) for p in paths.values()))
+    if result.status == -2:
+        return EXIT_INTERRUPTED
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -113,11 +166,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from auvrac.reproduce import reproduce
 
     t = time.perf_counter()
-    rep = reproduce(args.out, cache=args.cache, duration=args.duration,
-                    log=lambda line: print(line, file=sys.stderr))
+    rep = reproduce(args.out, cache=args.cache, duration=args.duration, log=_stderr, workers=args.workers)
     print((rep.files["summary.md"]).read_text())
     print(f"wrote {len(rep.files)} files under {args.out} in {time.perf_counter() - t:.1f} s")
-    return EXIT_OK if all(r.success for r in rep.results.values()) else EXIT_FAILED
+    if any(r.status == -2 for r in rep.results.values()):
+        return EXIT_INTERRUPTED
+    return EXIT_OK if rep.passed else EXIT_FAILED
 
 
 def _print_certificate(label: str, cert) -> None:
@@ -127,100 +181,43 @@ def _print_certificate(label: str, cert) -> None:
         print(f"   {'ok  ' if step.passed else 'FAIL'} {step.step}" + (f"  [{step.lemma}]" if step.lemma else ""))
         print(f"        {step.detail}")
     if cert.counterexample:
-        shown = {k: round(v, 4) for k, v in list(cert.counterexample.items())[:12]}
-        print(f"   counterexample (first entries): {shown}")
+        shown = cert.counterexample_summary() if hasattr(cert, "counterexample_summary") else \
+            {k: round(v, 4) for k, v in list(cert.counterexample.items())[:12]}
+        print(f"   counterexample (the entries that matter most): {shown}")
     print()
 
 
-def _write_json(path: str, certificates) -> None:
-    import json
-    from pathlib import Path
-
-    from auvrac.runtime.build import atomic_write
-
-    atomic_write(Path(path), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
-
-
-def _law_from_file(path: str, sig):
-    import importlib.util
-    from pathlib import Path
-
-    file = Path(path)
-    if not file.is_file():
-        raise ValueError(f"{path}: no such file; give a Python file that defines declare(sig)")
-    spec = importlib.util.spec_from_file_location(f"auvrac_user_law_{file.stem}", file)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    if not callable(getattr(module, "declare", None)):
-        raise ValueError(f"{path}: defines no declare(sig) -> ControllerLaw; see examples/sigma_modification.py")
-    return module.declare(sig)
-
-
-def _verify_runs(args: argparse.Namespace) -> int:
-    from auvrac.reproduce import CASES, along_runs
-
-    report = along_runs([c for c in CASES], cache=args.cache)
-    mm = report["inertia_mismatch"]
-    print(f"nps-auv2, |phi|, |theta| <= {mm['envelope_deg']:.0f} deg, any yaw: max ||M_eta - M0|| = "
-          f"{mm['alpha1']:.4g} (at {np.round(mm['alpha1_at_deg'], 1)} deg), max ||dM_eta/dt|| per rad/s = "
-          f"{mm['alpha2_per_rad_s']:.4g}")
-    ok = True
-    for name, r in report["runs"].items():
-        ok &= r["holds"]
-        print(f"{name}: integrated inequality ({r['law']}) {'holds' if r['holds'] else 'VIOLATED'} at every "
-              f"output time; smallest margin {r['smallest']:.4g} at t = {r['at_t']:.2f} s "
-              f"(relative {r['relative']:.2e}); alpha = {r['alpha']:.4g}, beta = {r['beta']:.4g}")
-    return EXIT_OK if ok else EXIT_FAILED
-
-
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from auvrac.derive.controllers import ERRATA, declare, signals
-    from auvrac.derive.verifier import VERIFY_P, verify
+    from auvrac.paths import check_output_file
+    from auvrac.verification import verify_file, verify_laws, verify_runs, write_certificates
 
-    if args.file:
-        law = _law_from_file(args.file, signals(6, VERIFY_P))
-        cert = verify(law, points=args.points, seed=args.seed)
-        _print_certificate(f"{law.name} ({args.file})", cert)
-        if args.json:
-            _write_json(args.json, [cert])
-        return EXIT_OK if cert.passed else EXIT_FAILED
-    if args.runs:
-        return _verify_runs(args)
-    names = [args.controller] if args.controller else ["theorem1", "theorem2", "remark5"]
-    jobs = []
-    for name in names:
-        jobs.append((name, ()))
-        if args.as_printed:
-            applicable = ERRATA if name == "theorem1" else tuple(e for e in ERRATA if e != "tau_s_sign")
-            jobs += [(name, (erratum,)) for erratum in applicable]
-    certificates = []
-    for name, errata in jobs:
-        law = declare(name, signals(6, VERIFY_P), errata)
-        cert = verify(law, points=args.points, seed=args.seed)
-        certificates.append(cert)
-        _print_certificate(name + (f" as printed ({', '.join(errata)})" if errata else " (corrected)"), cert)
     if args.json:
-        _write_json(args.json, certificates)
-    expected = [(not errata) for _, errata in jobs]
-    ok = all(c.passed == want for c, want in zip(certificates, expected, strict=True))
-    summary = ", ".join(f"{c.law}{'/' + '+'.join(c.errata) if c.errata else ''}: "
-                        f"{'accepted' if c.passed else 'rejected'}" for c in certificates)
-    print(f"summary: {summary}")
-    if args.as_printed:
-        print("as printed, every erratum must be rejected and every corrected law accepted: "
-              + ("yes" if ok else "NO"))
-        return EXIT_OK if ok else EXIT_FAILED
-    return EXIT_OK if all(c.passed for c in certificates) else EXIT_FAILED
+        check_output_file(args.json, "certificate file")
+    if args.runs:
+        return verify_runs(cache=args.cache, log=print)
+    if args.file:
+        certificates = [verify_file(args.file, points=args.points, seed=args.seed)]
+        _print_certificate(f"{certificates[0].law} ({args.file})", certificates[0])
+        ok = certificates[0].passed
+    else:
+        certificates, ok, summary = verify_laws(args.controller, args.as_printed, points=args.points, seed=args.seed,
+                                                printer=_print_certificate)
+        print(summary)
+    if args.json:
+        write_certificates(args.json, certificates)
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
+    from auvrac.laws import law_names
+
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     check = sub.add_parser("check", help="derive a vehicle's model and run its structural checks")
     check.add_argument("vehicle", nargs="?", help="shipped vehicle name or path to a .toml file")
-    check.add_argument("--points", type=int, default=200, help="random points per numeric check")
+    check.add_argument("--points", type=_positive_int, default=200, help="random points per numeric check")
     check.add_argument("--seed", type=int, default=0, help="seed of the random points")
     check.add_argument("--list", action="store_true", help="list the shipped vehicles")
     check.set_defaults(run=_cmd_check)
@@ -232,26 +229,28 @@ def build_parser() -> argparse.ArgumentParser:
                      "'generated' in a checkout refreshes the committed files)")
     gen.add_argument("--cache", help="cache folder for compiled libraries (default $AUVRAC_CACHE "
                      "or ~/.cache/auvrac)")
-    gen.add_argument("--force", action="store_true", help="regenerate even when up to date")
+    gen.add_argument("--force", action="store_true", help="regenerate and rebuild even when up to date")
     gen.add_argument("--controller", action="append", default=[], metavar="LAW",
-                     help="also generate the closed loop under LAW (theorem1, theorem2, remark5, ...)")
+                     help=f"also generate the closed loop under LAW ({', '.join(law_names())})")
     gen.set_defaults(run=_cmd_generate)
 
     sim = sub.add_parser("simulate", help="simulate a scenario (regenerating what is stale)")
     sim.add_argument("scenario", help="shipped scenario name or path to a .toml file")
     sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
+    sim.add_argument("--overwrite", action="store_true", help="replace results of the same name")
     sim.add_argument("--cache", help="cache folder for compiled libraries")
     sim.set_defaults(run=_cmd_simulate)
 
-    rep = sub.add_parser("reproduce", help="reproduce the paper's simulation study (figures 1-6, summary)")
+    rep = sub.add_parser("reproduce", help="reproduce the paper's simulation study (figures, summary)")
     rep.add_argument("--out", default="reproduction", help="output folder (default reproduction/)")
     rep.add_argument("--cache", help="cache folder for compiled libraries")
-    rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
+    rep.add_argument("--duration", type=_positive_float, help="shorten every run to this many seconds")
+    rep.add_argument("--workers", type=_positive_int, default=None,
+                     help="processes for the runs and the verifier (default: the cores, at most 2)")
     rep.set_defaults(run=_cmd_reproduce)
 
     ver = sub.add_parser("verify", help="verify the controllers' Lyapunov bounds symbolically")
-    ver.add_argument("--controller", choices=["theorem1", "theorem2", "remark5", "theorem2-alpha-dz",
-                                              "remark5-alpha-dz"], help="one controller (default: the three)")
+    ver.add_argument("--controller", choices=law_names(), help="one controller (default: the paper's three)")
     ver.add_argument("--as-printed", action="store_true",
                      help="also check each printed erratum of the paper (each must be rejected)")
     ver.add_argument("--json", help="write the certificates as JSON")
@@ -259,7 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
     ver.add_argument("--runs", action="store_true",
                      help="check the integrated inequalities along the shipped runs and alpha for nps-auv2")
     ver.add_argument("--cache", help="cache folder for compiled libraries (with --runs)")
-    ver.add_argument("--points", type=int, default=10_000, help="random points of the counterexample search")
+    ver.add_argument("--points", type=_positive_int, default=10_000, help="random points of the counterexample "
+                     "search")
     ver.add_argument("--seed", type=int, default=0)
     ver.set_defaults(run=_cmd_verify)
     return parser
@@ -276,18 +276,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 success, 1 a check/verification/run failed, 2 bad input.
+        0 success, 1 a check/verification/run failed, 2 bad input, 130 interrupted,
+        70 an internal error.
     """
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except AuvracError as exc:
         print(f"auvrac {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except RuntimeError as exc:
-        print(f"auvrac {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print(f"auvrac {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:  # a bug: show it in full and ask for a report
+        traceback.print_exc()
+        print(f"auvrac {args.command}: internal error (a bug in auvrac). Please report it with the command "
+              f"line `auvrac {' '.join(sys.argv[1:] if argv is None else argv)}` and the traceback above.",
+              file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,9 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.pipeline import ensure_closed_loop, ensure_model
+from auvrac.errors import OutputPathError
+from auvrac.paths import check_output_folder
+from auvrac.pipeline import ensure_for
 from auvrac.runtime import plots
 from auvrac.runtime.build import atomic_write
+from auvrac.runtime.cache import file_mode
 from auvrac.runtime.result import Result
 from auvrac.runtime.scenario import Scenario, load_scenario
 from auvrac.runtime.simulate import simulate
@@ -53,6 +58,14 @@ class Reproduction:
     results: dict[str, Result]
     summary: dict
     files: dict[str, Path]
+
+    @property
+    def passed(self) -> bool:
+        """Every run reached its end, every law was verified, every inequality held along the runs."""
+        ok = all(r.success for r in self.results.values())
+        ok &= all(v["passed"] for v in self.summary.get("verifier", {}).values())
+        ok &= all(r["holds"] for r in self.summary.get("along_runs", {}).get("runs", {}).values())
+        return ok
 
 
 def noise_rms_prediction(scenario: Scenario, M_diag: np.ndarray) -> np.ndarray:
@@ -255,11 +268,9 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     out = {"runs": {}}
     for name in cases:
         sc = load_scenario(name)
-        vehicle = load_vehicle(sc.vehicle)
-        ensure_model(vehicle, cache=cache)
-        ensure_closed_loop(vehicle, sc.controller.law, cache=cache)
+        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache)
         r = results[name] if results and name in results else simulate(sc, cache=cache)
-        check = integrated_inequality(r, sc)
+        check = integrated_inequality(r)
         out["runs"][name] = {"law": sc.controller.law, "holds": check["holds"], "smallest": check["smallest"],
                              "at_t": check["at_t"], "relative": check["relative"],
                              "alpha": r.metadata["alpha_true"]["alpha"], "beta": r.metadata["beta_true"]}
@@ -270,22 +281,41 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     return out
 
 
-def verifier_summary(points: int = 10_000) -> dict:
-    """The symbolic verifier on the corrected laws (auvrac verify)."""
-    from auvrac.derive.controllers import declare, signals
-    from auvrac.derive.verifier import VERIFY_P, verify
+def verifier_summary(points: int = 10_000, workers: int | None = None) -> dict:
+    """The symbolic verifier on the corrected laws (auvrac verify).
 
-    out = {}
-    for name in ("theorem1", "theorem2", "remark5"):
-        cert = verify(declare(name, signals(6, VERIFY_P)), points=points)
-        out[name] = {"passed": cert.passed, "claim": cert.claim, "margin": cert.margin,
-                     "seconds": cert.seconds}
-    return out
+    Parameters
+    ----------
+    points : int
+        random points of the counterexample search
+    workers : int, optional
+        processes
+    """
+    from auvrac.verification import verify_laws
+
+    certificates, _, _ = verify_laws(points=points, workers=workers)
+    return {c.law: {"passed": c.passed, "claim": c.claim, "margin": c.margin, "seconds": c.seconds}
+            for c in certificates}
+
+
+def _install(staging: Path, out: Path, log: Callable[[str], None]) -> None:
+    """Move a finished reproduction into place, replacing only an earlier reproduction."""
+    if out.exists():
+        if not (out / "summary.json").is_file():
+            raise OutputPathError(f"{out} exists and is not an earlier reproduction (it has no summary.json); "
+                                  "nothing was replaced", "choose another --out or remove the folder")
+        old = out.with_name(f".{out.name}.old-{os.getpid()}")
+        os.replace(out, old)
+        os.replace(staging, out)
+        shutil.rmtree(old, ignore_errors=True)
+        log(f"replaced the earlier reproduction in {out}")
+    else:
+        os.replace(staging, out)
 
 
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
               duration: float | None = None, log: Callable[[str], None] | None = None,
-              verify: bool = True) -> Reproduction:
+              verify: bool = True, workers: int | None = None) -> Reproduction:
     """Run the study and write figures, results and the summary under ``out``.
 
     Parameters
@@ -307,17 +337,31 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     Reproduction
     """
     log = log or (lambda s: None)
-    out = Path(out)
+    final = Path(out)
+    check_output_folder(final, "reproduction folder")
+    if final.exists() and any(final.iterdir()) and not (final / "summary.json").is_file():
+        raise OutputPathError(f"{final} exists, is not empty and is not an earlier reproduction",
+                              "choose another --out or remove the folder")
     started = time.perf_counter()
     scenarios = {name: load_scenario(name) for name in CASES}
     if duration is not None:
         scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
     for sc in scenarios.values():
-        vehicle = load_vehicle(sc.vehicle)
-        for report in (ensure_model(vehicle, cache=cache),
-                       ensure_closed_loop(vehicle, sc.controller.law, cache=cache)):
-            if report.status != "up to date":
-                log(f"{report.bundle}: {report.status}")
+        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, log=log)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
+    os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
+    try:
+        rep = _run_study(scenarios, out, cache, duration, log, verify, workers, started)
+        _install(out, final, log)
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    rep.files = {k: final / Path(v).relative_to(out) for k, v in rep.files.items()}
+    return rep
+
+
+def _run_study(scenarios, out: Path, cache, duration, log, verify: bool, workers, started) -> Reproduction:
     results = {}
     for name, sc in scenarios.items():
         results[name] = simulate(sc, cache=cache)
@@ -342,7 +386,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     summary = summarize(results, scenarios)
     if verify:
         log("verifying the Lyapunov bounds (auvrac verify) ...")
-        summary["verifier"] = verifier_summary()
+        summary["verifier"] = verifier_summary(workers=workers)
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
     summary["total_wall_time_s"] = time.perf_counter() - started

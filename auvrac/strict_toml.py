@@ -101,8 +101,9 @@ class TableReader:
         if name not in self.table:
             typo = self._misspelt(name) if required else None
             if typo is not None:
-                raise self.fail(typo, f"is not a known key; did you mean {name!r} ({what})?",
-                                f"rename it to {name}")
+                raise self.fail(name, f"is missing (required: {what}); [{self.prefix or 'top level'}] has the "
+                                f"unknown key {typo!r} instead, a misspelling of {name!r}?",
+                                f"rename {typo} to {name}")
             if required:
                 raise self.fail(name, f"is missing (required: {what})",
                                 f"add `{name} = ...` to [{self.prefix or 'top level'}]")

@@ -173,7 +173,7 @@ def _build(law: ControllerLaw, plant: PlantSymbols) -> tuple[_Problem, list[Step
     S_r_true = sig.eta_des_ddot + sig.e_dot            # from the dynamics: M_eta S_dot = M_eta S_r - M_eta eta_dd
     M_eta = sig.M0 + plant.M_Delta
     printed_gamma = "gamma_update" in law.errata
-    Gamma_V = -sig.Gamma if printed_gamma else sig.Gamma  # printed: Gamma < 0 in V
+    Gamma_V = sig.Gamma  # printed: the law's own Gamma is negative definite
     Gi = _inverse_2x2_or_general(Gamma_V)
     th_t = plant.Theta - sig.Theta_hat
     a_t = plant.alpha - sig.alpha_hat
@@ -442,6 +442,32 @@ def _impose(prob: _Problem, v: dict) -> None:  # noqa: C901
         v[s] = v[s] * factor
 
 
+def _with_nonnegative_estimates(law: ControllerLaw) -> ControllerLaw:
+    import dataclasses
+
+    sig = law.sig
+    a, b = sp.Symbol("alpha_hat", nonnegative=True), sp.Symbol("beta_hat", nonnegative=True)
+    rep = {sig.alpha_hat: a, sig.beta_hat: b}
+    fix = lambda e: e.xreplace(rep) if e is not None else None  # noqa: E731
+    sig2 = dataclasses.replace(sig, alpha_hat=a, beta_hat=b)
+    return dataclasses.replace(law, sig=sig2, S=fix(law.S), S_r=fix(law.S_r), c=fix(law.c), tau_a=fix(law.tau_a),
+                               tau_s=fix(law.tau_s), tau_eta=fix(law.tau_eta), Theta_hat_dot=fix(law.Theta_hat_dot),
+                               alpha_hat_dot=fix(law.alpha_hat_dot), beta_hat_dot=fix(law.beta_hat_dot),
+                               dead_zone_beta=fix(law.dead_zone_beta), dead_zone_alpha=fix(law.dead_zone_alpha))
+
+
+def verify_declaration(declared, points: int = 10_000, seed: int = 0, source: str = "") -> Certificate:
+    """Verify the law ``declared(sig)`` returns."""
+    from .controllers import signals
+    return verify(declared(signals(6, VERIFY_P)), points=points, seed=seed)
+
+
+def verify_registered(jobs, points: int = 10_000, seed: int = 0, workers: int | None = None) -> list:
+    """Verify registered laws: jobs of (name, errata)."""
+    from .controllers import declare, signals
+    return [verify(declare(name, signals(6, VERIFY_P), errata), points=points, seed=seed) for name, errata in jobs]
+
+
 def verify(law: ControllerLaw, points: int = 10_000, seed: int = 0, climb: int = 20,
            plant: PlantSymbols | None = None) -> Certificate:
     """Verify a declared law's Lyapunov claim; see the module docstring.
@@ -462,6 +488,7 @@ def verify(law: ControllerLaw, points: int = 10_000, seed: int = 0, climb: int =
     Certificate
     """
     t0 = time.perf_counter()
+    law = _with_nonnegative_estimates(law)
     plant = plant or plant_symbols(law.sig.n, law.sig.p)
     prob, steps = _build(law, plant)
     cert = Certificate(law.name, law.errata, prob.claim, steps)

@@ -29,9 +29,9 @@ def test_analytic_case_error_scales_with_tolerance(rtol, ensured):
     scenario = scenario.replace_run(rtol=rtol, atol=rtol * 1e-3)
     loop = build_closed_loop(scenario)
     setpoint = scenario.reference.setpoints[0]
-    p = loop.theta_true.size
-    loop.x0[14 + p:20 + p] = setpoint      # reference filter at rest on the set-point
-    loop.x0[12:12 + p] = loop.theta_true   # exact model
+    x = loop.loop.layout("x")
+    loop.x0[x.slice("filter")] = setpoint      # reference filter at rest on the set-point
+    loop.x0[x.slice("theta_hat")] = loop.theta_true   # exact model
     result = simulate(scenario, closed_loop=loop)
     assert result.success
     m = 110.0
@@ -47,11 +47,11 @@ def test_norms_at_zero_give_finite_rhs_and_jacobian(ensured):
     for name in ("case2", "case1-rho1"):
         scenario = ensured(load_scenario(name))
         loop = build_closed_loop(scenario)
-        dae = loop.loop.functions[f"{loop.loop.manifest['bundle']}_dae"]
-        args = [0.0, loop.x0, ca.DM(0, 1), loop.p, np.zeros(12)]
-        args[4][6:] = loop.x0[:6]  # set-point at the current position: e = 0
+        dae = loop.loop.function("dae")
+        s = loop.segment_vector(0.0, 0.0, 0.0, loop.x0[:6])  # set-point at the current position: e = 0
+        args = [0.0, loop.x0, ca.DM(0, 1), np.r_[loop.p, s], np.zeros(6)]
         out = dae(*args)
-        jac = dae.jacobian()(*args, *out)
+        jac = ca.external("jacF", str(loop.loop.library))(*args)
         for value in (*out, *jac):
             assert np.all(np.isfinite(np.array(value))), name
 
@@ -72,12 +72,13 @@ def test_theorem2_remark5_converges_and_dead_zone_stops_beta(ensured):
     assert inside.sum() > 100
     # The law: beta_hat_dot = gamma_b w(||e||) ||S|| is exactly 0 wherever ||e|| <= epsilon.
     loop = build_closed_loop(scenario)
-    dae = loop.loop.functions[f"{loop.loop.manifest['bundle']}_dae"]
-    p = loop.theta_true.size
+    dae = loop.loop.function("dae")
     k = np.flatnonzero(inside)
-    u = np.vstack([result["d"], result["setpoint"]])
-    rates = np.array(dae.map(k.size)(result.t[k][None, :], result.y[:, k], ca.DM(0, k.size),
-                                     np.tile(loop.p[:, None], (1, k.size)), u[:, k])[0])[13 + p]
+    gate = (result.t[k] >= scenario.disturbance.onset).astype(float)
+    s = np.column_stack([loop.segment_vector(0.0, g, 0.0, scenario.reference.setpoints[0]) for g in gate])
+    ps = np.vstack([np.tile(loop.p[:, None], (1, k.size)), s])
+    rates = np.array(dae.map(k.size)(result.t[k][None, :], result.y[:, k], ca.DM(0, k.size), ps,
+                                     np.zeros((6, k.size)))[0])[loop.loop.layout("x").slice("beta_hat")]
     assert np.all(rates == 0.0)
     # Sampled: between two samples well inside, beta_hat stays put (the error may still leave
     # the zone between samples, so allow 1 % of the intervals).
@@ -175,20 +176,26 @@ def test_compiled_closed_loop_equals_its_sympy_declaration(name, ensured):
     scenario = ensured(load_scenario(name))
     loop = build_closed_loop(scenario)
     bundle = closed_loop_bundle(loop.vehicle, scenario.controller.law)
+    layout = loop.loop.layout("x")
     rng = np.random.default_rng(3)
+    p_true = loop.with_p_true(1.3e4, 5e3)
     for spec in bundle.functions:
         reference = spec.lambdify()
         compiled = loop.loop[spec.name]
         for _ in range(20):
             x = loop.x0.copy()
             x[:12] += np.r_[rng.normal(0, 1, 3), rng.uniform(-0.5, 0.5, 3), rng.normal(0, 0.5, 6)]
-            x[-18:] += rng.normal(0, 0.3, 18)
-            x[12:12 + loop.theta_true.size] *= rng.uniform(0.5, 1.5, loop.theta_true.size)
-            x[12 + loop.theta_true.size:14 + loop.theta_true.size] = rng.uniform(0, 100, 2)
-            u = np.r_[rng.normal(0, 1e3, 6), x[:6] + rng.normal(0, 0.5, 6)]
+            for block in ("filter", "filter_dot", "filter_ddot"):
+                x[layout.slice(block)] += rng.normal(0, 0.3, 6)
+            x[layout.slice("theta_hat")] *= rng.uniform(0.5, 1.5, loop.theta_true.size)
+            x[layout.slice("alpha_hat")] = rng.uniform(0, 100)
+            x[layout.slice("beta_hat")] = rng.uniform(0, 100)
+            s = loop.segment_vector(rng.uniform(0, 20), rng.uniform(0, 1), rng.uniform(0, 1),
+                                    x[:6] + rng.normal(0, 0.5, 6))
+            u = rng.normal(0, 1e3, 6)
             t = rng.uniform(0, 50)
-            args = [np.array([t]), x, np.zeros(0), loop.p, u] if spec.dae else \
-                [np.array([t]), x, loop.p, u, loop.p_out]
+            args = [np.array([t]), x, np.zeros(0), np.r_[loop.p, s], u] if spec.dae else \
+                [np.array([t]), x, loop.p, s, u, p_true]
             expected = reference(*args)
             c_args = list(args)
             if spec.dae:
@@ -212,12 +219,9 @@ def test_closed_loop_plant_is_the_model_plant(ensured):
     loop = build_closed_loop(scenario)
     result = simulate(scenario.replace_run(duration=3.0), closed_loop=loop)
     fd, J = loop.model["nps_auv2_forward_dynamics"], loop.model["nps_auv2_J"]
-    outputs = loop.loop["nps_auv2_remark5_outputs"]
-    p_plant = loop.p[:len(loop.model.parameter_names("p"))]
+    p_plant = loop.p[loop.loop.layout("p").slice("plant")]
     for k in (5, 30, 59):
         eta, nu = result["eta"][:, k], result["nu"][:, k]
         force = result["tau"][:, k] + np.array(J(eta)).T @ result["d"][:, k]
         expected = np.array(fd(eta, nu, force, p_plant)[1]).ravel()
-        u = np.r_[result["d"][:, k], result["setpoint"][:, k]]
-        got = np.array(outputs(result.t[k], result.y[:, k], loop.p, u, loop.p_out)[-1]).ravel()
-        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(result["nu_dot"][:, k], expected, rtol=1e-10, atol=1e-12)

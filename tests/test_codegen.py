@@ -132,7 +132,9 @@ def test_instruction_budgets():
 
 def test_manifest_documents_ports_and_parameters():
     manifest = generate(model_spec("remus100")).manifest
-    names = [p["name"] for p in manifest["parameters"]["p"]]
+    from auvrac.layout import Layout
+
+    names = Layout.from_json(manifest["layouts"]["p"]).element_names()
     assert names[:3] == ["m", "W", "B"] and "X_udot" in names and "Cd_y" in names
     fd = next(f for f in manifest["functions"] if f["name"] == "remus100_forward_dynamics")
     assert [p["name"] for p in fd["inputs"]] == ["eta", "nu", "tau", "p"]

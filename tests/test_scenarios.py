@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvrac.runtime.inputs import disturbance_inputs, time_grid
+from auvrac.runtime.inputs import noise_inputs, segments, time_grid
 from auvrac.runtime.scenario import ScenarioError, load_scenario, shipped_scenarios
 
 BASE = Path(load_scenario("case2").path).read_text()
@@ -47,18 +47,20 @@ def test_white_noise_intensity_means_the_same_at_any_step():
 
     dist = replace(load_scenario("case1-rho1").disturbance, noise_intensity=np.full(6, 4.0))
     for dt in (0.01, 0.1):
-        d = disturbance_inputs(dist, time_grid(2000.0, dt))[:, 1:]
+        d = noise_inputs(dist, time_grid(2000.0, dt))[:, 1:]
         # Variance q/dt per sample: the integral over one second has variance q.
         per_second = d.reshape(6, -1, int(round(1 / dt))).sum(axis=2) * dt
         assert per_second.var() == pytest.approx(4.0, rel=0.05)
 
 
-def test_sinusoid_onset_on_the_grid():
+def test_sinusoid_onset_splits_the_run_on_the_grid():
+    # The periodic disturbance is evaluated in the generated code; the run is split at its onset,
+    # the gate 0 before it and 1 after.
     sc = load_scenario("case2")
     grid = time_grid(20.0, 0.05)
-    d = disturbance_inputs(sc.disturbance, grid)
+    segs = segments(sc, grid)
     k_on = int(round(10.0 / 0.05))
-    assert np.all(d[:, 1:k_on + 1] == 0) and np.any(d[:, k_on + 1] != 0)
+    assert [(s.k0, s.k1, s.gate, s.gate_rate) for s in segs] == [(0, k_on, 0.0, 0.0), (k_on, grid.size - 1, 1.0, 0.0)]
 
 
 def test_singular_initial_attitude_is_refused(tmp_path):

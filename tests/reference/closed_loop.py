@@ -79,7 +79,8 @@ class ReferenceClosedLoop:
         self.doc = doc
         name = doc["plant"]["vehicle"]
         root = Path(__file__).resolve().parents[2]
-        vpath = (scenario_path.parent / name) if name.endswith(".toml") else root / "auvrac" / "vehicles" / f"{name}.toml"
+        shipped = root / "auvrac" / "vehicles" / f"{name}.toml"
+        vpath = (scenario_path.parent / name) if name.endswith(".toml") else shipped
         nominal = read_raw_vehicle(vpath)
         self.nominal = nominal
         # Plant: the nominal values scaled per coefficient.
@@ -100,7 +101,12 @@ class ReferenceClosedLoop:
         for a in self.adapted:
             zero = _with_value(zero, a, 0.0)
         self.model_zero = FossenNumpy(zero, cross_flow=False)
-        self.model_unit = [FossenNumpy(_with_value(zero, a, 1.0), cross_flow=False) for a in self.adapted]
+        # One model per adapted coefficient holding only that coefficient at 1 (no rigid body):
+        # H is linear in each coefficient, so its column of zeta is that model's H.
+        massless = copy.deepcopy(zero)
+        massless.m, massless.I_b, massless.M_A, massless.damping = 0.0, np.zeros((3, 3)), np.zeros((6, 6)), []
+        massless.damping = [(r, m, 0.0, w) for r, m, _, w in zero.damping if w in self.adapted]
+        self.model_unit = [FossenNumpy(_with_value(massless, a, 1.0), cross_flow=False) for a in self.adapted]
         self.model_nominal = FossenNumpy(model, cross_flow=False)
         c = doc["controller"]
         self.law = c["law"]
@@ -166,7 +172,7 @@ class ReferenceClosedLoop:
     def regressor(self, eta, nu):
         kin = kinematics_of(eta, nu)
         H0 = self.model_zero.earth(eta, nu, kin)[1]
-        zeta = np.column_stack([m.earth(eta, nu, kin)[1] - H0 for m in self.model_unit])
+        zeta = np.column_stack([m.earth(eta, nu, kin)[1] for m in self.model_unit])
         g_eta = kin[0].T @ self.model_zero.g(eta)
         return H0 + self.kappa_g * g_eta, zeta
 

@@ -25,6 +25,11 @@ def S(a):
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
+def cross(a, b):
+    """a x b for 3-vectors, written out (numpy.cross is slow for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def Rx(a):
     return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
 
@@ -73,20 +78,25 @@ class FossenNumpy:
 
     def CRB_nu(self, nu):
         m, rg, Ib = self.v.m, self.v.r_g, self.v.I_b
-        n2 = nu[3:]
-        C = np.block([[m * S(n2), -m * S(n2) @ S(rg)], [m * S(rg) @ S(n2), -S(Ib @ n2)]])
-        return C @ nu
+        n1, n2 = nu[:3], nu[3:]
+        # [m S(n2), -m S(n2) S(rg); m S(rg) S(n2), -S(Ib n2)] nu (Fossen eq. 3.57), applied block by block.
+        top = m * cross(n2, n1) - m * cross(n2, cross(rg, n2))
+        bottom = m * cross(rg, cross(n2, n1)) - cross(Ib @ n2, n2)
+        return np.concatenate([top, bottom])
 
     def CA_nu(self, nu):
         p1 = self.MA[:3, :3] @ nu[:3] + self.MA[:3, 3:] @ nu[3:]
         p2 = self.MA[3:, :3] @ nu[:3] + self.MA[3:, 3:] @ nu[3:]
-        return np.concatenate([np.cross(nu[3:], p1), np.cross(nu[:3], p1) + np.cross(nu[3:], p2)])
+        return np.concatenate([cross(nu[3:], p1), cross(nu[:3], p1) + cross(nu[3:], p2)])
 
     def hydro_force(self, nu):
         """Sum of the listed velocity-derivative forces plus cross-flow drag."""
         f = np.zeros(6)
         for row, monomial, value, _ in self.v.damping:
-            f[row] += value * np.prod([abs(nu[i]) if a else nu[i] for i, a in monomial])
+            term = value
+            for i, a in monomial:
+                term *= abs(nu[i]) if a else nu[i]
+            f[row] += term
         cf = self.cross_flow
         if cf is not None:
             xi, wi = np.polynomial.legendre.leggauss(cf["points"])
@@ -105,7 +115,7 @@ class FossenNumpy:
         R = Rzyx(*eta[3:])
         fg = R.T @ [0, 0, self.v.W]
         fb = R.T @ [0, 0, -self.v.B]
-        return -np.concatenate([fg + fb, np.cross(self.v.r_g, fg) + np.cross(self.v.r_b, fb)])
+        return -np.concatenate([fg + fb, cross(self.v.r_g, fg) + cross(self.v.r_b, fb)])
 
     def nu_dot(self, eta, nu, tau):
         rhs = tau - self.CRB_nu(nu) - self.CA_nu(nu) + self.hydro_force(nu) - self.g(eta)

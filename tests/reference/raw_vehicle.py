@@ -98,7 +98,7 @@ class RawVehicle:
         if name.endswith("dot"):
             i, j = ROWS.index(name[0]), VELS.index(name[2])
             return -self.M_A[i, j]
-        for row, monomial, value, written in self.damping:
+        for _row, _monomial, value, written in self.damping:
             if written == name:
                 return value
         raise KeyError(name)

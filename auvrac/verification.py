@@ -1,0 +1,157 @@
+"""`auvrac verify`: the symbolic verifier on registered laws, on a user's file, and along runs.
+
+Glue between :mod:`auvrac.derive.verifier` (the proof obligations) and the
+runtime (the integrated inequalities along simulated runs).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from auvrac.errors import UserCodeError
+from auvrac.laws import LAWS, law_info
+from auvrac.user_code import call_user, load_user_module
+
+__all__ = ["verify_file", "verify_laws", "verify_runs", "write_certificates", "law_jobs"]
+
+
+def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0):
+    """Verify the law a user's file declares (``declare(sig) -> ControllerLaw``).
+
+    Parameters
+    ----------
+    path : path
+        A Python file defining ``declare(sig)`` (and optionally ``NAME``).
+    points : int
+        Random points of the counterexample search.
+    seed : int
+
+    Returns
+    -------
+    Certificate
+
+    Raises
+    ------
+    UserCodeError
+        If the file does not load, has no ``declare``, or ``declare`` fails or returns
+        something other than a ControllerLaw (naming the user's line).
+    """
+    from auvrac.derive.controllers import ControllerLaw
+    from auvrac.derive.verifier import verify_declaration
+
+    module = load_user_module(path)
+    declare = getattr(module, "declare", None)
+    if not callable(declare):
+        raise UserCodeError("defines no declare(sig) -> ControllerLaw",
+                            "define it; see examples/sigma_modification.py", file=str(path))
+
+    def declared(sig):
+        law = call_user(declare, path, sig)
+        if not isinstance(law, ControllerLaw):
+            raise UserCodeError(f"declare(sig) returned {type(law).__name__}, not a ControllerLaw",
+                                "return a ControllerLaw (e.g. dataclasses.replace(theorem2(sig), ...))",
+                                file=str(path))
+        return law
+
+    return verify_declaration(declared, points=points, seed=seed, source=str(path))
+
+
+def law_jobs(name: str | None, as_printed: bool) -> list[tuple[str, tuple[str, ...]]]:
+    """(law, errata) pairs to verify: the corrected laws, and with ``as_printed`` each erratum.
+
+    Parameters
+    ----------
+    name : str or None
+        One registered law, or None for those verified by default.
+    as_printed : bool
+    """
+    names = [law_info(name).name] if name else [n for n, info in LAWS.items() if info.verify_by_default]
+    jobs = []
+    for law in names:
+        jobs.append((law, ()))
+        if as_printed:
+            jobs += [(law, (erratum,)) for erratum in law_info(law).errata]
+    return jobs
+
+
+def verify_laws(name: str | None = None, as_printed: bool = False, points: int = 10_000, seed: int = 0,
+                printer: Callable | None = None, workers: int | None = None):
+    """Verify registered laws (and each printed erratum): certificates, verdict, summary line.
+
+    Parameters
+    ----------
+    name : str, optional
+        One law (default: those verified by default).
+    as_printed : bool
+        Also each printed erratum; then every erratum must be rejected.
+    points, seed : int
+        Counterexample search.
+    printer : callable, optional
+        ``printer(label, certificate)`` for each certificate as it is done.
+    workers : int, optional
+        Processes (default: the cores, at most 2).
+
+    Returns
+    -------
+    certificates : list of Certificate
+    ok : bool
+        Every corrected law accepted and (with ``as_printed``) every erratum rejected.
+    summary : str
+    """
+    from auvrac.derive.verifier import verify_registered
+
+    jobs = law_jobs(name, as_printed)
+    certificates = verify_registered(jobs, points=points, seed=seed, workers=workers)
+    for (law, errata), cert in zip(jobs, certificates, strict=True):
+        if printer is not None:
+            printer(law + (f" as printed ({', '.join(errata)})" if errata else " (corrected)"), cert)
+    ok = all(c.passed == (not errata) for c, (_, errata) in zip(certificates, jobs, strict=True))
+    summary = "summary: " + ", ".join(f"{c.law}{'/' + '+'.join(c.errata) if c.errata else ''}: "
+                                      f"{'accepted' if c.passed else 'rejected'}" for c in certificates)
+    if as_printed:
+        summary += ("\nas printed, every erratum must be rejected and every corrected law accepted: "
+                    + ("yes" if ok else "NO"))
+    return certificates, ok, summary
+
+
+def write_certificates(path: str | os.PathLike, certificates) -> None:
+    """Write certificates as JSON, atomically.
+
+    Parameters
+    ----------
+    path : path
+    certificates : list of Certificate
+    """
+    from auvrac.runtime.build import atomic_write
+
+    atomic_write(Path(path), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
+
+
+def verify_runs(cache: str | os.PathLike | None = None, log: Callable[[str], None] = print) -> int:
+    """The integrated inequalities along the shipped runs, and alpha's size for nps-auv2; exit status.
+
+    Parameters
+    ----------
+    cache : path, optional
+    log : callable
+        Receives the report lines.
+    """
+    import numpy as np
+
+    from auvrac.reproduce import CASES, along_runs
+
+    report = along_runs(list(CASES), cache=cache)
+    mm = report["inertia_mismatch"]
+    log(f"nps-auv2, |phi|, |theta| <= {mm['envelope_deg']:.0f} deg, any yaw: max ||M_eta - M0|| = "
+        f"{mm['alpha1']:.4g} (at {np.round(mm['alpha1_at_deg'], 1)} deg), max ||dM_eta/dt|| per rad/s = "
+        f"{mm['alpha2_per_rad_s']:.4g}")
+    ok = True
+    for name, r in report["runs"].items():
+        ok &= r["holds"]
+        log(f"{name}: integrated inequality ({r['law']}) {'holds' if r['holds'] else 'VIOLATED'} at every "
+            f"output time; smallest margin {r['smallest']:.4g} at t = {r['at_t']:.2f} s "
+            f"(relative {r['relative']:.2e}); alpha = {r['alpha']:.4g}, beta = {r['beta']:.4g}")
+    return 0 if ok else 1
