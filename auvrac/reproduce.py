@@ -300,6 +300,8 @@ def verifier_summary(points: int = 10_000, workers: int | None = None) -> dict:
 
 def _install(staging: Path, out: Path, log: Callable[[str], None]) -> None:
     """Move a finished reproduction into place, replacing only an earlier reproduction."""
+    if out.is_dir() and not any(out.iterdir()):
+        out.rmdir()
     if out.exists():
         if not (out / "summary.json").is_file():
             raise OutputPathError(f"{out} exists and is not an earlier reproduction (it has no summary.json); "

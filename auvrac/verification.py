@@ -101,10 +101,8 @@ def verify_laws(name: str | None = None, as_printed: bool = False, points: int =
         Every corrected law accepted and (with ``as_printed``) every erratum rejected.
     summary : str
     """
-    from auvrac.derive.verifier import verify_registered
-
     jobs = law_jobs(name, as_printed)
-    certificates = verify_registered(jobs, points=points, seed=seed, workers=workers)
+    certificates = cached_certificates(jobs, points, seed, workers)
     for (law, errata), cert in zip(jobs, certificates, strict=True):
         if printer is not None:
             printer(law + (f" as printed ({', '.join(errata)})" if errata else " (corrected)"), cert)
@@ -115,6 +113,41 @@ def verify_laws(name: str | None = None, as_printed: bool = False, points: int =
         summary += ("\nas printed, every erratum must be rejected and every corrected law accepted: "
                     + ("yes" if ok else "NO"))
     return certificates, ok, summary
+
+
+def cached_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> list:
+    """Certificates of registered laws, reusing those in the cache (``<cache>/certificates``).
+
+    A certificate is stored under a hash of the law's declaration, the verifier's
+    version, the sizes checked and the search's settings: nothing that could change
+    the verdict is left out of the key.
+
+    Parameters
+    ----------
+    jobs : list of (str, tuple of str)
+    points, seed : int
+    workers : int, optional
+    cache : path, optional
+    """
+    from auvrac.derive.verifier import certificate_from_dict, law_digest, verify_registered
+    from auvrac.runtime.build import atomic_write
+    from auvrac.runtime.cache import cache_dir
+
+    folder = cache_dir(cache) / "certificates"
+    files = [folder / f"{name}-{law_digest(name, errata)[:16]}-{points}-{seed}.json" for name, errata in jobs]
+    results: list = [None] * len(jobs)
+    todo = []
+    for k, path in enumerate(files):
+        try:
+            results[k] = certificate_from_dict(json.loads(path.read_text()))
+        except (OSError, ValueError, KeyError, TypeError):
+            todo.append(k)
+    if todo:
+        done = verify_registered([jobs[k] for k in todo], points=points, seed=seed, workers=workers)
+        for k, cert in zip(todo, done, strict=True):
+            results[k] = cert
+            atomic_write(files[k], json.dumps(cert.to_dict(), indent=1) + "\n")
+    return results
 
 
 def write_certificates(path: str | os.PathLike, certificates) -> None:

@@ -1,110 +1,101 @@
 """Symbolic verification of a controller's Lyapunov bound (paper Theorems 1, 2, Remark 5).
 
-For a declared :class:`~auvrac.derive.controllers.ControllerLaw` the verifier
+For a declared :class:`~auvrac.derive.controllers.ControllerLaw` every
+obligation of the proof is checked, none asserted:
 
-1. forms V (paper eq. 11, or U = V + beta_tilde^2/(2 gamma_b), eq. 24) and
-   checks that it is positive definite in the errors;
-2. derives V_dot along the closed loop by the chain rule (e -> e_dot,
-   e_dot -> eta_des_ddot - eta_dd, M_Delta -> M_Delta_dot, the hats -> their
-   declared update laws) and eliminates eta_dd with the plant, eq. (5)/(20),
-   M_eta eta_dd = tau_eta + d - H0 - zeta Theta_p - H_Delta, using a
-   multiplier it finds and checks exactly (eta_dd must vanish identically);
-3. decomposes V_dot = claimed bound + remainders, each remainder an instance
-   of a named lemma (:mod:`auvrac.derive.lemmas`), and checks the identity
-   exactly with SymPy;
-4. searches for counterexamples to V_dot <= bound: seeded random points
-   satisfying the assumptions, then a local maximisation of V_dot - bound.
+1. the law is implementable: it reads only e, e_dot, the reference, zeta,
+   H0, the estimates, its gains and t (never Theta_p, d, Delta, M_Delta or
+   the bounds alpha, beta), and its gains are constants;
+2. its gains are positive definite, shown from their declared structure
+   (:mod:`~auvrac.derive.definiteness`): K, Gamma, gamma_a (and gamma_b,
+   rho where the claim needs them);
+3. its dead-zone switches w satisfy 0 <= w <= 1 everywhere and w = 1
+   wherever ||e|| >= epsilon + width, where the claim says its term vanishes;
+4. alpha_hat >= 0 and beta_hat >= 0 follow by forward invariance from their
+   update laws (each rate >= 0 on its face of the orthant) and alpha_hat(0),
+   beta_hat(0) >= 0;
+5. every denominator of the law is non-zero (decided > 0 or < 0) and every
+   square root's argument >= 0, wherever the law is evaluated;
+6. V (eq. 11, 24) is positive definite: a sum of quadratic forms in
+   independent errors whose weights are shown positive definite in 2, with
+   M_eta > 0 assumed (the plant's inertia);
+7. V_dot by the chain rule along the closed loop, eta_dd eliminated with the
+   plant through a multiplier found and checked (:mod:`~auvrac.derive.vdot`);
+8. V_dot = claimed bound + remainders [+ slack], each remainder an instance
+   of a lemma whose hypotheses are checked (:mod:`~auvrac.derive.lemmas`),
+   a slack only if it is a non-positive quadratic form
+   (:mod:`~auvrac.derive.slack`); the identity is decided by a normal form
+   (:mod:`~auvrac.derive.identity`);
+9. a search for counterexamples strictly inside the assumptions, each one
+   re-checked exactly (:mod:`~auvrac.derive.counterexamples`).
 
-The plant is written with explicit symbols: 6-vectors and 6x6 matrices for
-M0, M_Delta, M_Delta_dot, d, H_Delta, K; zeta is 6 x p and Gamma p x p with a
-small p (the argument does not depend on p; Gamma^-1 is then explicit).
+A declaration ``declare(sig) -> ControllerLaw`` is checked at several sizes
+(:data:`SIZES`: n = 1, 2, 6 degrees of freedom with p = 1, 2, 3 adapted
+parameters), so that a law right at one size only is caught; the identity
+is decided symbolically at n <= 2 and by exact evaluation at random points
+at n = 6. Sign obligations are decided by SymPy and replayed with z3 where
+they are in its fragment; the certificate lists which engine decided what.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
 
-from .controllers import ControllerLaw, norm, symbol_column
-from .lemmas import LemmaInstance, cauchy_schwarz, fraction_bound, rayleigh
+from .claims import PlantSymbols, claimed_bound, plant_symbols, true_S_r
+from .controllers import IMPLEMENTABLE, ControllerLaw, declare, norm, signals
+from .counterexamples import search
+from .definiteness import prove_definite
+from .identity import is_zero_by_evaluation, normal_form
+from .lemmas import LemmaContext, LemmaInstance, cauchy_schwarz, fraction_bound, rayleigh
+from .signs import Facts, decide, z3_available
+from .slack import SlackTemplate, recognize_slack
+from .vdot import time_varying, vdot_chain_rule, vdot_matrix_form
 
-__all__ = ["PlantSymbols", "Certificate", "StepResult", "plant_symbols", "verify", "VERIFY_P"]
+__all__ = ["Certificate", "StepResult", "verify", "verify_declaration", "verify_registered", "SIZES", "VERIFY_P",
+           "PlantSymbols", "plant_symbols", "VERIFIER_VERSION", "law_digest", "certificate_from_dict"]
 
-#: Number of adapted parameters in the verification (the proof is the same for any p).
-VERIFY_P = 2
-#: Residuals larger than this (operations) are not brought to a common denominator: they
-#: are reported as failing, and the counterexample search shows the failure concretely.
-TOGETHER_LIMIT = 3000
-
-
-def _sym_matrix(name: str, n: int) -> sp.Matrix:
-    s = {}
-    for i in range(n):
-        for j in range(i, n):
-            s[i, j] = sp.Symbol(f"{name}_{i}{j}", real=True)
-    return sp.Matrix(n, n, lambda i, j: s[min(i, j), max(i, j)])
-
-
-@dataclass(frozen=True)
-class PlantSymbols:
-    """Symbols of the perturbed plant, eq. (4), (5), (20), (21).
-
-    Attributes
-    ----------
-    M_Delta, M_Delta_dot : Matrix (n, n)
-        Symmetric, ||M_Delta|| <= alpha1, ||M_Delta_dot|| <= alpha2.
-    Theta : Matrix (p, 1)
-    d : Matrix (n, 1)
-        Equivalent disturbance d = d_eta - g_eta (Theorem 1).
-    Delta : Matrix (n, 1)
-        Lumped uncertainty H_Delta - d, ||Delta|| <= beta (Theorem 2).
-    eta_dd : Matrix (n, 1)
-    alpha1, alpha2, beta : Symbol
-        Bounds; alpha = max(alpha1, alpha2) is the symbol ``alpha``.
-    alpha : Symbol
-    """
-
-    M_Delta: sp.Matrix
-    M_Delta_dot: sp.Matrix
-    Theta: sp.Matrix
-    d: sp.Matrix
-    Delta: sp.Matrix
-    eta_dd: sp.Matrix
-    alpha1: sp.Symbol
-    alpha2: sp.Symbol
-    alpha: sp.Symbol
-    beta: sp.Symbol
-
-
-def plant_symbols(n: int = 6, p: int = VERIFY_P) -> PlantSymbols:
-    """Fresh plant symbols.
-
-    Parameters
-    ----------
-    n : int
-        degrees of freedom
-    p : int
-        number of adapted parameters
-    """
-    col = symbol_column
-    return PlantSymbols(M_Delta=_sym_matrix("MD", n), M_Delta_dot=_sym_matrix("MDdot", n),
-                        Theta=col("Theta", p), d=col("d", n), Delta=col("Delta", n), eta_dd=col("eta_dd", n),
-                        alpha1=sp.Symbol("alpha1", nonnegative=True),
-                        alpha2=sp.Symbol("alpha2", nonnegative=True),
-                        alpha=sp.Symbol("alpha", nonnegative=True), beta=sp.Symbol("beta", nonnegative=True))
+#: (n, p) at which a declaration is checked; the last is the size of the search.
+SIZES = ((1, 1), (2, 2), (6, 3))
+#: Adapted parameters at the main size (the laws declared over signals(6, VERIFY_P) by callers).
+VERIFY_P = 3
+#: Sizes up to which the identity is decided symbolically (normal form); beyond, by exact evaluation.
+SYMBOLIC_UP_TO = 1
+#: Sizes up to which V_dot is also derived by the generic chain rule and compared with the matrix form.
+CHAIN_RULE_UP_TO = 2
+#: Bumped when the verifier's verdicts may change; part of a certificate's cache key.
+VERIFIER_VERSION = "2"
 
 
 @dataclass
 class StepResult:
-    """One step of a certificate."""
+    """One step of a certificate.
+
+    Attributes
+    ----------
+    step : str
+    passed : bool
+    detail : str
+    lemma : str
+        The lemma or method it relies on.
+    engine : str
+        Who decided it (sympy, z3, exact evaluation, ...).
+    size : str
+        ``"n=6, p=3"``, or ``""`` when it holds for every size.
+    """
 
     step: str
     passed: bool
     detail: str
     lemma: str = ""
+    engine: str = ""
+    size: str = ""
 
 
 @dataclass
@@ -119,10 +110,16 @@ class Certificate:
         The claimed bound, as text.
     steps : list of StepResult
     counterexample : dict or None
-        A concrete point (name -> value) where V_dot exceeds the bound.
+        A re-checked point (name -> value) where V_dot exceeds the bound.
+    contributions : list of (str, float)
+        At the counterexample: the entries that change V_dot - bound the most.
     margin : float
-        Largest V_dot - bound found by the search (<= round-off when the claim holds).
+        Largest (V_dot - bound)/scale found by the search (<= 0 when the claim holds).
     seconds : float
+    assumptions : list of str
+        What the certificate assumes (the problem's hypotheses).
+    constants : list of str
+        Symbols of the law's own, treated as constants.
     """
 
     law: str
@@ -130,384 +127,622 @@ class Certificate:
     claim: str
     steps: list[StepResult] = field(default_factory=list)
     counterexample: dict | None = None
+    contributions: list = field(default_factory=list)
     margin: float = float("nan")
     seconds: float = 0.0
+    assumptions: list = field(default_factory=list)
+    constants: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
         """True when every step passed and no counterexample was found."""
-        return all(s.passed for s in self.steps) and self.counterexample is None
+        return bool(self.steps) and all(s.passed for s in self.steps) and self.counterexample is None
+
+    def failed_steps(self) -> list[StepResult]:
+        """The steps that failed."""
+        return [s for s in self.steps if not s.passed]
+
+    def engines(self) -> dict[str, str]:
+        """Which engine decided each step."""
+        return {f"{s.step}{' [' + s.size + ']' if s.size else ''}": s.engine for s in self.steps if s.engine}
+
+    def counterexample_summary(self) -> dict:
+        """The counterexample's entries that matter most (by their effect), with t and rho."""
+        if not self.counterexample:
+            return {}
+        names = [name for name, _ in self.contributions]
+        for extra in ("t", "rho", "delta", "sigma"):
+            if extra in self.counterexample and extra not in names:
+                names.append(extra)
+        out = {n: round(self.counterexample[n], 6) for n in names if n in self.counterexample}
+        out["V_dot - bound"] = self.counterexample["V_dot - bound"]
+        return out
 
     def to_dict(self) -> dict:
         """JSON-able form."""
         return {"law": self.law, "errata": list(self.errata), "claim": self.claim, "passed": self.passed,
                 "steps": [vars(s) for s in self.steps], "counterexample": self.counterexample,
-                "margin": self.margin, "seconds": self.seconds}
+                "contributions": self.contributions, "margin": self.margin, "seconds": self.seconds,
+                "assumptions": self.assumptions, "constants": self.constants, "engines": self.engines()}
 
 
-def _dot(a, b):
-    return (a.T * b)[0]
+ASSUMPTIONS = [
+    "M_eta = M0 + M_Delta is symmetric positive definite (the plant's inertia)",
+    "||M_Delta|| <= alpha1, ||M_Delta_dot|| <= alpha2, alpha = max(alpha1, alpha2) (eq. 4)",
+    "||Delta|| <= beta (eq. 21), for the laws with beta_hat; d unrestricted (Theorem 1)",
+    "alpha_hat(0) >= 0 and beta_hat(0) >= 0",
+    "K, M0, Gamma and every matrix declared with positive_definite_matrix are symmetric positive definite",
+    "symbols declared positive (gains, rho, delta, sigma, epsilon, width) are > 0; time t >= 0",
+    "the gains and the law's own symbols are constant",
+]
 
 
-def _inverse_2x2_or_general(G: sp.Matrix) -> sp.Matrix:
-    return G.adjugate() / G.det()
+def _size(law: ControllerLaw) -> str:
+    return f"n={law.sig.n}, p={law.sig.p}"
 
 
-@dataclass
-class _Problem:
-    law: ControllerLaw
-    plant: PlantSymbols
-    V: sp.Expr
-    weights: list
-    Vdot: sp.Expr
-    bound: sp.Expr
-    claim: str
-    remainders: list[LemmaInstance]
-    S_r_true: sp.Matrix
+# ----------------------------------------------------------------------------- obligations
+
+_PLANT_NAMES = ("Theta", "d", "Delta", "MD", "MDdot", "eta_dd", "alpha", "alpha1", "alpha2", "beta")
 
 
-def _build(law: ControllerLaw, plant: PlantSymbols) -> tuple[_Problem, list[StepResult]]:
-    sig = law.sig
-    steps: list[StepResult] = []
-    S = law.S
-    S_r_true = sig.eta_des_ddot + sig.e_dot            # from the dynamics: M_eta S_dot = M_eta S_r - M_eta eta_dd
-    M_eta = sig.M0 + plant.M_Delta
-    printed_gamma = "gamma_update" in law.errata
-    Gamma_V = sig.Gamma  # printed: the law's own Gamma is negative definite
-    Gi = _inverse_2x2_or_general(Gamma_V)
-    th_t = plant.Theta - sig.Theta_hat
-    a_t = plant.alpha - sig.alpha_hat
-    b_t = plant.beta - sig.beta_hat
-    weights = [("e", "K"), ("S", "M_eta"), ("alpha_tilde", "1/(2 gamma_a)"),
-               ("Theta_tilde", "Gamma^-1 (printed: Gamma < 0)" if printed_gamma else "Gamma^-1")]
-    V = (_dot(sig.e, sig.K * sig.e) + sp.Rational(1, 2) * _dot(S, M_eta * S) + a_t**2 / (2 * sig.gamma_a)
-         + sp.Rational(1, 2) * _dot(th_t, Gi * th_t))
-    if law.uses_beta:
-        V += b_t**2 / (2 * sig.gamma_b)
-        weights.append(("beta_tilde", "1/(2 gamma_b)"))
-
-    # --- step 1: V positive definite (each block's weight) ---
-    rng = np.random.default_rng(0)
-    p = sig.p
-    A = rng.standard_normal((p, p))
-    Gn = A @ A.T + 0.1 * np.eye(p)
-    W = -np.linalg.inv(Gn) if printed_gamma else np.linalg.inv(Gn)
-    eig = np.linalg.eigvalsh(W)
-    if eig.min() <= 0:
-        v = np.linalg.eigh(W)[1][:, 0]
-        steps.append(StepResult("V positive definite", False,
-                                "the weight of Theta_tilde^T W Theta_tilde is W = Gamma^-1 with Gamma < 0 as "
-                                f"printed: at Gamma = {np.array2string(-Gn, precision=3)} (negative definite) and "
-                                f"Theta_tilde = {np.array2string(v, precision=3)}, V = {eig.min() / 2:.3g} < 0 with "
-                                "every other error zero; V is not a Lyapunov function",
-                                "definiteness of a quadratic form"))
-    else:
-        steps.append(StepResult("V positive definite", True,
-                                "V = e^T K e + 1/2 S^T M_eta S + alpha_tilde^2/(2 gamma_a) + 1/2 Theta_tilde^T "
-                                "Gamma^-1 Theta_tilde" + (" + beta_tilde^2/(2 gamma_b)" if law.uses_beta else "")
-                                + ": K, M_eta, Gamma > 0 and gamma_a, gamma_b > 0 by assumption",
-                                "definiteness of a quadratic form"))
-
-    # --- step 2: V_dot by the chain rule, eta_dd eliminated with the plant ---
-    rates = {}
-    for i in range(sig.n):
-        rates[sig.e[i]] = sig.e_dot[i]
-        rates[sig.e_dot[i]] = sig.eta_des_ddot[i] - plant.eta_dd[i]
-    for i in range(sig.n):
-        for j in range(i, sig.n):
-            rates[plant.M_Delta[i, j]] = plant.M_Delta_dot[i, j]
-    rates[sig.alpha_hat] = law.alpha_hat_dot
-    rates[sig.beta_hat] = law.beta_hat_dot if law.uses_beta else sp.S.Zero
-    free = V.free_symbols
-    unknown_time = [s for s in free if s not in rates and s not in _constants(law, plant)
-                    and s not in set(sig.Theta_hat)]
-    if unknown_time:
-        raise ValueError(f"V depends on {unknown_time}, whose time derivative is not declared")
-    Vdot = sum((sp.diff(V, x) * xdot for x, xdot in rates.items() if x in free), sp.S.Zero)
-    # Theta_hat terms: r . Theta_hat_dot = (r Gamma)(Gamma^-1 Theta_hat_dot), each factor cancelled
-    # exactly, so that Gamma^-1 Gamma leaves no rational remainder (p x p, explicit inverse).
-    r = sp.Matrix([[sp.diff(V, th) for th in sig.Theta_hat]])
-    left = (r * Gamma_V).applyfunc(sp.cancel)
-    right = (Gi * law.Theta_hat_dot).applyfunc(sp.cancel)
-    Vdot += (left * right)[0]
-    if law.uses_beta:
-        F = law.tau_eta - plant.Delta - sig.H0 - sig.zeta * plant.Theta      # eq. 20-21
-    else:
-        F = law.tau_eta + plant.d - sig.H0 - sig.zeta * plant.Theta         # eq. 5
-    coeff = sp.Matrix([sp.diff(Vdot, a) for a in plant.eta_dd])             # row of eta_dd coefficients
-    at_identity = {**{sig.M0[i, j]: (1 if i == j else 0) for i in range(sig.n) for j in range(sig.n)},
-                   **{plant.M_Delta[i, j]: 0 for i in range(sig.n) for j in range(sig.n)}}
-    lam = -coeff.subs(at_identity)
-    residual = sp.expand(coeff.T + lam.T * M_eta)
-    if any(r != 0 for r in residual):
-        raise ValueError("V_dot is not of the form lambda^T M_eta eta_dd: the plant cannot be substituted")
-    Vdot = sp.expand(Vdot + (lam.T * (M_eta * plant.eta_dd - F))[0])
-    if any(sp.diff(Vdot, a) != 0 for a in plant.eta_dd):
-        raise ValueError("eta_dd did not vanish from V_dot")
-    same = all(sp.expand(lam[i] - S[i]) == 0 for i in range(sig.n))
-    steps.append(StepResult("V_dot along the closed loop", True,
-                            "chain rule over e, e_dot, M_Delta and the declared update laws; eta_dd eliminated "
-                            "with the plant M_eta eta_dd = " + ("tau_eta - Delta - H0 - zeta Theta_p (eq. 20, 21)"
-                                                                if law.uses_beta else
-                                                                "tau_eta + d - H0 - zeta Theta_p (eq. 5)")
-                            + f"; multiplier found: lambda {'= S' if same else '(not S)'}, checked exactly",
-                            "chain rule"))
-
-    # --- the claim and the lemma instances ---
-    c_true = sig.delta * sp.exp(-sig.sigma * sig.t)
-    nS, nSr = norm(S), norm(S_r_true)
-    base = -_dot(sig.e, sig.K * sig.e) - _dot(sig.e_dot, sig.K * sig.e_dot)
-    if law.uses_beta:
-        bound = base + 2 * c_true
-        claim = "U_dot <= -e^T K e - e_dot^T K e_dot + 2 c(t), c(t) = delta exp(-sigma t)   (eq. 28)"
-    else:
-        rho = sig.rho
-        sq = S + rho * plant.d
-        bound = base - _dot(sq, sq) / (2 * rho) + rho * _dot(plant.d, plant.d) / 2 + c_true
-        claim = ("V_dot <= -e^T K e - e_dot^T K e_dot - (S + rho d)^T (S + rho d)/(2 rho) + rho ||d||^2/2 + c(t), "
-                 "c(t) = delta exp(-sigma t)   (eq. 16)")
-    remainders = [
-        cauchy_schwarz(S, plant.M_Delta, S_r_true, plant.alpha, nS, nSr,
-                       "||M_Delta|| <= alpha1 <= alpha"),
-        rayleigh(S, plant.M_Delta_dot, plant.alpha, nS, sp.Rational(1, 2), "||M_Delta_dot|| <= alpha2 <= alpha"),
-        fraction_bound(sig.alpha_hat * nS * nSr, law.c),
-    ]
-    if law.uses_beta:
-        remainders += [cauchy_schwarz(S, None, plant.Delta, plant.beta, nS, None, "||Delta|| <= beta"),
-                       fraction_bound(sig.beta_hat * nS, law.c)]
-    if law.dead_zone_beta is not None:
-        w = law.dead_zone_beta
-        bound = bound + (1 - w) * b_t * nS
-        claim += "; with the dead zone: + (1 - w(||e||)) beta_tilde ||S||, which is 0 outside it (w = 1)"
-    if law.claim_extra is not None:
-        extra_bound, extra_remainders = law.claim_extra(law, plant)
-        bound = bound + extra_bound
-        remainders += list(extra_remainders)
-        claim += f"; declared with the law: + {sp.sstr(extra_bound)}"
-    if law.dead_zone_alpha is not None:
-        w = law.dead_zone_alpha
-        bound = bound + (1 - w) * a_t * ((S.T * S)[0] / 2 + nS * nSr)
-        claim += "; alpha dead zone: + (1 - w) alpha_tilde (||S||^2/2 + ||S|| ||S_r||)"
-    return _Problem(law, plant, V, weights, Vdot, bound, claim, remainders, S_r_true), steps
+def _plant_like(s: sp.Symbol) -> bool:
+    import re
+    return bool(re.fullmatch(r"(Theta|d|Delta|eta_dd)\d+|MD(dot)?_\d+_\d+|alpha[12]?|beta", s.name))
 
 
-def _constants(law: ControllerLaw, plant: PlantSymbols) -> set:
-    sig = law.sig
-    out = set(sig.K) | set(sig.M0) | set(sig.Gamma) | set(sig.gains()) | {plant.alpha, plant.beta}
-    out |= set(plant.Theta)
+def _law_expressions(law: ControllerLaw) -> list[sp.Expr]:
+    out = [*law.tau_eta, *law.Theta_hat_dot, sp.sympify(law.alpha_hat_dot), sp.sympify(law.beta_hat_dot)]
+    out += [w for w in (law.dead_zone_alpha, law.dead_zone_beta) if w is not None]
     return out
 
 
-def _identity(prob: _Problem) -> tuple[bool, str]:
-    total = prob.bound + sum((r.remainder for r in prob.remainders), sp.S.Zero)
-    residual = sp.expand(prob.Vdot - total)
-    if residual != 0 and sp.count_ops(residual) < TOGETHER_LIMIT:
-        # Equal fractions cancel under expand; only what is left needs a common denominator.
-        residual = sp.expand(sp.together(residual).as_numer_denom()[0])
-    if residual == 0:
-        return True, "V_dot - bound - sum(remainders) = 0 identically"
-    sig = prob.law.sig
-    S_sym = sp.Matrix(sp.symbols(f"S0:{sig.n}", real=True))
-    in_S = sp.expand(sp.expand(prob.Vdot - total).xreplace(
-        {sig.e_dot[i]: S_sym[i] - sig.e[i] for i in range(sig.n)}))
-    text = sp.sstr(in_S if sp.count_ops(in_S) < 400 else sp.factor_terms(in_S))
-    return False, (f"V_dot - bound - sum(remainders) is not 0; with e_dot = S - e it is {text[:500]}"
-                   + (" ..." if len(text) > 500 else ""))
+def _well_formed(law: ControllerLaw, n: int, p: int) -> StepResult:
+    problems = []
+    if law.sig.n != n or law.sig.p != p:
+        problems.append(f"it is declared for n={law.sig.n}, p={law.sig.p}, asked for n={n}, p={p}")
+    shapes = {"tau_eta": (law.tau_eta, (n, 1)), "Theta_hat_dot": (law.Theta_hat_dot, (p, 1)),
+              "S": (law.S, (n, 1))}
+    for name, (m, shape) in shapes.items():
+        if not isinstance(m, sp.MatrixBase) or m.shape != shape:
+            problems.append(f"{name} has shape {getattr(m, 'shape', type(m).__name__)}, expected {shape}")
+    return StepResult("law well formed", not problems, "; ".join(problems) or "shapes of tau_eta, "
+                      "Theta_hat_dot and S match n and p", "structure", "", _size(law))
 
 
-# ----------------------------------------------------------------------------- counterexamples
-
-def _sample(prob: _Problem, rng: np.random.Generator, N: int) -> dict:
-    """N random points satisfying the assumptions, as arrays per symbol."""
-    plant, sig = prob.plant, prob.law.sig
-    n, p = sig.n, sig.p
-    vals: dict = {}
-
-    def spd(k, shift):
-        A = rng.standard_normal((N, k, k))
-        return np.einsum("nij,nkj->nik", A, A) + shift * np.eye(k)
-
-    def put_matrix(Msym, arr):
-        for i in range(Msym.shape[0]):
-            for j in range(i, Msym.shape[1]):
-                vals[Msym[i, j]] = arr[:, i, j]
-
-    put_matrix(sig.K, spd(n, 0.1))
-    put_matrix(sig.M0, spd(n, 1.0))
-    put_matrix(sig.Gamma, spd(p, 0.1))
-    a1 = np.abs(rng.lognormal(0, 1, N))
-    a2 = np.abs(rng.lognormal(0, 1, N))
-
-    def sym_with_norm(bound):
-        A = rng.standard_normal((N, n, n))
-        A = (A + A.transpose(0, 2, 1)) / 2
-        spectral = np.abs(np.linalg.eigvalsh(A)).max(axis=1)
-        return A * (bound * rng.uniform(0, 1, N) / spectral)[:, None, None]
-
-    put_matrix(plant.M_Delta, sym_with_norm(a1))
-    put_matrix(plant.M_Delta_dot, sym_with_norm(a2))
-    vals[plant.alpha1], vals[plant.alpha2] = a1, a2
-    vals[plant.alpha] = np.maximum(a1, a2)
-    beta = np.abs(rng.lognormal(0, 1, N))
-    vals[plant.beta] = beta
-    Delta = rng.standard_normal((N, n))
-    Delta *= (beta * rng.uniform(0, 1, N) / np.linalg.norm(Delta, axis=1))[:, None]
-    for i in range(n):
-        vals[plant.Delta[i]] = Delta[:, i]
-    for vec in (sig.e, sig.e_dot, sig.eta_des_dot, sig.eta_des_ddot, sig.H0, plant.d):
-        scale = rng.lognormal(0, 1, N)
-        for s in vec:
-            vals[s] = rng.standard_normal(N) * scale
-    for s in list(sig.zeta) + list(sig.Theta_hat) + list(plant.Theta):
-        vals[s] = rng.standard_normal(N) * 2
-    vals[sig.alpha_hat] = np.abs(rng.lognormal(0, 1.5, N))
-    vals[sig.beta_hat] = np.abs(rng.lognormal(0, 1.5, N))
-    for g in (sig.gamma_a, sig.gamma_b, sig.rho, sig.delta, sig.sigma, sig.epsilon, sig.width):
-        vals[g] = rng.lognormal(0, 1, N)
-    vals[sig.t] = rng.uniform(0, 20, N)
-    for s in plant.eta_dd:
-        vals[s] = np.zeros(N)
-    return vals
-
-
-def _search(prob: _Problem, points: int, seed: int, climb: int) -> tuple[float, dict | None]:
-    f_expr = prob.Vdot - prob.bound
-    scale_expr = sum((abs(r.remainder) for r in prob.remainders), sp.S.Zero) + abs(prob.bound)
-    symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(prob.plant.eta_dd),
-                     key=lambda s: s.name)
-    f = sp.lambdify(symbols, f_expr, "numpy", cse=True)
-    g = sp.lambdify(symbols, scale_expr, "numpy", cse=True)
-    rng = np.random.default_rng(seed)
-    vals = _sample(prob, rng, points)
-    for s in symbols:  # symbols a user's law brings: sampled by their assumptions
-        if s not in vals:
-            if s.is_positive:
-                vals[s] = rng.lognormal(0, 1, points)
-            elif s.is_nonnegative:
-                vals[s] = np.abs(rng.lognormal(0, 1, points))
-            else:
-                vals[s] = rng.standard_normal(points)
-    state = list(vals)  # everything sampled, including bounds that f does not contain
-
-    def evaluate(v):
-        with np.errstate(all="ignore"):
-            val = np.asarray(f(*[v[s] for s in symbols]), dtype=float) * np.ones(points)
-            sc = np.asarray(g(*[v[s] for s in symbols]), dtype=float) * np.ones(points)
-        return val, sc
-
-    val, sc = evaluate(vals)
-    rel = val / (sc + 1e-300)
-    # Local maximisation: keep the best points and climb by resampling the free vectors nearby,
-    # re-imposing the assumptions (norm bounds, positivity) by construction.
-    for it in range(climb):
-        trial_all = _sample(prob, np.random.default_rng(seed + 1 + it), points)
-        mix = {}
-        keep = rel >= np.quantile(rel, 0.9)
-        for s in state:
-            base = vals[s]
-            new = trial_all.get(s, base)
-            choose = rng.uniform(size=points) < 0.3
-            mix[s] = np.where(keep & ~choose, base, np.where(keep, 0.7 * base + 0.3 * new, new))
-        _impose(prob, mix)
-        v2, s2 = evaluate(mix)
-        r2 = v2 / (s2 + 1e-300)
-        better = r2 > rel
-        for s in state:
-            vals[s] = np.where(better, mix[s], vals[s])
-        rel = np.where(better, r2, rel)
-        val = np.where(better, v2, val)
-    k = int(np.nanargmax(rel))
-    margin = float(rel[k])
-    if margin > 1e-9:
-        point = {s.name: float(vals[s][k]) for s in symbols}
-        point["V_dot - bound"] = float(val[k])
-        return margin, point
-    return margin, None
-
-
-def _impose(prob: _Problem, v: dict) -> None:  # noqa: C901
-    """Re-impose the assumptions after mixing two samples (norm bounds, alpha = max)."""
-    plant, n = prob.plant, prob.law.sig.n
-    for M, bound_sym in ((plant.M_Delta, plant.alpha1), (plant.M_Delta_dot, plant.alpha2)):
-        A = np.stack([np.stack([v[M[i, j]] for j in range(n)], -1) for i in range(n)], -2)
-        norms = np.abs(np.linalg.eigvalsh(A)).max(axis=1)  # spectral norm of a symmetric matrix
-        factor = np.minimum(1.0, v[bound_sym] / np.maximum(norms, 1e-300))
-        for i in range(n):
-            for j in range(i, n):
-                v[M[i, j]] = v[M[i, j]] * factor
-    v[plant.alpha] = np.maximum(v[plant.alpha1], v[plant.alpha2])
-    D = np.stack([v[s] for s in plant.Delta], -1)
-    factor = np.minimum(1.0, v[plant.beta] / np.maximum(np.linalg.norm(D, axis=1), 1e-300))
-    for s in plant.Delta:
-        v[s] = v[s] * factor
-
-
-def _with_nonnegative_estimates(law: ControllerLaw) -> ControllerLaw:
-    import dataclasses
-
+def _implementable(law: ControllerLaw, plant: PlantSymbols) -> tuple[StepResult, list[str]]:
     sig = law.sig
-    a, b = sp.Symbol("alpha_hat", nonnegative=True), sp.Symbol("beta_hat", nonnegative=True)
-    rep = {sig.alpha_hat: a, sig.beta_hat: b}
-    fix = lambda e: e.xreplace(rep) if e is not None else None  # noqa: E731
-    sig2 = dataclasses.replace(sig, alpha_hat=a, beta_hat=b)
-    return dataclasses.replace(law, sig=sig2, S=fix(law.S), S_r=fix(law.S_r), c=fix(law.c), tau_a=fix(law.tau_a),
-                               tau_s=fix(law.tau_s), tau_eta=fix(law.tau_eta), Theta_hat_dot=fix(law.Theta_hat_dot),
-                               alpha_hat_dot=fix(law.alpha_hat_dot), beta_hat_dot=fix(law.beta_hat_dot),
-                               dead_zone_beta=fix(law.dead_zone_beta), dead_zone_alpha=fix(law.dead_zone_alpha))
+    allowed = set()
+    for name in IMPLEMENTABLE:
+        value = getattr(signals(sig.n, sig.p), name)
+        allowed |= set(value) if isinstance(value, sp.MatrixBase) else {value}
+    for name in IMPLEMENTABLE:
+        value = getattr(sig, name)
+        for e in (value if isinstance(value, sp.MatrixBase) else [value]):
+            allowed |= sp.sympify(e).free_symbols
+    used = set()
+    for e in _law_expressions(law):
+        used |= sp.sympify(e).free_symbols
+    true_values = sorted((s for s in used if s in plant.symbols() or _plant_like(s)), key=lambda s: s.name)
+    constants = sorted(s.name for s in used - allowed if s not in true_values)
+    if true_values:
+        names = ", ".join(s.name for s in true_values)
+        return StepResult("law reads only implementable signals", False,
+                          f"it uses {names}: the plant's true values (Theta_p, d, Delta, M_Delta, alpha, beta) "
+                          "are not available to a controller", "implementability", "structure"), constants
+    detail = "reads e, e_dot, the reference, zeta, H0, the estimates, its gains and t"
+    if constants:
+        detail += f"; its own symbols {', '.join(constants)} are treated as constants"
+    return StepResult("law reads only implementable signals", True, detail, "implementability", "structure"), \
+        constants
 
 
-def verify_declaration(declared, points: int = 10_000, seed: int = 0, source: str = "") -> Certificate:
-    """Verify the law ``declared(sig)`` returns."""
-    from .controllers import signals
-    return verify(declared(signals(6, VERIFY_P)), points=points, seed=seed)
+def _constant_gains(law: ControllerLaw, plant: PlantSymbols) -> StepResult:
+    sig = law.sig
+    varying = time_varying(law, plant)
+    bad = []
+    for name in ("K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon", "width"):
+        value = getattr(sig, name)
+        symbols = set()
+        for e in (value if isinstance(value, sp.MatrixBase) else [value]):
+            symbols |= sp.sympify(e).free_symbols
+        hits = sorted(s.name for s in symbols & varying)
+        if hits:
+            bad.append(f"{name} depends on {', '.join(hits)}")
+    return StepResult("gains constant", not bad, "; ".join(bad) + (": V_dot would miss their rates" if bad else "")
+                      or "K, M0, Gamma and the scalar gains contain no time-varying signal", "structure",
+                      "structure")
 
 
-def verify_registered(jobs, points: int = 10_000, seed: int = 0, workers: int | None = None) -> list:
-    """Verify registered laws: jobs of (name, errata)."""
-    from .controllers import declare, signals
-    return [verify(declare(name, signals(6, VERIFY_P), errata), points=points, seed=seed) for name, errata in jobs]
+def _gains_definite(law: ControllerLaw) -> list[StepResult]:
+    sig = law.sig
+    out = []
+    for name, M in (("K", sig.K), ("Gamma", sig.Gamma)):
+        d = prove_definite(M)
+        out.append(StepResult(f"{name} positive definite", d.proved, d.detail or ("shown" if d.proved else
+                              "not shown"), "definiteness from the declared structure", d.engine, _size(law)))
+    scalars = [("gamma_a", sig.gamma_a)]
+    if law.uses_beta:
+        scalars.append(("gamma_b", sig.gamma_b))
+    else:
+        scalars.append(("rho", sig.rho))
+    for name, value in scalars:
+        d = decide(value, "> 0")
+        out.append(StepResult(f"{name} > 0", d.proved, f"{sp.sstr(value)} " + ("> 0" if d.proved else
+                              f"is not shown > 0 {d.detail}"), "sign", d.engine))
+    return out
+
+
+def _norm_e_symbol(law: ControllerLaw) -> tuple[sp.Symbol, dict]:
+    r = sp.Symbol("norm_e", nonnegative=True)
+    return r, {norm(law.sig.e): r}
+
+
+def _dead_zones(law: ControllerLaw, facts: Facts) -> tuple[list[StepResult], Facts]:
+    out = []
+    sig = law.sig
+    r, rep = _norm_e_symbol(law)
+    for name, w in (("beta_hat", law.dead_zone_beta), ("alpha_hat", law.dead_zone_alpha)):
+        if w is None:
+            continue
+        w_r = sp.sympify(w).xreplace(rep)
+        lo = decide(w_r, ">= 0", facts)
+        hi = decide(1 - w_r, ">= 0", facts)
+        outside = decide(sp.expand(w_r - 1), ">= 0", facts, assumptions=[sp.GreaterThan(r, sig.epsilon + sig.width)])
+        ok = lo.proved and hi.proved and outside.proved
+        problems = []
+        if not lo.proved:
+            problems.append("w < 0 somewhere" + (f" ({lo.detail})" if lo.detail else ""))
+        if not hi.proved:
+            problems.append("w > 1 somewhere" + (f" ({hi.detail})" if hi.detail else ""))
+        if not outside.proved:
+            problems.append("w is not 1 wherever ||e|| >= epsilon + width, where the claim says the dead-zone term "
+                            "vanishes" + (f" ({outside.detail})" if outside.detail else ""))
+        out.append(StepResult(f"dead-zone switch on {name}", ok, "; ".join(problems) or
+                              "0 <= w <= 1 everywhere, w = 1 wherever ||e|| >= epsilon + width",
+                              "range of a piecewise switch", ", ".join(sorted({lo.engine, hi.engine,
+                                                                               outside.engine} - {""}))))
+        if lo.proved and hi.proved:
+            facts = facts.with_unit_interval(w)
+    return out, facts
+
+
+def _invariance(law: ControllerLaw, facts: Facts) -> tuple[StepResult, Facts]:
+    sig = law.sig
+    rates = {sig.alpha_hat: sp.sympify(law.alpha_hat_dot)}
+    if law.uses_beta:
+        rates[sig.beta_hat] = sp.sympify(law.beta_hat_dot)
+    proven = set(rates)
+    changed = True
+    details = {}
+    while changed:
+        changed = False
+        for x in list(proven):
+            others = facts.with_nonnegative(*(proven - {x}))
+            d = decide(rates[x].xreplace({x: 0}), ">= 0", others)
+            details[x] = d
+            if not d.proved:
+                proven.discard(x)
+                changed = True
+    ok = proven == set(rates)
+    failed = [f"{x}_dot at {x} = 0 is not shown >= 0 ({sp.sstr(rates[x].xreplace({x: 0}))[:100]}"
+              + (f"; {details[x].detail}" if details[x].detail else "") + ")" for x in rates if x not in proven]
+    detail = ("; ".join(failed) + ": the estimate can leave [0, inf), and what needs it >= 0 fails") if failed else \
+        f"{', '.join(s.name for s in rates)} >= 0 for all t: each rate >= 0 on its face, initial values >= 0"
+    engine = ", ".join(sorted({d.engine for d in details.values()} - {""}))
+    return StepResult("estimates non-negative (forward invariance)", ok, detail, "forward invariance of the "
+                      "orthant", engine, _size(law)), facts.with_nonnegative(*proven)
+
+
+def _denominators(expr: sp.Expr, conditions: tuple = ()):
+    """(denominator or sqrt argument, kind, path conditions) of an expression, walking Piecewise branches."""
+    expr = sp.sympify(expr)
+    if isinstance(expr, sp.Piecewise):
+        previous = []
+        for value, cond in expr.args:
+            here = tuple(conditions) + tuple(sp.Not(c) for c in previous) + ((cond,) if cond is not sp.true else ())
+            yield from _denominators(value, here)
+            previous.append(cond)
+        return
+    if expr.is_Pow and expr.exp.is_Rational:
+        if expr.exp < 0:
+            yield expr.base, "denominator", conditions
+        if expr.exp.q != 1:
+            yield expr.base, "square root", conditions
+    for a in expr.args:
+        if isinstance(a, sp.Basic) and not a.is_Atom:
+            yield from _denominators(a, conditions)
+
+
+def _defined_everywhere(law: ControllerLaw, facts: Facts) -> StepResult:
+    seen = {}
+    for e in _law_expressions(law):
+        for base, kind, conds in _denominators(e):
+            seen.setdefault((base, kind), conds)
+    problems = []
+    engines = set()
+    r, rep = _norm_e_symbol(law)
+    for (base, kind), conds in seen.items():
+        assumptions = [c.xreplace(rep) for c in conds]
+        if kind == "denominator":
+            pos = decide(base, "> 0", facts, assumptions=assumptions)
+            ok = pos.proved or decide(base, "< 0", facts, assumptions=assumptions).proved
+            engines.add(pos.engine)
+            if not ok:
+                problems.append(f"it divides by {sp.sstr(base)[:90]}, which is not shown non-zero"
+                                + (" (" + pos.detail + ")" if pos.detail else ""))
+        else:
+            d = decide(base, ">= 0", facts, assumptions=assumptions)
+            engines.add(d.engine)
+            if not d.proved:
+                problems.append(f"it takes the square root of {sp.sstr(base)[:90]}, not shown >= 0")
+    return StepResult("law defined everywhere", not problems, "; ".join(problems) or
+                      f"{sum(1 for k in seen if k[1] == 'denominator')} denominators decided non-zero, "
+                      f"{sum(1 for k in seen if k[1] != 'denominator')} square-root arguments >= 0",
+                      "signs of denominators", ", ".join(sorted(engines - {""})), _size(law))
+
+
+def _lyapunov_positive(law: ControllerLaw, gain_steps: list[StepResult]) -> StepResult:
+    failed = [s.step for s in gain_steps if not s.passed]
+    terms = "e^T K e + 1/2 S^T M_eta S + alpha_tilde^2/(2 gamma_a) + 1/2 Theta_tilde^T Gamma^-1 Theta_tilde"
+    if law.uses_beta:
+        terms += " + beta_tilde^2/(2 gamma_b)"
+    if failed:
+        witness = _indefinite_witness(law)
+        return StepResult("V positive definite", False, f"V = {terms} needs {', '.join(failed)}, which "
+                          f"{'is' if len(failed) == 1 else 'are'} not shown" + (f"; {witness}" if witness else ""),
+                          "definiteness of a quadratic form", "structure")
+    return StepResult("V positive definite", True, f"V = {terms}: a sum of quadratic forms in independent errors "
+                      "(e, S = e_dot + e, alpha_tilde, Theta_tilde[, beta_tilde]) with weights shown positive "
+                      "definite above and M_eta > 0 assumed", "definiteness of a quadratic form", "structure")
+
+
+def _indefinite_witness(law: ControllerLaw) -> str:
+    """A concrete point where a weight of V is indefinite (for the report), if one is found."""
+    from .matrices import declared_matrices
+
+    rng = np.random.default_rng(0)
+    sig = law.sig
+    for name, M, inverse in (("Gamma", sig.Gamma, True), ("K", sig.K, False)):
+        values = {}
+        for P, _ in declared_matrices(set(M.free_symbols)):
+            k = P.shape[0]
+            A = rng.standard_normal((k, k))
+            PD = A @ A.T + 0.1 * np.eye(k)
+            values |= {P[i, j]: PD[i, j] for i in range(k) for j in range(k)}
+        for s in M.free_symbols - set(values):
+            values[s] = 1.0 if (s.is_positive or s.is_nonnegative) else -1.0
+        try:
+            A = np.array(M.xreplace(values).evalf(), dtype=float)
+        except (TypeError, ValueError):
+            continue
+        W = np.linalg.inv(A) if inverse else A
+        w, v = np.linalg.eigh((W + W.T) / 2)
+        if w[0] < 0:
+            which = "Theta_tilde" if inverse else "e"
+            value = w[0] / (2 if inverse else 1)
+            return (f"at {name} = {np.array2string(A, precision=3)} and {which} = "
+                    f"{np.array2string(v[:, 0], precision=3)} (every other error 0), V = {value:.3g} < 0")
+    return ""
+
+
+# ----------------------------------------------------------------------------- the decomposition
+
+def _standard_remainders(law: ControllerLaw, plant: PlantSymbols) -> list[LemmaInstance]:
+    sig = law.sig
+    S = law.S
+    S_r = true_S_r(law)
+    nS, nSr = norm(S), norm(S_r)
+    out = [cauchy_schwarz(S, plant.M_Delta, S_r, plant.alpha, nS, nSr, "||M_Delta|| <= alpha1 <= alpha"),
+           rayleigh(S, plant.M_Delta_dot, plant.alpha, nS, sp.Rational(1, 2), "||M_Delta_dot|| <= alpha2 <= alpha"),
+           fraction_bound(sig.alpha_hat * nS * nSr, law.c)]
+    if law.uses_beta:
+        out += [cauchy_schwarz(S, None, plant.Delta, plant.beta, nS, None, "||Delta|| <= beta"),
+                fraction_bound(sig.beta_hat * nS, law.c)]
+    return out
+
+
+def _context(plant: PlantSymbols, facts: Facts) -> LemmaContext:
+    return LemmaContext(bounds=((plant.M_Delta, (plant.alpha1, plant.alpha), "||M_Delta|| <= alpha1 <= alpha"),
+                                (plant.M_Delta_dot, (plant.alpha2, plant.alpha), "||M_Delta_dot|| <= alpha2 <= alpha"),
+                                (plant.Delta, (plant.beta,), "||Delta|| <= beta")), facts=facts)
+
+
+@dataclass
+class _Size:
+    """Everything checked at one size."""
+
+    law: ControllerLaw
+    plant: PlantSymbols
+    steps: list
+    facts: Facts
+    Vdot: sp.Expr | None = None
+    bound: sp.Expr | None = None
+    remainders: list = field(default_factory=list)
+    residual: sp.Expr | None = None
+    claim: str = ""
+    constants: list = field(default_factory=list)
+
+
+def _check_size(law: ControllerLaw, n: int, p: int) -> _Size:  # noqa: C901 - the proof's steps in order
+    plant = plant_symbols(n, p)
+    steps = [_well_formed(law, n, p)]
+    size = _Size(law, plant, steps, Facts())
+    if not steps[0].passed:
+        return size
+    step, size.constants = _implementable(law, plant)
+    steps.append(step)
+    steps.append(_constant_gains(law, plant))
+    gain_steps = _gains_definite(law)
+    steps += gain_steps
+    zone_steps, facts = _dead_zones(law, Facts())
+    steps += zone_steps
+    step, facts = _invariance(law, facts)
+    steps.append(step)
+    steps.append(_defined_everywhere(law, facts))
+    steps.append(_lyapunov_positive(law, gain_steps))
+    size.facts = facts
+    if not all(s.passed for s in steps[:3]):
+        return size
+    # V_dot, two ways at small sizes.
+    matrix_form = vdot_matrix_form(law, plant)
+    if n <= CHAIN_RULE_UP_TO:
+        try:
+            chain, _, note = vdot_chain_rule(law, plant)
+        except ValueError as exc:
+            steps.append(StepResult("V_dot along the closed loop", False, str(exc), "chain rule", "sympy",
+                                    _size(law)))
+            return size
+        agree = (normal_form(chain - matrix_form)[0] if n <= SYMBOLIC_UP_TO else
+                 is_zero_by_evaluation(chain - matrix_form, points=2, seed=7)[0])
+        steps.append(StepResult("V_dot along the closed loop", agree,
+                                f"chain rule over e, e_dot, M_Delta and the update laws; eta_dd eliminated with the "
+                                f"plant ({'eq. 20-21' if law.uses_beta else 'eq. 5'}), multiplier {note}; "
+                                + ("agrees with the matrix form" if agree else "DISAGREES with the matrix form"),
+                                "chain rule", "sympy", _size(law)))
+    else:
+        steps.append(StepResult("V_dot along the closed loop", True,
+                                f"matrix form of the chain rule with constant symmetric gains (shown at n <= "
+                                f"{CHAIN_RULE_UP_TO} to equal the generic chain rule); eta_dd eliminated with the "
+                                f"plant ({'eq. 20-21' if law.uses_beta else 'eq. 5'})", "chain rule", "structure",
+                                _size(law)))
+    size.Vdot = matrix_form
+    claim = claimed_bound(law, plant)
+    size.claim, size.bound = claim.text, claim.bound
+    remainders = _standard_remainders(law, plant)
+    if law.claim_extra is not None:
+        _, extra = law.claim_extra(law, plant)
+        remainders += list(extra)
+    size.remainders = remainders
+    total = sum((r.remainder for r in remainders if isinstance(r, LemmaInstance)), sp.S.Zero)
+    size.residual = matrix_form - claim.bound - total
+    context = _context(plant, facts)
+    for r in remainders:
+        if not isinstance(r, LemmaInstance):
+            steps.append(StepResult("remainder <= 0", False, f"{type(r).__name__} is not a LemmaInstance",
+                                    "lemma", ""))
+            continue
+        ok, why, engine = r.check_with_engines(context)
+        steps.append(StepResult(f"remainder <= 0 ({r.assumption})", ok, f"{r.statement}: {why}", r.lemma, engine,
+                                _size(law)))
+    return size
+
+
+def _identity_step(size: _Size, slack: SlackTemplate | None, seed: int) -> StepResult:
+    law = size.law
+    residual = size.residual
+    extra_text = ""
+    if slack is not None:
+        template = slack.instantiate(law, size.plant)
+        if template is None:
+            return StepResult("decomposition V_dot = bound + remainders", False, "the slack found at a smaller size "
+                              f"({slack.text()}) has no counterpart here", "normal form", "", _size(law))
+        residual = residual - template
+        extra_text = f" + slack {slack.text()} (<= 0: declared positive (semi-)definite matrices, coefficients " \
+                     f">= 0)"
+    if law.sig.n <= SYMBOLIC_UP_TO:
+        zero, rest = normal_form(residual)
+        detail = "V_dot - bound - sum(remainders)" + (" - slack" if slack else "") + " = 0: normal form, exact"
+        if not zero:
+            detail = _residual_text(rest, law)
+        return StepResult("decomposition V_dot = bound + remainders" + extra_text, zero, detail,
+                          "exact identity (normal form)", "sympy", _size(law))
+    zero, detail = is_zero_by_evaluation(residual, points=3, seed=seed)
+    return StepResult("decomposition V_dot = bound + remainders" + extra_text, zero,
+                      ("V_dot - bound - sum(remainders) = 0: " if zero else "V_dot - bound - sum(remainders) is ")
+                      + detail, "exact identity (evaluation)", "exact rational evaluation", _size(law))
+
+
+def _residual_text(rest: sp.Expr, law: ControllerLaw) -> str:
+    sig = law.sig
+    S_sym = sp.Matrix(sp.symbols(f"S0:{sig.n}", real=True))
+    in_S = rest.xreplace({sig.e_dot[i]: S_sym[i] - sig.e[i] for i in range(sig.n)})
+    if sp.count_ops(in_S) < 3000:
+        in_S = sp.cancel(in_S)
+    in_S = sp.expand(in_S)
+    terms = sp.Add.make_args(in_S)
+    rng = np.random.default_rng(1)
+    values = {s: (rng.lognormal(0, 1) if (s.is_positive or s.is_nonnegative) else rng.standard_normal())
+              for s in in_S.free_symbols}
+    sizes = []
+    for term in terms:
+        try:
+            sizes.append(abs(float(term.xreplace(values).evalf())))
+        except (TypeError, ValueError):
+            sizes.append(0.0)
+    ordered = [t for _, t in sorted(zip(sizes, terms, strict=True), key=lambda x: -x[0])]
+    text = " + ".join(sp.sstr(t) for t in ordered[:8]).replace("+ -", "- ")
+    more = f" (+ {len(ordered) - 8} more terms)" if len(ordered) > 8 else ""
+    return (f"V_dot - bound - sum(remainders) is not 0; with e_dot = S - e it is {text[:500]}{more}, the largest "
+            "term first")
+
+
+def _merge(name: str, errata, sizes: list[_Size], extra_steps: list[StepResult]) -> Certificate:
+    """One step per obligation: a failing size's if any, else the first, with the sizes it held at."""
+    main = sizes[-1]
+    cert = Certificate(name, tuple(errata), main.claim, assumptions=list(ASSUMPTIONS), constants=main.constants)
+    order: list[str] = []
+    by_key: dict[str, list[StepResult]] = {}
+    for size in sizes:
+        for step in size.steps:
+            if step.step not in by_key:
+                order.append(step.step)
+                by_key[step.step] = []
+            by_key[step.step].append(step)
+    for key in order:
+        steps = by_key[key]
+        failed = [s for s in steps if not s.passed]
+        chosen = StepResult(**vars(failed[0] if failed else steps[0]))
+        if not failed:
+            chosen.size = "; ".join(s.size for s in steps if s.size)
+        cert.steps.append(chosen)
+    cert.steps += extra_steps
+    return cert
+
+
+def _law_digest(law: ControllerLaw) -> str:
+    parts = [law.name, ",".join(law.errata), str(law.uses_beta)]
+    for e in (*law.tau_eta, *law.Theta_hat_dot, law.alpha_hat_dot, law.beta_hat_dot, law.dead_zone_alpha,
+              law.dead_zone_beta, *law.sig.K, *law.sig.Gamma, *law.sig.M0, *law.sig.gains()):
+        parts.append(sp.srepr(e))
+    if law.claim_extra is not None:
+        b, rems = law.claim_extra(law, plant_symbols(law.sig.n, law.sig.p))
+        parts.append(sp.srepr(b))
+        parts += [r.kind + sp.srepr(r.args) if isinstance(r, LemmaInstance) else repr(r) for r in rems]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def _verify_sizes(laws: list[ControllerLaw], points: int, seed: int, climb: int) -> Certificate:
+    t0 = time.perf_counter()
+    sizes = [_check_size(law, law.sig.n, law.sig.p) for law in laws]
+    extra_steps = []
+    usable = [s for s in sizes if s.residual is not None]
+    slack: SlackTemplate | None = None
+    if usable:
+        small = usable[0]
+        zero, _ = normal_form(small.residual) if small.law.sig.n <= SYMBOLIC_UP_TO else (True, 0)
+        if not zero:
+            slack, _ = recognize_slack(small.residual, small.law, small.plant, small.facts)
+        for size in usable:
+            size.steps.append(_identity_step(size, slack, seed))
+    main = sizes[-1]
+    cert_steps = []
+    if main.residual is not None and all(s.passed for s in main.steps[:3]):
+        f_expr = main.Vdot - main.bound
+        scale = sum((abs(r.remainder) for r in main.remainders if isinstance(r, LemmaInstance)), sp.S.Zero) + abs(
+            main.bound)
+        result = search(f_expr, scale, main.law, main.plant, main.facts, points, seed, climb)
+        detail = (f"{points} points inside the assumptions (t up to 10^4 s) and {climb} rounds of local "
+                  f"maximisation: largest (V_dot - bound)/scale = {result.margin:.2e}")
+        if result.point is not None:
+            detail += f"; violated: {result.rechecked}"
+        elif result.rechecked:
+            detail += f"; {result.rechecked}"
+        cert_steps.append(StepResult("counterexample search", result.point is None, detail,
+                                     "sampling under the assumptions", "numeric", _size(main.law)))
+        extra_steps = cert_steps
+        cert = _merge(main.law.name, main.law.errata, sizes, extra_steps)
+        cert.counterexample, cert.contributions, cert.margin = result.point, result.contributions, result.margin
+    else:
+        cert = _merge(main.law.name, main.law.errata, sizes, extra_steps)
+    cert.claim = main.claim or cert.claim or "(the law is not well formed)"
+    if not z3_available():
+        cert.steps.append(StepResult("second engine", True, "z3 is not installed: sign obligations were decided by "
+                                     "SymPy alone (pip install z3-solver)", "", ""))
+    cert.seconds = time.perf_counter() - t0
+    return cert
 
 
 def verify(law: ControllerLaw, points: int = 10_000, seed: int = 0, climb: int = 20,
            plant: PlantSymbols | None = None) -> Certificate:
-    """Verify a declared law's Lyapunov claim; see the module docstring.
+    """Verify one declared law at its own size; see the module docstring.
 
     Parameters
     ----------
     law : ControllerLaw
-        Declared over ``signals(6, VERIFY_P)`` (or any p with an explicit Gamma^-1).
+        Declared over ``signals(n, p)`` (for example ``signals(6, VERIFY_P)``).
     points : int
-        Random points of the counterexample search (at least 1e4 by default).
+        Random points of the counterexample search.
     seed : int
     climb : int
         Rounds of local maximisation.
     plant : PlantSymbols, optional
+        Unused (the plant symbols are built to the law's size).
 
     Returns
     -------
     Certificate
     """
-    t0 = time.perf_counter()
-    law = _with_nonnegative_estimates(law)
-    plant = plant or plant_symbols(law.sig.n, law.sig.p)
-    prob, steps = _build(law, plant)
-    cert = Certificate(law.name, law.errata, prob.claim, steps)
-    ok, detail = _identity(prob)
-    cert.steps.append(StepResult("decomposition V_dot = bound + remainders", ok, detail, "exact identity (SymPy)"))
-    for r in prob.remainders:
-        passed, why = r.check()
-        cert.steps.append(StepResult(f"remainder <= 0 ({r.assumption})", passed, f"{r.statement}: {why}",
-                                     r.lemma))
-    margin, point = _search(prob, points, seed, climb)
-    cert.margin = margin
-    cert.counterexample = point
-    cert.steps.append(StepResult(
-        "counterexample search", point is None,
-        (f"{points} seeded random points and {climb} rounds of local maximisation: largest "
-         f"(V_dot - bound)/scale = {margin:.2e}") + ("" if point is None else
-                                                   f"; violated at the point reported (V_dot - bound = "
-                                                   f"{point['V_dot - bound']:.4g})"),
-        "sampling under the assumptions"))
-    cert.seconds = time.perf_counter() - t0
+    return _verify_sizes([law], points, seed, climb)
+
+
+def verify_declaration(declared: Callable[[object], ControllerLaw], points: int = 10_000, seed: int = 0,
+                       source: str = "", sizes: tuple = SIZES, climb: int = 20) -> Certificate:
+    """Verify ``declared(sig)`` at every size of ``sizes`` (n, p); see the module docstring.
+
+    Parameters
+    ----------
+    declared : callable
+        ``declared(signals) -> ControllerLaw``.
+    points : int
+        Random points of the counterexample search (at the last size).
+    seed : int
+    source : str
+        Where the declaration comes from, for the report.
+    sizes : tuple of (int, int)
+    climb : int
+    """
+    laws = [declared(signals(n, p)) for n, p in sizes]
+    cert = _verify_sizes(laws, points, seed, climb)
+    if source:
+        cert.assumptions.append(f"declared in {source}")
     return cert
 
+
+def _registered(job) -> Certificate:
+    name, errata, points, seed = job
+    return verify_declaration(lambda sig: declare(name, sig, errata), points=points, seed=seed)
+
+
+def law_digest(name: str, errata: tuple = ()) -> str:
+    """A hash of everything that defines a registered law's verdict (declaration, verifier, sizes).
+
+    Parameters
+    ----------
+    name : str
+    errata : tuple of str
+    """
+    law = declare(name, signals(*SIZES[-1]), tuple(errata))
+    return hashlib.sha256(f"{VERIFIER_VERSION}|{_law_digest(law)}|{SIZES}".encode()).hexdigest()
+
+
+def verify_registered(jobs, points: int = 10_000, seed: int = 0, workers: int | None = None) -> list[Certificate]:
+    """Verify registered laws, each (name, errata), on up to ``workers`` processes.
+
+    Parameters
+    ----------
+    jobs : list of (str, tuple of str)
+    points, seed : int
+    workers : int, optional
+        Processes (default: the cores, at most 2).
+    """
+    workers = workers or min(2, os.cpu_count() or 1)
+    payload = [(name, tuple(errata), points, seed) for name, errata in jobs]
+    if workers > 1 and len(payload) > 1:
+        import multiprocessing
+
+        with multiprocessing.get_context("fork").Pool(min(workers, len(payload))) as pool:
+            return pool.map(_registered, payload)
+    return [_registered(job) for job in payload]
+
+
+def certificate_from_dict(d: dict) -> Certificate:
+    """A certificate back from :meth:`Certificate.to_dict`.
+
+    Parameters
+    ----------
+    d : dict
+    """
+    return Certificate(d["law"], tuple(d["errata"]), d["claim"], [StepResult(**s) for s in d["steps"]],
+                       d["counterexample"], [tuple(c) for c in d["contributions"]], d["margin"], d["seconds"],
+                       d["assumptions"], d["constants"])

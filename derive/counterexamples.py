@@ -1,0 +1,287 @@
+"""Search for points where V_dot exceeds the claimed bound, strictly inside the assumptions.
+
+Every point is built from a parametrisation of the assumptions, never
+repaired after the fact:
+
+- a declared positive-definite matrix P = A A^T + eps I;
+- the true inertia M_eta = B B^T + eps I (positive definite) and
+  M_Delta = M_eta - M0, with alpha1 >= ||M_Delta||; M_Delta_dot symmetric
+  with alpha2 >= ||M_Delta_dot||, alpha = max(alpha1, alpha2);
+- Delta with ||Delta|| <= beta;
+- symbols by their assumptions (positive, non-negative: log-normal over
+  decades; estimates proven non-negative as such);
+- time t = 0 or log-uniform over 10^-3 .. 10^4 s.
+
+Local maximisation perturbs the parameters (the factors A, B, the vectors),
+so every trial point satisfies the assumptions too. A point reported as a
+counterexample is re-checked: its assumptions numerically (eigenvalues,
+norms) and V_dot - bound in 30-digit arithmetic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .claims import PlantSymbols
+from .controllers import ControllerLaw
+from .matrices import declared_matrices
+from .signs import Facts
+
+__all__ = ["Sampler", "SearchResult", "search"]
+
+
+@dataclass
+class SearchResult:
+    """Outcome of :func:`search`.
+
+    Attributes
+    ----------
+    margin : float
+        Largest (V_dot - bound) / scale found.
+    point : dict or None
+        A re-checked counterexample (symbol name -> value), with ``V_dot - bound``.
+    contributions : list of (str, float)
+        The entries that change V_dot - bound the most at the point (name, effect).
+    rechecked : str
+        What the re-check found.
+    """
+
+    margin: float
+    point: dict | None
+    contributions: list
+    rechecked: str
+
+
+def _matrices_of(symbols: set) -> list[tuple[sp.Matrix, str]]:
+    return declared_matrices(symbols)
+
+
+class Sampler:
+    """Random points of the problem's assumptions (see the module docstring).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    symbols : list of Symbol
+        Every symbol the evaluated expressions need.
+    facts : Facts
+        Proven signs (estimates).
+    """
+
+    def __init__(self, law: ControllerLaw, plant: PlantSymbols, symbols: list, facts: Facts) -> None:
+        self.law, self.plant, self.facts = law, plant, facts
+        self.symbols = symbols
+        plant_symbols = plant.symbols()
+        self.declared = [(M, kind) for M, kind in _matrices_of(set(symbols) | set(law.sig.M0.free_symbols))
+                         if not (set(M) & plant_symbols)]
+        self.M0_symbols = sorted(law.sig.M0.free_symbols, key=lambda s: s.name)
+        self.M0_entries = [[sp.lambdify(self.M0_symbols, law.sig.M0[i, j], "numpy") for j in range(law.sig.n)]
+                           for i in range(law.sig.n)]
+
+    def draw(self, rng: np.random.Generator, N: int) -> dict:
+        """Raw parameters of N points."""
+        n = self.law.sig.n
+        raw = {"declared": [rng.standard_normal((N, M.shape[0], M.shape[0])) * rng.lognormal(0, 1, (N, 1, 1))
+                            for M, _ in self.declared],
+               "M_eta": rng.standard_normal((N, n, n)) * rng.lognormal(0, 1.5, (N, 1, 1)),
+               "M_Delta_dot": rng.standard_normal((N, n, n)) * rng.lognormal(0, 1, (N, 1, 1)),
+               "slack": rng.uniform(0, 1, (N, 3)),
+               "Delta": rng.standard_normal((N, n)),
+               "scalars": {}, "t": np.where(rng.uniform(size=N) < 0.1, 0.0, 10 ** rng.uniform(-3, 4, N))}
+        for s in self.symbols:
+            raw["scalars"][s] = self._scalar(s, rng, N)
+        return raw
+
+    def _scalar(self, s: sp.Symbol, rng: np.random.Generator, N: int) -> np.ndarray:
+        if s.is_positive or s in self.facts.positive:
+            return rng.lognormal(0, 2, N)
+        if s.is_nonnegative or s in self.facts.nonnegative:
+            return np.where(rng.uniform(size=N) < 0.05, 0.0, rng.lognormal(0, 2, N))
+        return rng.standard_normal(N) * rng.lognormal(0, 1.5, N)
+
+    def perturb(self, raw: dict, rng: np.random.Generator, scale: float, mask: np.ndarray) -> dict:
+        """A nearby copy of ``raw`` (points where ``mask`` is False are unchanged)."""
+        def jitter(a):
+            noise = 1 + scale * rng.standard_normal(a.shape)
+            m = mask.reshape((-1,) + (1,) * (a.ndim - 1))
+            return np.where(m, a * noise + scale * rng.standard_normal(a.shape) * 0.01, a)
+
+        out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]),
+               "M_Delta_dot": jitter(raw["M_Delta_dot"]), "Delta": jitter(raw["Delta"]),
+               "slack": np.clip(jitter(raw["slack"]), 0, 1),
+               "t": np.where(mask, raw["t"] * np.exp(scale * rng.standard_normal(raw["t"].shape)), raw["t"]),
+               "scalars": {}}
+        for s, a in raw["scalars"].items():
+            new = jitter(a)
+            if s.is_positive or s in self.facts.positive:
+                new = np.abs(new) + 1e-300
+            elif s.is_nonnegative or s in self.facts.nonnegative:
+                new = np.abs(new)
+            out["scalars"][s] = new
+        return out
+
+    def realize(self, raw: dict) -> dict:
+        """Symbol -> values of N points satisfying the assumptions."""
+        plant, sig = self.plant, self.law.sig
+        n = sig.n
+        values = dict(raw["scalars"])
+        N = raw["t"].size
+        eye = np.eye(n)
+        for (M, _), A in zip(self.declared, raw["declared"], strict=True):
+            k = M.shape[0]
+            P = np.einsum("nij,nkj->nik", A, A) + 0.05 * np.abs(A).mean(axis=(1, 2))[:, None, None] * np.eye(k)
+            for i in range(k):
+                for j in range(i, k):
+                    values[M[i, j]] = P[:, i, j]
+        args = [values[s] for s in self.M0_symbols]
+        M0 = np.empty((N, n, n))
+        for i in range(n):
+            for j in range(n):
+                M0[:, i, j] = np.broadcast_to(np.asarray(self.M0_entries[i][j](*args), dtype=float), (N,))
+        B = raw["M_eta"]
+        M_eta = np.einsum("nij,nkj->nik", B, B) + 0.05 * np.abs(B).mean(axis=(1, 2))[:, None, None] * eye
+        M_Delta = M_eta - (M0 + M0.transpose(0, 2, 1)) / 2
+        C = raw["M_Delta_dot"]
+        M_dot = (C + C.transpose(0, 2, 1)) / 2
+        norm1 = np.abs(np.linalg.eigvalsh(M_Delta)).max(axis=1)
+        norm2 = np.abs(np.linalg.eigvalsh(M_dot)).max(axis=1)
+        alpha1 = norm1 * (1 + raw["slack"][:, 0])
+        alpha2 = norm2 * (1 + raw["slack"][:, 1])
+        for i in range(n):
+            for j in range(i, n):
+                values[plant.M_Delta[i, j]] = M_Delta[:, i, j]
+                values[plant.M_Delta_dot[i, j]] = M_dot[:, i, j]
+        values[plant.alpha1], values[plant.alpha2] = alpha1, alpha2
+        values[plant.alpha] = np.maximum(alpha1, alpha2)
+        D = raw["Delta"] * values.get(plant.beta, np.ones(N))[:, None] * raw["slack"][:, 2:3] / np.maximum(
+            np.linalg.norm(raw["Delta"], axis=1), 1e-300)[:, None]
+        for i in range(n):
+            values[plant.Delta[i]] = D[:, i]
+        values[sig.t] = raw["t"]
+        for s in plant.eta_dd:
+            values[s] = np.zeros(N)
+        return values
+
+    def assumptions_hold(self, values: dict, k: int) -> tuple[bool, str]:
+        """Re-check point k against every assumption, numerically; (ok, what failed)."""
+        plant, sig = self.plant, self.law.sig
+        n = sig.n
+        get = lambda s: float(values[s][k])  # noqa: E731
+        for M, kind in self.declared:
+            A = np.array([[get(M[i, j]) for j in range(M.shape[0])] for i in range(M.shape[0])])
+            if np.linalg.eigvalsh(A).min() <= 0:
+                return False, f"the declared {kind} matrix {M[0, 0]}... is not"
+        M0 = np.array([[float(sig.M0[i, j].xreplace({s: get(s) for s in sig.M0[i, j].free_symbols}))
+                        for j in range(n)] for i in range(n)])
+        MD = np.array([[get(plant.M_Delta[i, j]) for j in range(n)] for i in range(n)])
+        if np.linalg.eigvalsh(M0 + MD).min() <= 0:
+            return False, "M_eta = M0 + M_Delta is not positive definite"
+        MDd = np.array([[get(plant.M_Delta_dot[i, j]) for j in range(n)] for i in range(n)])
+        if np.abs(np.linalg.eigvalsh(MD)).max() > get(plant.alpha1) * (1 + 1e-12):
+            return False, "||M_Delta|| > alpha1"
+        if np.abs(np.linalg.eigvalsh(MDd)).max() > get(plant.alpha2) * (1 + 1e-12):
+            return False, "||M_Delta_dot|| > alpha2"
+        if abs(get(plant.alpha) - max(get(plant.alpha1), get(plant.alpha2))) > 1e-12 * get(plant.alpha):
+            return False, "alpha != max(alpha1, alpha2)"
+        if plant.beta in values and np.linalg.norm([get(s) for s in plant.Delta]) > get(plant.beta) * (1 + 1e-12):
+            return False, "||Delta|| > beta"
+        for s in self.symbols:
+            v = get(s)
+            if (s.is_positive or s in self.facts.positive) and not v > 0:
+                return False, f"{s} is not > 0"
+            if (s.is_nonnegative or s in self.facts.nonnegative) and not v >= 0:
+                return False, f"{s} is not >= 0"
+        return True, "every assumption holds at the point"
+
+
+def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: PlantSymbols, facts: Facts,
+           points: int, seed: int, climb: int) -> SearchResult:
+    """Largest (V_dot - bound)/scale found; a re-checked counterexample if it is > 0.
+
+    Parameters
+    ----------
+    f_expr : Expr
+        V_dot - bound.
+    scale_expr : Expr
+        A positive scale (sum of the magnitudes of the terms), for the relative margin.
+    law : ControllerLaw
+    plant : PlantSymbols
+    facts : Facts
+    points : int
+        Random points.
+    seed : int
+    climb : int
+        Rounds of local maximisation.
+    """
+    symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(plant.eta_dd) | {law.sig.t},
+                     key=lambda s: s.name)
+    f = sp.lambdify(symbols, f_expr, "numpy", cse=True)
+    g = sp.lambdify(symbols, scale_expr, "numpy", cse=True)
+    sampler = Sampler(law, plant, [s for s in symbols], facts)
+    rng = np.random.default_rng(seed)
+
+    def evaluate(raw):
+        vals = sampler.realize(raw)
+        with np.errstate(all="ignore"):
+            args = [vals[s] for s in symbols]
+            val = np.asarray(f(*args), dtype=float) * np.ones(points)
+            sc = np.asarray(g(*args), dtype=float) * np.ones(points)
+        rel = np.where(np.isfinite(val) & np.isfinite(sc), val / (sc + 1e-300), -np.inf)
+        return vals, val, rel
+
+    raw = sampler.draw(rng, points)
+    vals, val, rel = evaluate(raw)
+    for it in range(climb):
+        keep = rel >= np.quantile(rel[np.isfinite(rel)], 0.9) if np.isfinite(rel).any() else np.ones(points, bool)
+        trial = sampler.perturb(raw, rng, 0.3 * 0.8**it, keep)
+        fresh = sampler.draw(np.random.default_rng(seed + 1 + it), points)
+        trial = _mix(trial, fresh, ~keep)
+        _, v2, r2 = evaluate(trial)
+        better = r2 > rel
+        raw = _mix(raw, trial, better)
+        rel = np.where(better, r2, rel)
+        val = np.where(better, v2, val)
+    vals = sampler.realize(raw)
+    k = int(np.nanargmax(rel))
+    margin = float(rel[k])
+    if not margin > 1e-9:
+        return SearchResult(margin, None, [], "")
+    ok, why = sampler.assumptions_hold(vals, k)
+    point = {s: float(vals[s][k]) for s in symbols}
+    exact = f_expr.xreplace({s: sp.Float(v, 30) for s, v in point.items()}).evalf(30)
+    if not ok or not (exact.is_real and exact > 0):
+        return SearchResult(margin, None, [], f"the best point failed the re-check ({why}; exact {exact})")
+    contributions = _contributions(f, symbols, point)
+    report = {s.name: v for s, v in point.items()}
+    report["V_dot - bound"] = float(exact)
+    return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
+                        "in 30-digit arithmetic")
+
+
+def _mix(a: dict, b: dict, take_b: np.ndarray) -> dict:
+    def pick(x, y):
+        m = take_b.reshape((-1,) + (1,) * (x.ndim - 1))
+        return np.where(m, y, x)
+
+    return {"declared": [pick(x, y) for x, y in zip(a["declared"], b["declared"], strict=True)],
+            "M_eta": pick(a["M_eta"], b["M_eta"]), "M_Delta_dot": pick(a["M_Delta_dot"], b["M_Delta_dot"]),
+            "Delta": pick(a["Delta"], b["Delta"]), "slack": pick(a["slack"], b["slack"]), "t": pick(a["t"], b["t"]),
+            "scalars": {s: pick(a["scalars"][s], b["scalars"][s]) for s in a["scalars"]}}
+
+
+def _contributions(f, symbols: list, point: dict, top: int = 12) -> list[tuple[str, float]]:
+    """How much V_dot - bound changes when each entry is changed by 1 %: the entries that matter."""
+    base = np.array([point[s] for s in symbols])
+    m = len(symbols)
+    X = np.tile(base[:, None], (1, m + 1))
+    for i in range(m):
+        X[i, i + 1] = base[i] * 1.01 if base[i] != 0 else 1e-2
+    with np.errstate(all="ignore"):
+        vals = np.asarray(f(*X), dtype=float) * np.ones(m + 1)
+    effect = np.abs(vals[1:] - vals[0])
+    order = np.argsort(-np.nan_to_num(effect))
+    return [(symbols[i].name, float(effect[i])) for i in order[:top] if effect[i] > 0]
