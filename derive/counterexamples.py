@@ -76,8 +76,8 @@ class Sampler:
         self.law, self.plant, self.facts = law, plant, facts
         self.symbols = symbols
         plant_symbols = plant.symbols()
-        self.declared = [(M, kind) for M, kind in _matrices_of(set(symbols) | set(law.sig.M0.free_symbols))
-                         if not (set(M) & plant_symbols)]
+        self.declared = sorted(((M, kind) for M, kind in _matrices_of(set(symbols) | set(law.sig.M0.free_symbols))
+                                if not (set(M) & plant_symbols)), key=lambda mk: mk[0][0, 0].name)
         self.M0_symbols = sorted(law.sig.M0.free_symbols, key=lambda s: s.name)
         self.M0_entries = [[sp.lambdify(self.M0_symbols, law.sig.M0[i, j], "numpy") for j in range(law.sig.n)]
                            for i in range(law.sig.n)]
@@ -88,8 +88,13 @@ class Sampler:
         raw = {"declared": [rng.standard_normal((N, M.shape[0], M.shape[0])) * rng.lognormal(0, 1, (N, 1, 1))
                             for M, _ in self.declared],
                "M_eta": rng.standard_normal((N, n, n)) * rng.lognormal(0, 1.5, (N, 1, 1)),
+               # Half the points with M_eta close to M0 (a small M_Delta, so small alpha): there the
+               # lemmas' remainders are small too and a wrong claim shows.
+               "near": np.where(rng.uniform(size=N) < 0.5, 10 ** rng.uniform(-6, -0.5, N), 0.0),
                "M_Delta_dot": rng.standard_normal((N, n, n)) * rng.lognormal(0, 1, (N, 1, 1)),
-               "slack": rng.uniform(0, 1, (N, 3)),
+               # A third of the points on the boundary of the bounds (||M_Delta|| = alpha1, ...), where
+               # the lemmas' remainders are smallest and a wrong claim shows first.
+               "slack": np.where(rng.uniform(size=(N, 1)) < 0.33, 0.0, rng.uniform(0, 1, (N, 3))),
                "Delta": rng.standard_normal((N, n)),
                "scalars": {}, "t": np.where(rng.uniform(size=N) < 0.1, 0.0, 10 ** rng.uniform(-3, 4, N))}
         for s in self.symbols:
@@ -110,7 +115,7 @@ class Sampler:
             m = mask.reshape((-1,) + (1,) * (a.ndim - 1))
             return np.where(m, a * noise + scale * rng.standard_normal(a.shape) * 0.01, a)
 
-        out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]),
+        out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]), "near": raw["near"],
                "M_Delta_dot": jitter(raw["M_Delta_dot"]), "Delta": jitter(raw["Delta"]),
                "slack": np.clip(jitter(raw["slack"]), 0, 1),
                "t": np.where(mask, raw["t"] * np.exp(scale * rng.standard_normal(raw["t"].shape)), raw["t"]),
@@ -143,8 +148,15 @@ class Sampler:
             for j in range(n):
                 M0[:, i, j] = np.broadcast_to(np.asarray(self.M0_entries[i][j](*args), dtype=float), (N,))
         B = raw["M_eta"]
+        M0s = (M0 + M0.transpose(0, 2, 1)) / 2
         M_eta = np.einsum("nij,nkj->nik", B, B) + 0.05 * np.abs(B).mean(axis=(1, 2))[:, None, None] * eye
-        M_Delta = M_eta - (M0 + M0.transpose(0, 2, 1)) / 2
+        M_Delta = M_eta - M0s
+        near = raw["near"] > 0
+        if near.any():
+            sym = (B + B.transpose(0, 2, 1)) / 2
+            sym /= np.maximum(np.abs(np.linalg.eigvalsh(sym)).max(axis=1), 1e-300)[:, None, None]
+            lam = np.clip(np.linalg.eigvalsh(M0s).min(axis=1), 0, None)
+            M_Delta = np.where(near[:, None, None], sym * (raw["near"] * lam)[:, None, None], M_Delta)
         C = raw["M_Delta_dot"]
         M_dot = (C + C.transpose(0, 2, 1)) / 2
         norm1 = np.abs(np.linalg.eigvalsh(M_Delta)).max(axis=1)
@@ -257,6 +269,9 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
         return SearchResult(margin, None, [], f"the best point failed the re-check ({why}; exact {exact})")
     contributions = _contributions(f, symbols, point)
     report = {s.name: v for s, v in point.items()}
+    for s in (plant.alpha1, plant.alpha2, plant.alpha, plant.beta):
+        if s in vals:
+            report[s.name] = float(vals[s][k])
     report["V_dot - bound"] = float(exact)
     return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
                         "in 30-digit arithmetic")
@@ -268,7 +283,8 @@ def _mix(a: dict, b: dict, take_b: np.ndarray) -> dict:
         return np.where(m, y, x)
 
     return {"declared": [pick(x, y) for x, y in zip(a["declared"], b["declared"], strict=True)],
-            "M_eta": pick(a["M_eta"], b["M_eta"]), "M_Delta_dot": pick(a["M_Delta_dot"], b["M_Delta_dot"]),
+            "M_eta": pick(a["M_eta"], b["M_eta"]), "near": pick(a["near"], b["near"]),
+            "M_Delta_dot": pick(a["M_Delta_dot"], b["M_Delta_dot"]),
             "Delta": pick(a["Delta"], b["Delta"]), "slack": pick(a["slack"], b["slack"]), "t": pick(a["t"], b["t"]),
             "scalars": {s: pick(a["scalars"][s], b["scalars"][s]) for s in a["scalars"]}}
 

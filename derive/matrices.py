@@ -86,5 +86,16 @@ def declared_definite(M: sp.Matrix) -> str | None:
 
 
 def declared_matrices(symbols: set) -> list[tuple[sp.Matrix, str]]:
-    """The declared matrices whose symbols all occur in ``symbols``."""
-    return [(M, kind) for key, (M, kind) in _DECLARED.items() if set(key) <= symbols]
+    """The declared matrices whose symbols all occur in ``symbols``, largest first.
+
+    A declared matrix that is a leading block of another one found (``K`` at n = 2 inside
+    ``K`` at n = 6: the same symbols by name) is left out.
+    """
+    found = [(set(key), M, kind) for key, (M, kind) in _DECLARED.items() if set(key) <= symbols]
+    found.sort(key=lambda f: -len(f[0]))
+    out = []
+    for keys, M, kind in found:
+        if any(keys < other for other, _, _ in found):
+            continue
+        out.append((M, kind))
+    return out
