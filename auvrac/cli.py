@@ -1,6 +1,6 @@
 """The ``auvrac`` command line: a thin layer over auvrac.derive and auvrac.runtime.
 
-With :mod:`auvrac.pipeline` and :mod:`auvrac.reproduce`, the one place that
+With :mod:`auvrac.pipeline` and :mod:`auvrac.study`, the one place that
 calls both stages. Library code raises; only here are exceptions turned into
 messages and exit statuses:
 
@@ -163,7 +163,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from auvrac.reproduce import reproduce
+    from auvrac.study import reproduce
 
     t = time.perf_counter()
     rep = reproduce(args.out, cache=args.cache, duration=args.duration, log=_stderr, workers=args.workers)

@@ -1,6 +1,6 @@
 """Regenerate what is stale, then compile: the glue between derive and runtime.
 
-With :mod:`auvrac.cli` and :mod:`auvrac.reproduce`, the only modules that
+With :mod:`auvrac.cli` and :mod:`auvrac.study`, the only modules that
 import both stages.
 """
 

@@ -174,7 +174,7 @@ def verify_runs(cache: str | os.PathLike | None = None, log: Callable[[str], Non
     """
     import numpy as np
 
-    from auvrac.reproduce import CASES, along_runs
+    from auvrac.study import CASES, along_runs
 
     report = along_runs(list(CASES), cache=cache)
     mm = report["inertia_mismatch"]

@@ -55,7 +55,7 @@ def test_every_key_of_the_shipped_files_is_documented(path):
 
 
 PUBLIC_MODULES = [
-    "auvrac.vehicle", "auvrac.sname", "auvrac.bundles", "auvrac.pipeline", "auvrac.reproduce",
+    "auvrac.vehicle", "auvrac.sname", "auvrac.bundles", "auvrac.pipeline", "auvrac.study",
     "auvrac.derive.kinematics", "auvrac.derive.rigid_body", "auvrac.derive.restoring",
     "auvrac.derive.hydrodynamics", "auvrac.derive.parameters", "auvrac.derive.model", "auvrac.derive.regressor",
     "auvrac.derive.checks", "auvrac.derive.to_casadi", "auvrac.derive.functions", "auvrac.derive.model_functions",

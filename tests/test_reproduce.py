@@ -1,6 +1,6 @@
 """The paper's study: `auvrac reproduce` end to end, and its acceptance bounds.
 
-Bounds are derived from the physics (see auvrac/reproduce.py): per axis the
+Bounds are derived from the physics (see auvrac/study.py): per axis the
 closed loop is M S_dot = -K S + d, e_dot = -e + S, so white noise of intensity
 q gives an RMS error sqrt(q / (2 K (K + M))); the adaptive terms only add
 gain. Case II is ultimately bounded by the Remark 5 dead zone radius epsilon
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from auvrac.cli import main
-from auvrac.reproduce import CASES, SETTLE_TIME
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
+from auvrac.study import CASES, SETTLE_TIME
 
 pytestmark = pytest.mark.slow
 

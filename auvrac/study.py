@@ -88,8 +88,20 @@ def noise_rms_prediction(scenario: Scenario, M_diag: np.ndarray) -> np.ndarray:
     return np.sqrt(q / (2 * K * (K + M_diag)))
 
 
+def settle_time(t_end: float) -> float:
+    """When errors count as settled: SETTLE_TIME, or half of a run shorter than twice that (s).
+
+    Parameters
+    ----------
+    t_end : float
+        the run's end, s
+    """
+    return SETTLE_TIME if t_end >= 2 * SETTLE_TIME else t_end / 2
+
+
 def _metrics(r: Result, settle: float) -> dict:
     t, e, tau = r.t, r["e"], r["tau"]
+    settle = min(settle, settle_time(float(t[-1])))
     k = t >= settle
     dt = np.gradient(t)
     force, moment = np.linalg.norm(tau[:3], axis=0), np.linalg.norm(tau[3:], axis=0)
@@ -134,7 +146,8 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
     scenarios : dict of str to Scenario
         their scenarios
     """
-    summary: dict = {"cases": {}, "settle_time_s": SETTLE_TIME}
+    t_end = min(float(r.t[-1]) for r in results.values())
+    summary: dict = {"cases": {}, "settle_time_s": settle_time(t_end)}
     for name, r in results.items():
         m = _metrics(r, SETTLE_TIME)
         sc = scenarios[name]
@@ -179,7 +192,7 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
         conv = [a for a in added if c2["estimates"][a]["converged"]]
         claims.append(
             "Paper: Case II regulation met despite the biased sine (Fig. 4). Measured max |error| after "
-            f"{SETTLE_TIME:.0f} s: roll {after['roll']:.2f} deg, pitch {after['pitch']:.2f} deg, "
+            f"{summary['settle_time_s']:.0f} s: roll {after['roll']:.2f} deg, pitch {after['pitch']:.2f} deg, "
             f"yaw {after['yaw']:.2f} "
             f"deg, depth {after['z']:.3f} m: ultimately bounded by the dead zone (epsilon = "
             f"{scenarios['case2'].controller.epsilon} on ||e||), as Remark 5 states, not convergent.")

@@ -1,0 +1,265 @@
+"""The facade: the whole workflow in a few calls, ``from auvrac import ...``.
+
+Each function is a thin wrapper over the stage that does the work (the
+vehicle loader, :mod:`auvrac.derive`, :mod:`auvrac.pipeline`,
+:mod:`auvrac.runtime`), so that a newcomer needs no module paths. It is glue:
+like the command line, it may call both stages.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["load_vehicle", "load_scenario", "derive_model", "DerivedModel", "generate", "simulate", "verify",
+           "reproduce"]
+
+
+def load_vehicle(name_or_path: str | os.PathLike):
+    """Read and validate a vehicle file: a shipped name or a path.
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        ``"nps-auv2"``, ``"bluerov2-heavy"``, ``"remus100"`` or a ``.toml`` file.
+
+    Returns
+    -------
+    Vehicle
+        All values dimensional (SI).
+
+    Examples
+    --------
+    >>> from auvrac import load_vehicle
+    >>> v = load_vehicle("nps-auv2")
+    >>> round(v.added_mass["X_udot"], 1)        # primed -7.6e-3 times (rho/2) L^3, kg
+    -565.7
+    """
+    from auvrac.vehicle import load_vehicle as _load
+
+    return _load(name_or_path)
+
+
+def load_scenario(name_or_path: str | os.PathLike):
+    """Read and validate a scenario file: a shipped name or a path.
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        ``"case1-rho1"``, ``"case2"``, ... or a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+
+    Examples
+    --------
+    >>> from auvrac import load_scenario
+    >>> s = load_scenario("case2")
+    >>> s.controller.law, s.run.duration
+    ('remark5', 100.0)
+    """
+    from auvrac.runtime.scenario import load_scenario as _load
+
+    return _load(name_or_path)
+
+
+@dataclass(frozen=True)
+class DerivedModel:
+    """A vehicle's symbolic model (see :mod:`auvrac.derive.model`).
+
+    Attributes
+    ----------
+    body : BodyModel
+        J, M, C, D, g in the body frame.
+    earth : EarthModel
+        M_eta, C_eta, D_eta, g_eta, H (paper eq. 2, 3).
+    regressor : Regressor or None
+        H0 and zeta (controller model only).
+    """
+
+    body: object
+    earth: object
+    regressor: object | None
+
+
+def derive_model(vehicle, part: str = "plant") -> DerivedModel:
+    """Derive the symbolic 6-DOF model of a vehicle (SymPy).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A loaded vehicle, a shipped name or a path.
+    part : {"plant", "controller"}
+        The plant (every coefficient) or the controller's nominal model (with the regressor).
+
+    Returns
+    -------
+    DerivedModel
+
+    Examples
+    --------
+    >>> from auvrac import derive_model
+    >>> m = derive_model("remus100", "controller")
+    >>> m.regressor.zeta.shape                   # 6 x (adapted parameters)
+    (6, 8)
+    """
+    from auvrac.derive.model import body_model, earth_model
+    from auvrac.derive.regressor import regressor
+
+    if isinstance(vehicle, str | os.PathLike):
+        vehicle = load_vehicle(vehicle)
+    body = body_model(vehicle, part)
+    earth = earth_model(body)
+    reg = regressor(earth, vehicle.controller.adapted) if part == "controller" else None
+    return DerivedModel(body, earth, reg)
+
+
+def generate(vehicle, law: str | None = None, cache: str | os.PathLike | None = None, force: bool = False,
+             out: str | os.PathLike | None = None) -> list:
+    """Generate and compile a vehicle's model (and the closed loop under ``law``), if stale.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+    law : str, optional
+        A registered law (:mod:`auvrac.laws`) for the closed loop.
+    cache : path, optional
+    force : bool
+        Regenerate and rebuild even when up to date.
+    out : path, optional
+        Folder for the sources (default the cache's).
+
+    Returns
+    -------
+    list of GenerationReport
+
+    Examples
+    --------
+    >>> from auvrac import generate
+    >>> [r.bundle for r in generate("remus100")]      # committed sources: at most a compile
+    ['remus100_model']
+    """
+    from auvrac.pipeline import ensure_closed_loop, ensure_model
+
+    if isinstance(vehicle, str | os.PathLike):
+        vehicle = load_vehicle(vehicle)
+    reports = [ensure_model(vehicle, out=out, cache=cache, force=force)]
+    if law is not None:
+        reports.append(ensure_closed_loop(vehicle, law, out=out, cache=cache, force=force))
+    return reports
+
+
+def simulate(scenario, cache: str | os.PathLike | None = None,
+             progress: Callable[[float, float], None] | None = None, duration: float | None = None):
+    """Simulate a scenario's closed loop, generating what is stale first.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        A loaded scenario, a shipped name or a path.
+    cache : path, optional
+    progress : callable, optional
+        ``progress(t_reached, t_end)`` in s.
+    duration : float, optional
+        Shorten the run to this many seconds.
+
+    Returns
+    -------
+    Result
+        Like solve_ivp's: ``t``, ``y``, ``status``, ``message``, and named signals (``result["e"]``).
+
+    Examples
+    --------
+    >>> from auvrac import simulate
+    >>> r = simulate("case2", duration=5.0)
+    >>> r.success, float(r.t[-1])
+    (True, 5.0)
+    >>> r["e"].shape                              # 6 errors at 101 output times
+    (6, 101)
+    """
+    from auvrac.pipeline import ensure_for
+    from auvrac.runtime.simulate import simulate as _simulate
+
+    if isinstance(scenario, str | os.PathLike):
+        scenario = load_scenario(scenario)
+    if duration is not None:
+        scenario = scenario.replace_run(duration=duration)
+    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache)
+    return _simulate(scenario, cache=cache, progress=progress)
+
+
+def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed: int = 0):
+    """Verify a law's Lyapunov claim: a registered name, a ``declare(sig)`` function or a file.
+
+    Parameters
+    ----------
+    law : str, callable or path
+        A registered law (``"remark5"``), a function ``declare(sig) -> ControllerLaw``, or a
+        Python file defining ``declare``.
+    as_printed : bool
+        For a registered law: also each printed erratum of the paper (list of certificates).
+    points : int
+        Random points of the counterexample search.
+    seed : int
+
+    Returns
+    -------
+    Certificate or list of Certificate
+
+    Examples
+    --------
+    >>> from auvrac import verify
+    >>> cert = verify("theorem2", points=500)
+    >>> cert.passed
+    True
+    >>> printed = verify("theorem1", as_printed=True, points=500)
+    >>> [c.passed for c in printed]               # corrected, then each printed erratum
+    [True, False, False, False, False]
+    """
+    from auvrac.verification import verify_file, verify_laws
+
+    if callable(law):
+        from auvrac.derive.verifier import verify_declaration
+
+        return verify_declaration(law, points=points, seed=seed)
+    if isinstance(law, os.PathLike) or (isinstance(law, str) and law.endswith(".py")):
+        return verify_file(Path(law), points=points, seed=seed)
+    certificates, _, _ = verify_laws(law, as_printed, points=points, seed=seed)
+    return certificates if as_printed else certificates[0]
+
+
+def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
+              duration: float | None = None, verify: bool = True, log: Callable[[str], None] | None = None):
+    """Reproduce the paper's simulation study: runs, figures, summary (see :mod:`auvrac.study`).
+
+    Parameters
+    ----------
+    out : path
+        Output folder (replaced only if it holds an earlier reproduction).
+    cache : path, optional
+    duration : float, optional
+        Shorten every run, s.
+    verify : bool
+        Also verify the laws and the inequalities along the runs.
+    log : callable, optional
+        Receives progress lines.
+
+    Returns
+    -------
+    Reproduction
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from auvrac import reproduce
+    >>> folder = pathlib.Path(tempfile.mkdtemp()) / "study"
+    >>> rep = reproduce(folder, duration=2.0, verify=False)
+    >>> sorted(p.name for p in (folder / "figures").iterdir())[:2]
+    ['fig1.png', 'fig2.png']
+    """
+    from auvrac.study import reproduce as _reproduce
+
+    return _reproduce(out, cache=cache, duration=duration, log=log, verify=verify)
