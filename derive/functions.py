@@ -111,35 +111,48 @@ class FunctionSpec:
         callable
             ``f(*inputs) -> list of ndarray``, inputs as flat arrays in port
             order; lets are evaluated in order, ``solve`` lets with
-            ``numpy.linalg.solve``.
+            ``numpy.linalg.solve``. Each let is compiled once and shared by every
+            spec that has the same Let (the closed loop's functions share theirs).
         """
         import numpy as np
 
         input_symbols = [s for port in self.inputs for s in port.expr]
-        steps = []
-        known = list(input_symbols)
-        for let in self.lets:
-            if let.value is not None:
-                steps.append(("value", sp.lambdify(known, let.value, "numpy", cse=True, dummify=True)))
-            else:
-                steps.append(("solve", sp.lambdify(known, list(let.solve), "numpy", cse=True, dummify=True)))
-            known = known + list(let.symbols)
-        outputs = sp.lambdify(known, [port.expr for port in self.outputs], "numpy", cse=True,
-                              dummify=True)
+        steps = [_lambdified_let(let) for let in self.lets]
+        free = sorted(set().union(*[port.expr.free_symbols for port in self.outputs]), key=str)
+        outputs = sp.lambdify(free, [port.expr for port in self.outputs], "numpy", cse=True, dummify=True)
 
         def evaluate(*inputs):
-            values = [float(v) for arr in inputs for v in np.ravel(arr)]
-            for kind, f in steps:
+            values = dict(zip(input_symbols, (float(v) for arr in inputs for v in np.ravel(arr)), strict=True))
+            for let, (kind, f, args) in zip(self.lets, steps, strict=True):
+                out = f(*[values[a] for a in args])
                 if kind == "value":
-                    new = np.ravel(np.array(f(*values), dtype=float))
+                    new = np.ravel(np.array(out, dtype=float))
                 else:
-                    A, b = f(*values)
+                    A, b = out
                     new = np.linalg.solve(np.array(A, dtype=float), np.ravel(np.array(b, dtype=float)))
-                values += list(new)
+                values.update(zip(let.symbols, new, strict=True))
             return [np.array(o, dtype=float).reshape(port.shape)
-                    for o, port in zip(outputs(*values), self.outputs, strict=True)]
+                    for o, port in zip(outputs(*[values[a] for a in free]), self.outputs, strict=True)]
 
         return evaluate
+
+
+_LET_CACHE: dict[int, tuple] = {}
+
+
+def _lambdified_let(let: Let) -> tuple:
+    """(kind, function, argument symbols) of a let, compiled once per Let object."""
+    key = id(let)
+    hit = _LET_CACHE.get(key)
+    if hit is not None and hit[0] is let:
+        return hit[1]
+    exprs = let.value if let.value is not None else list(let.solve)
+    free = sorted(set().union(*[sp.sympify(e).free_symbols for e in
+                                (exprs if isinstance(exprs, list) else [exprs])]), key=str)
+    f = sp.lambdify(free, exprs, "numpy", cse=True, dummify=True)
+    entry = ("value" if let.value is not None else "solve", f, free)
+    _LET_CACHE[key] = (let, entry)
+    return entry
 
 
 @dataclass(frozen=True)

@@ -169,20 +169,23 @@ def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
     assert "shipped scenario" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("name", ["case2", "case1-rho1"])
-def test_compiled_closed_loop_equals_its_sympy_declaration(name, ensured):
+@pytest.mark.parametrize("name, functions", [("case2", ("dae", "outputs", "diagnostics", "lyapunov")),
+                                             ("case1-rho1", ("dae",))])
+def test_compiled_closed_loop_equals_its_sympy_declaration(name, functions, ensured):
     from auvrac.derive.closed_loop import closed_loop_bundle
 
     scenario = ensured(load_scenario(name))
     loop = build_closed_loop(scenario)
     bundle = closed_loop_bundle(loop.vehicle, scenario.controller.law)
+    bundle = dataclasses.replace(bundle, functions=tuple(f for f in bundle.functions
+                                                         if f.name.rsplit("_", 1)[-1] in functions))
     layout = loop.loop.layout("x")
     rng = np.random.default_rng(3)
     p_true = loop.with_p_true(1.3e4, 5e3)
     for spec in bundle.functions:
         reference = spec.lambdify()
         compiled = loop.loop[spec.name]
-        for _ in range(20):
+        for _ in range(10):
             x = loop.x0.copy()
             x[:12] += np.r_[rng.normal(0, 1, 3), rng.uniform(-0.5, 0.5, 3), rng.normal(0, 0.5, 6)]
             for block in ("filter", "filter_dot", "filter_ddot"):

@@ -18,7 +18,8 @@ from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
 from auvrac.study import CASES, SETTLE_TIME
 
-pytestmark = pytest.mark.slow
+# One reproduction per run: every test of this file on the same xdist worker.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reproduction")]
 
 ATTITUDE = ("roll", "pitch", "yaw")
 

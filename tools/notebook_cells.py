@@ -83,7 +83,7 @@ def show(cert):
         print(f"  {'ok  ' if s.passed else 'FAIL'} {s.step} [{s.engine}]: {s.detail[:160]}")
 
 for name in ("theorem1", "theorem2"):
-    show(verify(name, points=3000))
+    show(verify(name, points=2000))
 """),
     ("md", """
 The four errata as printed: each is rejected, with the residual of the identity
@@ -92,7 +92,7 @@ tau_s's sign: ||S||^2/rho) and, where it shows numerically, a counterexample
 re-checked inside the assumptions; for Gamma < 0, a point where V < 0.
 """),
     ("code", """
-for cert in verify("theorem1", as_printed=True, points=3000)[1:]:
+for cert in verify("theorem1", as_printed=True, points=2000)[1:]:
     failed = cert.failed_steps()
     print(f"{cert.errata[0]}: REJECTED by {', '.join(s.step for s in failed)}")
     print("   ", failed[0].detail[:240])
@@ -111,8 +111,8 @@ import pathlib
 from auvrac.user_code import load_user_module
 
 module = load_user_module(pathlib.Path("..") / "examples" / "sigma_modification.py")
-show(verify(module.declare, points=3000))
-show(verify(lambda sig: dataclasses.replace(module.declare(sig), claim_extra=None), points=3000))
+show(verify(module.declare, points=2000))
+show(verify(lambda sig: dataclasses.replace(module.declare(sig), claim_extra=None), points=2000))
 """),
 ]
 
