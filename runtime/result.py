@@ -70,7 +70,8 @@ class Result:
         Solver statistics summed over the integrator calls (``nsteps``,
         ``nfevals``, ``njevals``, ``netfails``, ...), and ``wall_time`` in s.
     metadata : dict
-        Scenario, versions, code hashes, true alpha and beta once measured.
+        Scenario, versions, code hashes; ``alpha_true`` and ``beta_true`` once measured
+        (when a diagnostic or Lyapunov signal is first read, or the result saved).
     state_names : list of str
     failure : dict or None
         ``{"t": ..., "state": ..., "status": ...}`` where the run stopped early.

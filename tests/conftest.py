@@ -92,3 +92,12 @@ def ensured(cache_dir):
         _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir))
         return scenario
     return ensure
+
+
+@pytest.fixture(scope="module")
+def ensured_module(cache_dir):
+    """Like :func:`ensured`, for module-scoped fixtures."""
+    def ensure(scenario):
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir))
+        return scenario
+    return ensure

@@ -44,19 +44,36 @@ def test_every_promised_file_is_written(reproduction):
 
 
 def test_case1_errors_settle_below_the_noise_bound(reproduction):
-    _, summary = reproduction
+    # The prediction is derived in tests/test_noise.py (Lyapunov equation of the linearised loop).
+    from test_noise import predicted_rms, stiffness
+
+    out, summary = reproduction
     for case in ("case1-rho1", "case1-rho0.3"):
         m = summary["cases"][case]
-        for axis in ATTITUDE:
-            predicted = m["noise_rms_prediction"][axis]
-            assert m["rms_error_after_settling"][axis] <= 1.5 * predicted, (case, axis)
-            assert m["max_abs_error_after_settling"][axis] <= 4 * predicted, (case, axis)  # 4 sigma
+        sc = load_scenario(case)
+        data = np.load(out / "results" / f"{case}.npz")
+        after = data["t"] >= SETTLE_TIME
+        M = np.array([np.diag(x) for x in data["M_eta"][after]]).mean(axis=0)
+        K, q, k = np.diag(sc.controller.K), sc.disturbance.noise_intensity, stiffness(sc)
+        for i, axis in zip((3, 4, 5), ATTITUDE, strict=True):
+            predicted = np.degrees(predicted_rms(K[i] + 1 / (2 * sc.controller.rho), M[i], q[i], k[i]))
+            assert 0.6 * predicted < m["rms_error_after_settling"][axis] < 1.3 * predicted, (case, axis)
+            assert m["max_abs_error_after_settling"][axis] <= 5 * predicted, (case, axis)  # 5 sigma
 
 
-def test_smaller_rho_gives_smaller_noise_driven_error(reproduction):
-    _, summary = reproduction
-    for axis in ATTITUDE:
-        assert summary["rho_rms_ratio"][axis] < 1.0, axis
+def test_the_reported_rho_ratio_is_that_of_the_saved_runs(reproduction):
+    # rho = 0.3 against 1 changes the gain by 1.2 in 8300: the effect (~1e-4) is below what the
+    # linear prediction can resolve here; tests/test_noise.py shows rho at a value that matters.
+    # The summary's number must be the one the saved trajectories give.
+    out, summary = reproduction
+    rms = {}
+    for case in ("case1-rho1", "case1-rho0.3"):
+        data = np.load(out / "results" / f"{case}.npz")
+        after = data["t"] >= SETTLE_TIME
+        rms[case] = np.sqrt((data["e"][3:, after] ** 2).mean(axis=1))
+    for i, axis in enumerate(ATTITUDE):
+        assert summary["rho_rms_ratio"][axis] == pytest.approx(rms["case1-rho0.3"][i] / rms["case1-rho1"][i],
+                                                               rel=1e-12)
 
 
 def test_case2_errors_stay_bounded_after_the_disturbance(reproduction):
@@ -84,11 +101,20 @@ def test_dead_zone_stops_beta_hat_where_theorem2_does_not(reproduction):
 
 
 def test_verifier_and_integrated_inequalities_in_the_summary(reproduction):
-    _, summary = reproduction
+    out, summary = reproduction
     assert all(v["passed"] for v in summary["verifier"].values())
     runs = summary["along_runs"]["runs"]
     assert set(runs) == set(CASES) and all(r["holds"] for r in runs.values())
     assert summary["along_runs"]["inertia_mismatch"]["alpha1"] > 0
+    # The margins recomputed from the saved V and bound: V(0) + int bound - V(t), trapezoid rule
+    # over each output interval with the bound just after its start and just before its end.
+    for case in CASES:
+        data = np.load(out / "results" / f"{case}.npz")
+        t, V = data["t"], data["V"]
+        integral = np.r_[0.0, np.cumsum((data["bound"][:-1] + data["bound_left"][1:]) / 2 * np.diff(t))]
+        margin = V[0] + integral - V
+        assert margin[1:].min() == pytest.approx(runs[case]["smallest"], rel=1e-9, abs=1e-9)
+        assert margin.min() >= -1e-6 * (V[0] + np.abs(integral).max())
 
 
 def test_integrated_inequality_can_fail(ensured):
