@@ -18,6 +18,7 @@ import argparse
 import math
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
 
 from auvrac.errors import AuvracError, BadInputError
@@ -280,8 +281,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         70 an internal error.
     """
     args = build_parser().parse_args(argv)
+
+    def show_warning(message, category, filename, lineno, file=None, line=None):  # one line, no source echo
+        print(f"auvrac {args.command}: warning: {message}", file=sys.stderr)
+
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = show_warning
+            return args.run(args)
     except AuvracError as exc:
         print(f"auvrac {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code

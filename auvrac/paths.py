@@ -8,6 +8,7 @@ read-only location or files that would be overwritten are errors up front.
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -24,7 +25,7 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def check_output_folder(path: str | os.PathLike, what: str = "output folder") -> Path:
-    """Check that ``path`` is, or can become, a writable folder (nothing is created).
+    """Check that ``path`` is, or can become, a writable folder (nothing is left behind).
 
     Parameters
     ----------
@@ -47,7 +48,36 @@ def check_output_folder(path: str | os.PathLike, what: str = "output folder") ->
     if not os.access(base, os.W_OK | os.X_OK):
         raise OutputPathError(f"{folder} ({what}) is not writable ({base} is read-only for you)",
                               "choose a writable location")
+    _probe(folder, what)
     return folder
+
+
+def _probe(folder: Path, what: str) -> None:
+    """Create the folder and a file in it for real, then remove what was created.
+
+    Permission bits do not tell the whole truth (root, read-only mounts, /proc):
+    only writing does.
+    """
+    created = []
+    probe = folder
+    while not probe.exists():
+        created.append(probe)
+        probe = probe.parent
+    try:
+        for path in reversed(created):
+            path.mkdir()
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".auvrac-probe-")
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        raise OutputPathError(f"{folder} ({what}) is not writable: {exc.strerror or exc}",
+                              "choose a writable location") from None
+    finally:
+        for path in created:
+            try:
+                path.rmdir()
+            except OSError:
+                pass
 
 
 def check_output_file(path: str | os.PathLike, what: str = "output file") -> Path:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,9 +15,9 @@ from pathlib import Path
 from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
 from auvrac.errors import CompilerNotFoundError, StaleCodeError
 from auvrac.laws import law_info
-from auvrac.runtime.build import compile_library, write_bundle
+from auvrac.runtime.build import compile_library, verify_file, write_bundle
 from auvrac.runtime.cache import sources_dir
-from auvrac.runtime.loader import FALLBACK_COST, SlowFallbackWarning, find_manifest
+from auvrac.runtime.loader import find_manifest, warn_slow_fallback
 from auvrac.vehicle import Vehicle
 
 __all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for"]
@@ -108,18 +107,11 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
     return reports
 
 
-_WARNED_NO_COMPILER = False
-
-
 def _compile(folder: Path, manifest: dict, cache, force: bool) -> tuple[Path | None, bool]:
-    global _WARNED_NO_COMPILER
     try:
         return compile_library(folder, manifest, cache, force=force)
     except CompilerNotFoundError as exc:
-        if not _WARNED_NO_COMPILER:
-            warnings.warn(f"{exc.problem}: the runs use CasADi's virtual machine instead, {FALLBACK_COST} "
-                          f"than compiled C. Fix: {exc.fix}", SlowFallbackWarning, stacklevel=3)
-            _WARNED_NO_COMPILER = True
+        warn_slow_fallback(exc)
         return None, False
 
 
@@ -133,6 +125,9 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
             folder, manifest = find_manifest(bundle, structure, cache, extra)
             fresh = manifest["versions"]["generator"] == GENERATOR_VERSION
             if fresh and (out is None or folder.parent.resolve() == Path(out).resolve()):
+                # Sources edited or damaged since they were generated are regenerated.
+                verify_file(folder, manifest["c_source"], manifest["c_sha256"])
+                verify_file(folder, manifest["serialized"], manifest["serialized_sha256"])
                 t = time.perf_counter()
                 library, compiled = _compile(folder, manifest, cache, False)
                 seconds["compile"] = time.perf_counter() - t

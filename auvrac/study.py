@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import OutputPathError
+from auvrac.errors import BadInputError, OutputPathError, ScenarioError
 from auvrac.paths import check_output_folder
 from auvrac.pipeline import ensure_for
 from auvrac.runtime import plots
@@ -360,7 +360,13 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     started = time.perf_counter()
     scenarios = {name: load_scenario(name) for name in CASES}
     if duration is not None:
-        scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
+        try:
+            scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
+        except ScenarioError as exc:
+            steps = sorted({v.run.output_step for v in scenarios.values()})
+            raise BadInputError(f"a duration of {duration:g} s does not fit every run of the study: {exc.problem}",
+                                f"give a duration of at least {steps[-1]:g} s that is a multiple of "
+                                f"{', '.join(f'{s:g}' for s in steps)} s") from None
     for sc in scenarios.values():
         ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, log=log)
     final.parent.mkdir(parents=True, exist_ok=True)

@@ -12,6 +12,7 @@ dimensional values only. Nothing missing is filled with a default.
 from __future__ import annotations
 
 import importlib.resources
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,14 @@ __all__ = [
 BALANCE_TOLERANCE = 0.01
 #: Relative |m g - W| / W above which the file is rejected.
 WEIGHT_TOLERANCE = 0.01
+#: Largest magnitude of any value of a vehicle in SI units (after the primed conversion). The
+#: largest ships (3e8 kg, 400 m) have masses, inertias and hydrodynamic derivatives below
+#: ~1e13; beyond this a value is a typo or a units mistake, and products of two overflow
+#: double precision's exactness long before they overflow its range.
+MAX_MAGNITUDE = 1e15
+#: What a vehicle name may be: it names C functions ({name}_model_...) that CasADi accepts
+#: only as identifiers starting with a letter, without double underscores.
+NAME_PATTERN = re.compile(r"[A-Za-z](?:[A-Za-z0-9]|[-_](?=[A-Za-z0-9]))*")
 
 
 @dataclass(frozen=True)
@@ -280,6 +289,11 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     """Validate a parsed vehicle document (see :func:`load_vehicle`)."""
     top = TableReader(document, path, "", VehicleFileError)
     name = top.string("name", "vehicle name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise top.fail("name", f"{name!r} cannot name generated code (its C functions are "
+                       "<name>_model_..., and CasADi takes only identifiers)",
+                       "use ASCII letters and digits with single - or _ between them, starting with a "
+                       "letter, e.g. 'my-rov2'")
     description = top.string("description", "one-line description")
     source = top.string("source", "citation of the data's source")
     unchecked_table = top.table_of("unchecked", "values not checked against the source", required=False)
@@ -298,6 +312,8 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     mass = body.number("mass", "rigid-body mass, kg", positive=True)
     weight = body.number("weight", "weight W, N", positive=True)
     buoyancy = body.number("buoyancy", "buoyancy B, N", positive=True)
+    for key, value in (("mass", mass), ("weight", weight), ("buoyancy", buoyancy)):
+        _check_magnitude(path, f"rigid_body.{key}", value)
     r_g = body.vector("r_g", 3, "centre of gravity in body axes, m")
     r_b = body.vector("r_b", 3, "centre of buoyancy in body axes, m")
     allow_unbalanced = body.boolean("allow_unbalanced", "accept |W - B| > 1 % of W", required=False)
@@ -352,8 +368,29 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
                       gravity=gravity, mass=mass, weight=weight, buoyancy=buoyancy, r_g=r_g, r_b=r_b,
                       inertia=inertia, added_mass=added_mass, damping=damping, cross_flow=cross_flow,
                       controller=controller, thrusters=thrusters, unchecked=unchecked)
+    _check_magnitudes(vehicle, path)
     _check_definite(vehicle, path)
     return vehicle
+
+
+def _check_magnitudes(vehicle: Vehicle, path: str) -> None:
+    """Reject any value beyond :data:`MAX_MAGNITUDE` in SI, naming its key."""
+    values: list[tuple[str, float]] = [("rigid_body.mass", vehicle.mass), ("rigid_body.weight", vehicle.weight),
+                                       ("rigid_body.buoyancy", vehicle.buoyancy)]
+    values += [(f"rigid_body.r_g[{i}]", v) for i, v in enumerate(vehicle.r_g)]
+    values += [(f"rigid_body.r_b[{i}]", v) for i, v in enumerate(vehicle.r_b)]
+    values += [(f"rigid_body.inertia.{k.replace('_', '')}", v) for k, v in vehicle.inertia.items()]
+    values += [(f"hydrodynamics.added_mass.{k}", v) for k, v in vehicle.added_mass.items()]
+    values += [(f"hydrodynamics.damping.{k}", v) for k, v in vehicle.damping.items()]
+    for key, value in values:
+        _check_magnitude(path, key, value)
+
+
+def _check_magnitude(path: str, key: str, value: float) -> None:
+    if abs(value) > MAX_MAGNITUDE:
+        raise VehicleFileError(path, key, f"is {value:.6g} in SI units, beyond {MAX_MAGNITUDE:.0e}: no vessel "
+                               "has such a value (a 400 m ship's largest are about 1e13)",
+                               "check the value, its exponent and its units")
 
 
 def _read_added_mass(table: TableReader, units: str, rho: float, length: float | None) -> dict[str, float]:
@@ -488,6 +525,16 @@ def _check_definite(vehicle: Vehicle, path: str) -> None:
                    f"(eigenvalues {np.array2string(eig_i, precision=4)})",
                    "check the products of inertia: Fossen's convention is I_b = "
                    "[[Ix, -Ixy, -Ixz], [-Ixy, Iy, -Iyz], [-Ixz, -Iyz, Iz]]")
+    # Parallel-axis theorem (Fossen 2021 eq. 3.37): the inertia about the CG is
+    # I_g = I_b - m S(r_g)^T S(r_g); M_RB > 0 exactly when I_g > 0.
+    S = np.array([[0, -vehicle.r_g[2], vehicle.r_g[1]], [vehicle.r_g[2], 0, -vehicle.r_g[0]],
+                  [-vehicle.r_g[1], vehicle.r_g[0], 0]])
+    eig_g = np.linalg.eigvalsh(vehicle.inertia_tensor() - vehicle.mass * S.T @ S)
+    if eig_g.min() <= 0:
+        raise fail("rigid_body.r_g", f"the centre of gravity {list(vehicle.r_g)} m is too far from the origin "
+                   f"for the inertia about the origin: the inertia about the CG, I_b - m S(r_g)^T S(r_g), "
+                   f"has eigenvalues {np.array2string(eig_g, precision=4)} (M_RB is not positive definite)",
+                   "check r_g (m, body axes) and that Ix, Iy, Iz are about the body origin, not the CG")
     principal = np.sort(eig_i)
     if principal[0] + principal[1] < principal[2] * (1 - 1e-9):
         raise fail("rigid_body.inertia", f"principal moments {np.array2string(principal, precision=4)} "

@@ -9,7 +9,8 @@ them by name only):
   M^-1 (it carries the unstructured inertia perturbation and avoids a symbolic
   solve), the controller model's vector, M0, K, Gamma, the gains of
   :data:`auvrac.laws.GAINS`, the reference filter and multi-sine, the
-  disturbance and the current (:mod:`~auvrac.derive.environment`);
+  disturbance and the current (:mod:`~auvrac.derive.environment`), and
+  the run's guard limits;
 - ``s``, parameters of one segment of the run (between two known
   discontinuities): the time offset, the onset gate and the set-point; the
   integrator's parameter is [p; s];
@@ -24,7 +25,11 @@ Plant with a current v_c (NED), Fossen 2021 eq. 10.x:
 
 Functions of the bundle:
 
-- ``{bundle}_dae``: the right-hand side in CasADi's DAE signature;
+- ``{bundle}_dae``: the right-hand side in CasADi's DAE signature. Past a
+  guard limit (|pitch|, an attitude error, the control force or moment, a
+  speed or rate) the right-hand side is 0: the state freezes where the run
+  left its domain, so CVODES does not spend its steps on a trajectory past a
+  singularity; the runtime ends the run at the first output past the limit;
 - ``jacF``: d ode / d x only, with its sparsity, under the name CasADi's
   CVODES interface asks its oracle for (its factory takes a library function
   of that name), so that CVODES never evaluates derivatives with respect to
@@ -58,7 +63,7 @@ from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
 from .regressor import Regressor, regressor
 
-__all__ = ["closed_loop_bundle"]
+__all__ = ["closed_loop_bundle", "GUARDS"]
 
 RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
 ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
@@ -83,6 +88,7 @@ class _Parts:
     p_true: LayoutBuilder
     t_int: sp.Symbol
     lets: tuple
+    ode_lets: tuple
     ode: sp.Matrix
     outputs: tuple
     diagnostics: tuple
@@ -129,6 +135,24 @@ def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: C
         gains[g.signal] = p.add(f"gain.{g.key}", sp.Matrix([_sym(f"gain.{g.key}")]), g.unit, g.description)[0]
     kappa_g = p.add("kappa_g", sp.Matrix([_sym("kappa_g")]), "-", "1: the model's g_eta is in H0; 0: in d")[0]
     return M_inv, own, M0, K, Gamma, gains, kappa_g
+
+
+#: The guard limits, in the order of the ``guard`` block of p.
+GUARDS = (("pitch", "rad", "|theta| beyond it: T_zyx is singular at 90 deg"),
+          ("attitude_error", "rad", "an attitude error beyond it"),
+          ("force", "N", "||tau[0:3]|| beyond it"),
+          ("moment", "N m", "||tau[3:6]|| beyond it"),
+          ("speed", "m/s", "||nu[0:3]|| beyond it"),
+          ("rate", "rad/s", "||nu[3:6]|| beyond it"))
+
+
+def _running(guard: sp.Matrix, eta: sp.Matrix, nu: sp.Matrix, e: sp.Matrix, tau: sp.Matrix) -> sp.Expr:
+    """1 inside the guard limits, 0 past any of them (squared norms: no square roots)."""
+    pitch, attitude, force, moment, speed, rate = guard
+    sq = lambda v: sum(c**2 for c in v)  # noqa: E731
+    past = sp.Or(sp.Abs(eta[4]) > pitch, *(sp.Abs(e[k]) > attitude for k in (3, 4, 5)),
+                 sq(tau[:3]) > force**2, sq(tau[3:]) > moment**2, sq(nu[:3]) > speed**2, sq(nu[3:]) > rate**2)
+    return sp.Piecewise((0, past), (1, True))
 
 
 def _environment_parameters(p: LayoutBuilder):
@@ -179,6 +203,9 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
     eta, nu, x_f, x_f_dot, x_f_ddot = _state(x, plant_b, law, reg)
     M_inv, own, M0, K, Gamma, gains, kappa_g = _parameters(p, plant_b, model_b, law)
     ref_p, dist_p, cur_p = _environment_parameters(p)
+    guard = p.add("guard", sp.Matrix([_sym(f"guard.{g}") for g, _, _ in GUARDS]),
+                  ", ".join(unit for _, unit, _ in GUARDS), "limits past which the state freezes",
+                  elements=[f"guard.{g}" for g, _, _ in GUARDS])
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
     theta_true = p_true.add("theta_true", _col("theta_true", sig.p), "SI", "the plant's Theta_p")
@@ -229,7 +256,9 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
         Let(nu_dot_sym, value=M_inv * (tau_sym + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
                                        + plant_b.M_A * cur.nu_c_dot)),
     )
-    ode = sp.Matrix.vstack(
+    running = _sym("running")
+    ode_lets = lets + (Let(sp.Matrix([running]), value=sp.Matrix([_running(guard, eta, nu, sig.e, tau_sym)])),)
+    ode = running * sp.Matrix.vstack(
         eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
         sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
         x_f_dot, x_f_ddot, ref.x_f_dddot)
@@ -293,7 +322,7 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
     lyapunov_lets = tuple(Let(let.symbols, value=let.value.applyfunc(bind)) if let.value is not None else
                           Let(let.symbols, solve=tuple(m.applyfunc(bind) for m in let.solve))
                           for let in lyapunov_lets)
-    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode, outputs, diagnostics, lyapunov, lyapunov_lets)
+    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, outputs, diagnostics, lyapunov, lyapunov_lets)
     return parts, law, reg
 
 
@@ -327,7 +356,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
     dae = FunctionSpec(f"{name}_dae", (t_port, x_port, Port("z", empty, "", "none"), ps_port, u_port),
                        (Port("ode", parts.ode, "d/dt of x", "closed-loop right-hand side"),
                         Port("alg", empty, "", ""), Port("quad", empty, "", ""), Port("zero", empty, "", "")),
-                       f"{law.description}: closed loop for CVODES", lets=parts.lets, dae=True,
+                       f"{law.description}: closed loop for CVODES", lets=parts.ode_lets, dae=True,
                        integrator_jacobian=True)
     signature = (t_port, x_port, p_port, s_port, u_port, true_port)
     outputs = FunctionSpec(f"{name}_outputs", signature, parts.outputs,

@@ -32,7 +32,7 @@ __all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "MANIFEST_FORMAT", "GeneratedC
            "casadi_function", "integrator_jacobian", "generate"]
 
 #: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 #: Version of the manifest's layout, checked by the runtime.
 MANIFEST_FORMAT = 2
 #: Flags for cached artefacts: no -march=native or -ffast-math (portable, exact IEEE).

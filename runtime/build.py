@@ -302,6 +302,7 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
     """
     target = library_path(manifest, cache)
     with bundle_lock(manifest["bundle"], exclusive=True, cache=cache):
+        remove_stale_temporaries(target.parent)
         intact, why = library_is_intact(target, manifest)
         if intact and not force:
             return target, False
@@ -311,7 +312,6 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
         verify_file(source_folder, manifest["c_source"], manifest["c_sha256"])
         source = source_folder / manifest["c_source"]
         cc = compiler or find_compiler()
-        remove_stale_temporaries(target.parent)
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
         os.close(fd)
         try:

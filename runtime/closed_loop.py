@@ -22,7 +22,7 @@ from auvrac.vehicle import Vehicle, load_vehicle
 from .loader import LoadedBundle, load_bundle, load_model
 from .scenario import Scenario
 
-__all__ = ["ClosedLoop", "build_closed_loop", "inertia_perturbation", "load_closed_loop"]
+__all__ = ["ClosedLoop", "build_closed_loop", "guard_limits", "inertia_perturbation", "load_closed_loop"]
 
 
 def inertia_perturbation(M: np.ndarray, size: float, seed: int) -> np.ndarray:
@@ -51,6 +51,31 @@ def inertia_perturbation(M: np.ndarray, size: float, seed: int) -> np.ndarray:
     root = V @ np.diag(np.sqrt(w)) @ V.T
     out = root @ (np.eye(6) + E) @ root
     return (out + out.T) / 2
+
+
+def guard_limits(scenario: Scenario, vehicle: Vehicle) -> dict[str, float]:
+    """The limits past which a run has left its domain (the ``guard`` block of p).
+
+    The scenario's pitch limit (T_zyx is singular at 90 deg), an attitude
+    error of 180 deg, and physical sanity bounds beyond which the numbers mean
+    nothing: a force of a thousand times the vehicle's weight, a moment of
+    that times ten radii of gyration (at least 1 m), 1000 m/s, 1000 rad/s.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    vehicle : Vehicle
+
+    Returns
+    -------
+    dict
+        ``pitch`` and ``attitude_error`` in rad, ``force`` in N, ``moment`` in
+        N m, ``speed`` in m/s, ``rate`` in rad/s.
+    """
+    weight = max(vehicle.weight, vehicle.mass * vehicle.gravity)
+    radius = max(1.0, 10.0 * float(np.sqrt(np.max(np.linalg.eigvalsh(vehicle.inertia_tensor())) / vehicle.mass)))
+    return {"pitch": scenario.run.pitch_limit, "attitude_error": float(np.pi), "force": 1e3 * weight,
+            "moment": 1e3 * weight * radius, "speed": 1e3, "rate": 1e3}
 
 
 def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None) -> LoadedBundle:
@@ -222,6 +247,8 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         "dist.bias": dist.bias, "dist.amplitude": dist.amplitude, "dist.phase": dist.phase,
         "dist.omega": dist.omega, "current.velocity": dist.current, "current.amplitude": dist.current_amplitude,
         "current.omega": dist.current_omega,
+        "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
+                  for e in loop.layout("p").block("guard").elements],
     }
     p = loop.layout("p").pack(values)
     theta_true = np.array([plant_values[a] for a in adapted])

@@ -33,7 +33,7 @@ from auvrac.vehicle import Vehicle
 from .build import compile_library, verify_file
 from .cache import package_generated_dir, sources_dir
 
-__all__ = ["LoadedBundle", "SlowFallbackWarning", "find_manifest", "load_bundle", "load_model",
+__all__ = ["LoadedBundle", "SlowFallbackWarning", "warn_slow_fallback", "find_manifest", "load_bundle", "load_model",
            "structure_diff", "MANIFEST_FORMAT", "FALLBACK_COST"]
 
 #: Manifest layout this runtime reads.
@@ -239,10 +239,23 @@ def find_manifest(bundle: str, structure: dict, cache: str | os.PathLike | None 
                          f"run `{regenerate_hint}` to generate it")
 
 
-def _fallback(bundle: str, folder: Path, manifest: dict, reason: str) -> LoadedBundle:
-    warnings.warn(f"{reason}. Falling back to CasADi's virtual machine for {bundle}: {FALLBACK_COST} than "
-                  "compiled C; install a C compiler (e.g. `apt-get install gcc`) for full speed.",
-                  SlowFallbackWarning, stacklevel=3)
+def warn_slow_fallback(exc: CompilerNotFoundError) -> None:
+    """Warn that runs use CasADi's virtual machine for want of a compiler.
+
+    The text is the same for every bundle, so Python's default warning filter
+    shows it once per process, however many bundles fall back.
+
+    Parameters
+    ----------
+    exc : CompilerNotFoundError
+        What was not found, and the fix.
+    """
+    warnings.warn(f"{exc.problem}: the runs use CasADi's virtual machine instead, {FALLBACK_COST} than "
+                  f"compiled C. Fix: {exc.fix}", SlowFallbackWarning, stacklevel=1)
+
+
+def _fallback(folder: Path, manifest: dict, exc: CompilerNotFoundError) -> LoadedBundle:
+    warn_slow_fallback(exc)
     table = json.loads((folder / manifest["serialized"]).read_text())
     functions = {name: ca.Function.deserialize(text) for name, text in table.items()}
     return LoadedBundle(manifest, folder, functions, compiled=False, library=None)
@@ -281,7 +294,7 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     try:
         library, _ = compile_library(folder, manifest, cache)
     except CompilerNotFoundError as exc:
-        return _fallback(bundle, folder, manifest, str(exc))
+        return _fallback(folder, manifest, exc)
     functions = {entry["name"]: ca.external(entry["name"], str(library)) for entry in manifest["functions"]}
     return LoadedBundle(manifest, folder, functions, compiled=True, library=library)
 

@@ -21,7 +21,7 @@ from auvrac.laws import GAINS, LAWS, law_info
 from auvrac.strict_toml import TableReader, load_toml
 
 __all__ = ["ScenarioError", "Scenario", "ControllerSettings", "Uncertainty", "Disturbance", "Reference",
-           "Sine", "RunSettings", "load_scenario", "parse_scenario", "shipped_scenarios", "AXES",
+           "Sine", "RunSettings", "load_scenario", "parse_scenario", "scenario_path", "shipped_scenarios", "AXES",
            "MAX_OUTPUT_POINTS", "MIN_RTOL"]
 
 #: Axis names of eta, in order.
@@ -268,6 +268,25 @@ def shipped_scenarios() -> list[str]:
     return sorted(p.stem for p in _scenario_dir().glob("*.toml"))
 
 
+def scenario_path(name_or_path: str | Path) -> Path:
+    """The file of a scenario: a shipped name (``"case2"``) or a path.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown name or a missing file.
+    """
+    path = Path(name_or_path)
+    if not (path.suffix == ".toml" or path.exists()):
+        path = _scenario_dir() / f"{name_or_path}.toml"
+        if not path.is_file():
+            raise ScenarioError(str(name_or_path), "", "is neither a file nor a shipped scenario",
+                                f"use one of {', '.join(shipped_scenarios())} or a path to a .toml file")
+    elif not path.exists():
+        raise ScenarioError(str(path), "", "does not exist", "give an existing scenario file")
+    return path
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario: a shipped name or a path.
 
@@ -280,14 +299,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     ------
     ScenarioError
     """
-    path = Path(name_or_path)
-    if not (path.suffix == ".toml" or path.exists()):
-        path = _scenario_dir() / f"{name_or_path}.toml"
-        if not path.is_file():
-            raise ScenarioError(str(name_or_path), "", "is neither a file nor a shipped scenario",
-                                f"use one of {', '.join(shipped_scenarios())} or a path to a .toml file")
-    elif not path.exists():
-        raise ScenarioError(str(path), "", "does not exist", "give an existing scenario file")
+    path = scenario_path(name_or_path)
     return parse_scenario(load_toml(path, ScenarioError), str(path))
 
 

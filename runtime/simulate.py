@@ -25,14 +25,14 @@ import numpy as np
 
 from auvrac import __version__
 
-from .closed_loop import ClosedLoop, build_closed_loop
+from .closed_loop import ClosedLoop, build_closed_loop, guard_limits
 from .evaluate import BatchEvaluator, Bound
 from .inputs import Segment, noise_inputs, segments, time_grid
 from .interrupt import InterruptFlag, interruptible
 from .result import Result
 from .scenario import Scenario
 
-__all__ = ["simulate", "INTEGRATOR_OPTIONS", "sanity_bounds"]
+__all__ = ["simulate", "INTEGRATOR_OPTIONS"]
 
 #: CVODES options besides the tolerances. Measured on the nps-auv2 Remark 5 closed loop
 #: (Case II, 100 s, rtol 1e-6, x-only sparse Jacobian): see README, "Speed".
@@ -43,22 +43,6 @@ _STAT_KEYS = {"nsteps": "nsteps", "nfevals": "nfevals", "n_call_jacF": "njevals"
 PROBE = 0.05
 #: Progress mode: split the rest into calls when it would take longer than this, s.
 LONG_RUN = 2.0
-
-
-def sanity_bounds(loop: ClosedLoop) -> dict[str, float]:
-    """Physical sanity bounds of a run: beyond them the numbers mean nothing.
-
-    A force of a thousand times the vehicle's weight, a moment of that times
-    ten radii of gyration (at least 1 m), 1000 m/s, 1000 rad/s.
-
-    Parameters
-    ----------
-    loop : ClosedLoop
-    """
-    v = loop.vehicle
-    weight = max(v.weight, v.mass * v.gravity)
-    radius = max(1.0, 10.0 * float(np.sqrt(np.max(np.linalg.eigvalsh(v.inertia_tensor())) / v.mass)))
-    return {"force_N": 1e3 * weight, "moment_Nm": 1e3 * weight * radius, "speed_m_s": 1e3, "rate_rad_s": 1e3}
 
 
 def _integrator(loop: ClosedLoop, n_intervals: int) -> Bound:
@@ -231,24 +215,25 @@ def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.n
 
 def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[int, int, str]:
     """The first output index past a limit, its status and message (keep, 0, '' if none)."""
-    run = loop.scenario.run
     layout = loop.loop.layout("x")
     eta, nu = layout.get(X, "eta"), layout.get(X, "nu")
-    bounds = sanity_bounds(loop)
+    g = guard_limits(loop.scenario, loop.vehicle)
     tau, e = signals["tau"], signals["e"]
+    with np.errstate(over="ignore", invalid="ignore"):  # norms of 1e300 overflow to inf: past the bound
+        norms = {k: np.linalg.norm(v, axis=0) for k, v in (("force", tau[:3]), ("moment", tau[3:]),
+                                                           ("speed", nu[:3]), ("rate", nu[3:]))}
     checks = [
         (2, ~np.all(np.isfinite(X), axis=0) | ~np.all(np.isfinite(tau), axis=0), "the state became non-finite"),
-        (1, np.abs(eta[4]) > run.pitch_limit, f"|pitch| passed the limit of {np.rad2deg(run.pitch_limit):.1f} "
-                                              "deg (T_zyx is singular at 90 deg)"),
-        (3, np.any(np.abs(e[3:]) > np.pi, axis=0), "an attitude error passed 180 deg (the vehicle turned over "
-                                                   "or spun away from its reference)"),
-        (4, np.linalg.norm(tau[:3], axis=0) > bounds["force_N"],
-         f"the control force passed {bounds['force_N']:.3g} N (1000 times the weight)"),
-        (4, np.linalg.norm(tau[3:], axis=0) > bounds["moment_Nm"],
-         f"the control moment passed {bounds['moment_Nm']:.3g} N m"),
-        (4, (np.linalg.norm(nu[:3], axis=0) > bounds["speed_m_s"]) | (np.linalg.norm(nu[3:], axis=0)
-                                                                      > bounds["rate_rad_s"]),
-         "a velocity passed 1000 m/s or 1000 rad/s"),
+        (1, np.abs(eta[4]) > g["pitch"], f"|pitch| passed the limit of {np.rad2deg(g['pitch']):.1f} "
+                                         "deg (T_zyx is singular at 90 deg)"),
+        (3, np.any(np.abs(e[3:]) > g["attitude_error"], axis=0), "an attitude error passed 180 deg (the vehicle "
+                                                                 "turned over or spun away from its reference)"),
+        (4, norms["force"] > g["force"],
+         f"the control force passed {g['force']:.3g} N (1000 times the weight)"),
+        (4, norms["moment"] > g["moment"],
+         f"the control moment passed {g['moment']:.3g} N m"),
+        (4, (norms["speed"] > g["speed"]) | (norms["rate"] > g["rate"]),
+         f"a velocity passed {g['speed']:g} m/s or {g['rate']:g} rad/s"),
     ]
     first, status, message = keep, 0, ""
     for code, bad, text in checks:

@@ -39,9 +39,9 @@ def test_the_studys_closed_form_is_the_lyapunov_solution():
 
 def stiffness(scenario):
     """Hydrostatic stiffness per axis (N m/rad in roll and pitch): z_g W - z_b B, from the raw file."""
-    from raw_vehicle import read_raw_vehicle
-
     from auvrac.vehicle import vehicle_path
+
+    from raw_vehicle import read_raw_vehicle
 
     v = read_raw_vehicle(vehicle_path(scenario.vehicle))
     k = v.r_g[2] * v.W - v.r_b[2] * v.B

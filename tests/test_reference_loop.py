@@ -11,11 +11,11 @@ switch time or coefficient is off by far more).
 
 import numpy as np
 import pytest
+from closed_loop import ReferenceClosedLoop
 
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
 
-from closed_loop import ReferenceClosedLoop
 from conftest import DATA
 
 pytestmark = pytest.mark.slow

@@ -146,6 +146,7 @@ def test_every_input_of_the_code_hash_changes_it(monkeypatch):
     import casadi as ca
 
     import auvrac.derive.generate as gen
+
     from conftest import model_spec
 
     bundle = model_spec("remus100")
