@@ -20,7 +20,7 @@ from auvrac.runtime.cache import sources_dir
 from auvrac.runtime.loader import find_manifest, warn_slow_fallback
 from auvrac.vehicle import Vehicle
 
-__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for"]
+__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_all"]
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,39 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
         Receives a line per bundle that was not up to date.
     """
     reports = [ensure_model(vehicle, cache=cache), ensure_closed_loop(vehicle, law, cache=cache)]
+    for report in reports:
+        if report.status != "up to date" and log is not None:
+            log(f"{report.bundle}: {report.status} "
+                f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})")
+    return reports
+
+
+def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str], None] | None = None,
+               workers: int | None = None) -> list[GenerationReport]:
+    """:func:`ensure_for` for several (vehicle, law) pairs, each distinct bundle once, concurrently.
+
+    The compiler runs as a subprocess, so threads build up to ``workers``
+    bundles at a time (default: the cores, at most 2).
+
+    Parameters
+    ----------
+    pairs : iterable of (Vehicle, str)
+    cache : path, optional
+    log : callable, optional
+        Receives a line per bundle that was not up to date.
+    workers : int, optional
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    tasks: dict[str, Callable[[], GenerationReport]] = {}
+    for vehicle, law in pairs:
+        tasks.setdefault(model_bundle_name(vehicle.name), lambda v=vehicle: ensure_model(v, cache=cache))
+        tasks.setdefault(closed_loop_bundle_name(vehicle.name, law),
+                         lambda v=vehicle, w=law: ensure_closed_loop(v, w, cache=cache))
+    # The biggest (closed loops) first, so that the small ones fill the gaps.
+    order = sorted(tasks, key=lambda name: name.endswith("_model"))
+    with ThreadPoolExecutor(max(1, workers or min(2, os.cpu_count() or 1))) as pool:
+        reports = list(pool.map(lambda name: tasks[name](), order))
     for report in reports:
         if report.status != "up to date" and log is not None:
             log(f"{report.bundle}: {report.status} "

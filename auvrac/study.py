@@ -22,7 +22,7 @@ import numpy as np
 
 from auvrac.errors import BadInputError, OutputPathError, ScenarioError
 from auvrac.paths import check_output_folder
-from auvrac.pipeline import ensure_for
+from auvrac.pipeline import ensure_all, ensure_for
 from auvrac.runtime import plots
 from auvrac.runtime.build import atomic_write
 from auvrac.runtime.cache import file_mode
@@ -30,6 +30,7 @@ from auvrac.runtime.result import Result
 from auvrac.runtime.scenario import Scenario, load_scenario
 from auvrac.runtime.simulate import simulate
 from auvrac.vehicle import load_vehicle
+from auvrac.verification import law_jobs, start_certificates
 
 __all__ = ["CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
            "along_runs", "verifier_summary"]
@@ -294,7 +295,11 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     return out
 
 
-def verifier_summary(points: int = 10_000, workers: int | None = None) -> dict:
+#: Random points of the verifier's counterexample search in the study (as ``auvrac verify``).
+VERIFIER_POINTS = 10_000
+
+
+def verifier_summary(points: int = VERIFIER_POINTS, workers: int | None = None) -> dict:
     """The symbolic verifier on the corrected laws (auvrac verify).
 
     Parameters
@@ -307,6 +312,10 @@ def verifier_summary(points: int = 10_000, workers: int | None = None) -> dict:
     from auvrac.verification import verify_laws
 
     certificates, _, _ = verify_laws(points=points, workers=workers)
+    return _verifier_table(certificates)
+
+
+def _verifier_table(certificates) -> dict:
     return {c.law: {"passed": c.passed, "claim": c.claim, "margin": c.margin, "seconds": c.seconds}
             for c in certificates}
 
@@ -367,22 +376,29 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
             raise BadInputError(f"a duration of {duration:g} s does not fit every run of the study: {exc.problem}",
                                 f"give a duration of at least {steps[-1]:g} s that is a multiple of "
                                 f"{', '.join(f'{s:g}' for s in steps)} s") from None
-    for sc in scenarios.values():
-        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, log=log)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
-    os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
+    # The verifier's processes start first (forked before any thread), and work while the
+    # code is compiled (the compilers in threads) and the runs are simulated.
+    pending = start_certificates(law_jobs(None, False), VERIFIER_POINTS, 0, workers, cache) if verify else None
+    out = None
     try:
-        rep = _run_study(scenarios, out, cache, duration, log, verify, workers, started)
+        ensure_all([(load_vehicle(sc.vehicle), sc.controller.law) for sc in scenarios.values()], cache=cache,
+                   log=log, workers=workers)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
+        os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
+        rep = _run_study(scenarios, out, cache, duration, log, pending, started)
         _install(out, final, log)
     except BaseException:
-        shutil.rmtree(out, ignore_errors=True)
+        if pending is not None:
+            pending.cancel()
+        if out is not None:
+            shutil.rmtree(out, ignore_errors=True)
         raise
     rep.files = {k: final / Path(v).relative_to(out) for k, v in rep.files.items()}
     return rep
 
 
-def _run_study(scenarios, out: Path, cache, duration, log, verify: bool, workers, started) -> Reproduction:
+def _run_study(scenarios, out: Path, cache, duration, log, pending, started) -> Reproduction:
     results = {}
     for name, sc in scenarios.items():
         results[name] = simulate(sc, cache=cache)
@@ -405,9 +421,9 @@ def _run_study(scenarios, out: Path, cache, duration, log, verify: bool, workers
     for key, fig in figs.items():
         files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
     summary = summarize(results, scenarios)
-    if verify:
+    if pending is not None:
         log("verifying the Lyapunov bounds (auvrac verify) ...")
-        summary["verifier"] = verifier_summary(workers=workers)
+        summary["verifier"] = _verifier_table(pending.result())
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
     summary["total_wall_time_s"] = time.perf_counter() - started

@@ -15,7 +15,8 @@ from auvrac.errors import UserCodeError
 from auvrac.laws import LAWS, law_info
 from auvrac.user_code import call_user, load_user_module
 
-__all__ = ["verify_file", "verify_laws", "verify_runs", "write_certificates", "law_jobs"]
+__all__ = ["verify_file", "verify_laws", "verify_runs", "write_certificates", "law_jobs", "start_certificates",
+           "cached_certificates", "PendingCertificates"]
 
 
 def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0):
@@ -115,22 +116,57 @@ def verify_laws(name: str | None = None, as_printed: bool = False, points: int =
     return certificates, ok, summary
 
 
-def cached_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> list:
-    """Certificates of registered laws, reusing those in the cache (``<cache>/certificates``).
+class PendingCertificates:
+    """Certificates being computed in background processes; see :func:`start_certificates`."""
 
-    A certificate is stored under a hash of the law's declaration, the verifier's
-    version, the sizes checked and the search's settings: nothing that could change
-    the verdict is left out of the key.
+    def __init__(self, jobs, files, results, futures, pool) -> None:
+        self.jobs, self.files, self.results, self.futures, self.pool = jobs, files, results, futures, pool
+
+    def result(self) -> list:
+        """Wait for them, store the new ones in the cache, and return all (in the jobs' order)."""
+        from auvrac.runtime.build import atomic_write
+
+        try:
+            for k, future in self.futures.items():
+                cert = future.result()
+                self.results[k] = cert
+                atomic_write(self.files[k], json.dumps(cert.to_dict(), indent=1) + "\n")
+        finally:
+            self.cancel()
+        return self.results
+
+    def cancel(self) -> None:
+        """Stop the background processes (nothing is stored for unfinished jobs)."""
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+            self.pool = None
+
+
+def start_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> PendingCertificates:
+    """Start verifying registered laws in background processes, reusing cached certificates.
+
+    A certificate is stored in ``<cache>/certificates`` under a hash of the law's
+    declaration, the verifier's version, the sizes checked and the search's
+    settings: nothing that could change the verdict is left out of the key. The
+    work runs in up to ``workers`` processes (forked now, before the caller
+    starts threads), so the caller can compile and simulate meanwhile.
 
     Parameters
     ----------
     jobs : list of (str, tuple of str)
     points, seed : int
     workers : int, optional
+        Processes (default: the cores, at most 2).
     cache : path, optional
+
+    Returns
+    -------
+    PendingCertificates
     """
-    from auvrac.derive.verifier import certificate_from_dict, law_digest, verify_registered
-    from auvrac.runtime.build import atomic_write
+    import concurrent.futures
+    import multiprocessing
+
+    from auvrac.derive.verifier import certificate_from_dict, law_digest, verify_job
     from auvrac.runtime.cache import cache_dir
 
     folder = cache_dir(cache) / "certificates"
@@ -142,12 +178,25 @@ def cached_certificates(jobs, points: int, seed: int, workers: int | None = None
             results[k] = certificate_from_dict(json.loads(path.read_text()))
         except (OSError, ValueError, KeyError, TypeError):
             todo.append(k)
-    if todo:
-        done = verify_registered([jobs[k] for k in todo], points=points, seed=seed, workers=workers)
-        for k, cert in zip(todo, done, strict=True):
-            results[k] = cert
-            atomic_write(files[k], json.dumps(cert.to_dict(), indent=1) + "\n")
-    return results
+    if not todo:
+        return PendingCertificates(jobs, files, results, {}, None)
+    workers = min(workers or min(2, os.cpu_count() or 1), len(todo))
+    pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+    futures = {k: pool.submit(verify_job, (jobs[k][0], tuple(jobs[k][1]), points, seed)) for k in todo}
+    return PendingCertificates(jobs, files, results, futures, pool)
+
+
+def cached_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> list:
+    """Certificates of registered laws, reusing those in the cache; see :func:`start_certificates`.
+
+    Parameters
+    ----------
+    jobs : list of (str, tuple of str)
+    points, seed : int
+    workers : int, optional
+    cache : path, optional
+    """
+    return start_certificates(jobs, points, seed, workers, cache).result()
 
 
 def write_certificates(path: str | os.PathLike, certificates) -> None:

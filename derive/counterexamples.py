@@ -78,9 +78,14 @@ class Sampler:
         plant_symbols = plant.symbols()
         self.declared = sorted(((M, kind) for M, kind in _matrices_of(set(symbols) | set(law.sig.M0.free_symbols))
                                 if not (set(M) & plant_symbols)), key=lambda mk: mk[0][0, 0].name)
+        # Each scalar's kind, decided once (SymPy's assumption queries cost ~0.1 ms each).
+        self.kind = {sym: "positive" if (sym.is_positive or sym in facts.positive) else
+                     "nonnegative" if (sym.is_nonnegative or sym in facts.nonnegative) else "real"
+                     for sym in symbols}
         self.M0_symbols = sorted(law.sig.M0.free_symbols, key=lambda s: s.name)
-        self.M0_entries = [[sp.lambdify(self.M0_symbols, law.sig.M0[i, j], "numpy") for j in range(law.sig.n)]
-                           for i in range(law.sig.n)]
+        # One function for all of M0 (a lambdify per entry costs ~40 ms each).
+        entries = [law.sig.M0[i, j] for i in range(law.sig.n) for j in range(law.sig.n)]
+        self.M0_entries = sp.lambdify(self.M0_symbols, entries, "numpy")
 
     def draw(self, rng: np.random.Generator, N: int) -> dict:
         """Raw parameters of N points."""
@@ -102,31 +107,38 @@ class Sampler:
         return raw
 
     def _scalar(self, s: sp.Symbol, rng: np.random.Generator, N: int) -> np.ndarray:
-        if s.is_positive or s in self.facts.positive:
+        if self.kind[s] == "positive":
             return rng.lognormal(0, 2, N)
-        if s.is_nonnegative or s in self.facts.nonnegative:
+        if self.kind[s] == "nonnegative":
             return np.where(rng.uniform(size=N) < 0.05, 0.0, rng.lognormal(0, 2, N))
         return rng.standard_normal(N) * rng.lognormal(0, 1.5, N)
 
     def perturb(self, raw: dict, rng: np.random.Generator, scale: float, mask: np.ndarray) -> dict:
         """A nearby copy of ``raw`` (points where ``mask`` is False are unchanged)."""
-        def jitter(a):
-            noise = 1 + scale * rng.standard_normal(a.shape)
-            m = mask.reshape((-1,) + (1,) * (a.ndim - 1))
-            return np.where(m, a * noise + scale * rng.standard_normal(a.shape) * 0.01, a)
+        idx = np.flatnonzero(mask)
+
+        def jitter(a):                              # noise drawn for the moved points only
+            out = a.copy()
+            sub = a[idx]
+            out[idx] = sub * (1 + scale * rng.standard_normal(sub.shape)) + 0.01 * scale * rng.standard_normal(
+                sub.shape)
+            return out
 
         out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]), "near": raw["near"],
                "M_Delta_dot": jitter(raw["M_Delta_dot"]), "Delta": jitter(raw["Delta"]),
                "slack": np.clip(jitter(raw["slack"]), 0, 1),
-               "t": np.where(mask, raw["t"] * np.exp(scale * rng.standard_normal(raw["t"].shape)), raw["t"]),
+               "t": _scaled(raw["t"], idx, np.exp(scale * rng.standard_normal(idx.size))),
                "scalars": {}}
-        for s, a in raw["scalars"].items():
-            new = jitter(a)
-            if s.is_positive or s in self.facts.positive:
-                new = np.abs(new) + 1e-300
-            elif s.is_nonnegative or s in self.facts.nonnegative:
-                new = np.abs(new)
-            out["scalars"][s] = new
+        names = list(raw["scalars"])
+        if names:                                   # all scalars at once: one array, one draw
+            stacked = jitter(np.stack([raw["scalars"][s] for s in names], axis=1))
+            for k, s in enumerate(names):
+                new = stacked[:, k]
+                if self.kind[s] == "positive":
+                    new = np.abs(new) + 1e-300
+                elif self.kind[s] == "nonnegative":
+                    new = np.abs(new)
+                out["scalars"][s] = new
         return out
 
     def realize(self, raw: dict) -> dict:
@@ -144,19 +156,18 @@ class Sampler:
                     values[M[i, j]] = P[:, i, j]
         args = [values[s] for s in self.M0_symbols]
         M0 = np.empty((N, n, n))
-        for i in range(n):
-            for j in range(n):
-                M0[:, i, j] = np.broadcast_to(np.asarray(self.M0_entries[i][j](*args), dtype=float), (N,))
+        for k, entry in enumerate(self.M0_entries(*args)):
+            M0[:, k // n, k % n] = np.broadcast_to(np.asarray(entry, dtype=float), (N,))
         B = raw["M_eta"]
         M0s = (M0 + M0.transpose(0, 2, 1)) / 2
         M_eta = np.einsum("nij,nkj->nik", B, B) + 0.05 * np.abs(B).mean(axis=(1, 2))[:, None, None] * eye
         M_Delta = M_eta - M0s
-        near = raw["near"] > 0
-        if near.any():
-            sym = (B + B.transpose(0, 2, 1)) / 2
+        near = np.flatnonzero(raw["near"] > 0)
+        if near.size:
+            sym = (B[near] + B[near].transpose(0, 2, 1)) / 2
             sym /= np.maximum(np.abs(np.linalg.eigvalsh(sym)).max(axis=1), 1e-300)[:, None, None]
-            lam = np.clip(np.linalg.eigvalsh(M0s).min(axis=1), 0, None)
-            M_Delta = np.where(near[:, None, None], sym * (raw["near"] * lam)[:, None, None], M_Delta)
+            lam = np.clip(np.linalg.eigvalsh(M0s[near]).min(axis=1), 0, None)
+            M_Delta[near] = sym * (raw["near"][near] * lam)[:, None, None]
         C = raw["M_Delta_dot"]
         M_dot = (C + C.transpose(0, 2, 1)) / 2
         norm1 = np.abs(np.linalg.eigvalsh(M_Delta)).max(axis=1)
@@ -203,9 +214,9 @@ class Sampler:
             return False, "||Delta|| > beta"
         for s in self.symbols:
             v = get(s)
-            if (s.is_positive or s in self.facts.positive) and not v > 0:
+            if self.kind[s] == "positive" and not v > 0:
                 return False, f"{s} is not > 0"
-            if (s.is_nonnegative or s in self.facts.nonnegative) and not v >= 0:
+            if self.kind[s] in ("positive", "nonnegative") and not v >= 0:
                 return False, f"{s} is not >= 0"
         return True, "every assumption holds at the point"
 
@@ -275,6 +286,12 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     report["V_dot - bound"] = float(exact)
     return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
                         "in 30-digit arithmetic")
+
+
+def _scaled(a: np.ndarray, idx: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    out = a.copy()
+    out[idx] = a[idx] * factor
+    return out
 
 
 def _mix(a: dict, b: dict, take_b: np.ndarray) -> dict:

@@ -59,7 +59,7 @@ from .slack import SlackTemplate, recognize_slack
 from .vdot import time_varying, vdot_chain_rule, vdot_matrix_form
 
 __all__ = ["Certificate", "StepResult", "verify", "verify_declaration", "verify_registered", "SIZES", "VERIFY_P",
-           "PlantSymbols", "plant_symbols", "VERIFIER_VERSION", "law_digest", "certificate_from_dict"]
+           "PlantSymbols", "plant_symbols", "VERIFIER_VERSION", "law_digest", "certificate_from_dict", "verify_job"]
 
 #: (n, p) at which a declaration is checked; the last is the size of the search.
 SIZES = ((1, 1), (2, 2), (6, 3))
@@ -699,7 +699,8 @@ def verify_declaration(declared: Callable[[object], ControllerLaw], points: int 
     return cert
 
 
-def _registered(job) -> Certificate:
+def verify_job(job: tuple) -> Certificate:
+    """Verify one registered law: ``job = (name, errata, points, seed)`` (picklable, for process pools)."""
     name, errata, points, seed = job
     return verify_declaration(lambda sig: declare(name, sig, errata), points=points, seed=seed)
 
@@ -732,8 +733,8 @@ def verify_registered(jobs, points: int = 10_000, seed: int = 0, workers: int | 
         import multiprocessing
 
         with multiprocessing.get_context("fork").Pool(min(workers, len(payload))) as pool:
-            return pool.map(_registered, payload)
-    return [_registered(job) for job in payload]
+            return pool.map(verify_job, payload)
+    return [verify_job(job) for job in payload]
 
 
 def certificate_from_dict(d: dict) -> Certificate:

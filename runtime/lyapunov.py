@@ -48,30 +48,26 @@ def inertia_mismatch(model, p_model: np.ndarray, vehicle_name: str, M0: np.ndarr
     """
     f = model[f"{c_name(vehicle_name)}_M_eta_model"]
     lim = np.deg2rad(roll_pitch_deg)
-    grid = [(a, b, c) for a in np.linspace(-lim, lim, steps) for b in np.linspace(-lim, lim, steps)
-            for c in np.linspace(-np.pi, np.pi, steps)]
+    a, b, c = np.meshgrid(np.linspace(-lim, lim, steps), np.linspace(-lim, lim, steps),
+                          np.linspace(-np.pi, np.pi, steps), indexing="ij")
+    att = np.column_stack([a.ravel(), b.ravel(), c.ravel()])          # (G, 3), rad
+    G = att.shape[0]
     rng = np.random.default_rng(seed)
     directions = rng.standard_normal((64, 3))
     directions /= np.linalg.norm(directions, axis=1)[:, None]
     h = 1e-6
-    best1, best2, at1, at2 = 0.0, 0.0, None, None
-    for att in grid:
-        eta = np.r_[0.0, 0.0, 0.0, att]
-        M = np.array(f(eta, p_model))
-        n1 = np.abs(np.linalg.eigvalsh((M + M.T) / 2 - M0)).max()
-        if n1 > best1:
-            best1, at1 = n1, att
-        D = []
-        for i in range(3):
-            dp, dm = eta.copy(), eta.copy()
-            dp[3 + i] += h
-            dm[3 + i] -= h
-            D.append((np.array(f(dp, p_model)) - np.array(f(dm, p_model))) / (2 * h))
-        for u in directions:
-            Md = sum(u[i] * D[i] for i in range(3))
-            n2 = np.abs(np.linalg.eigvalsh((Md + Md.T) / 2)).max()
-            if n2 > best2:
-                best2, at2 = n2, att
+    # M_eta at every attitude and at +-h on each angle: one batched call of 7 G points.
+    shifts = np.vstack([np.zeros(3), *(s * h * np.eye(3)[i] for i in range(3) for s in (1.0, -1.0))])
+    eta = np.zeros((6, 7 * G))
+    eta[3:] = (att[None, :, :] + shifts[:, None, :]).reshape(7 * G, 3).T
+    M = np.array(f.map(7 * G)(eta, p_model)).reshape(6, 7, G, 6).transpose(1, 2, 0, 3)   # (7, G, 6, 6)
+    M = (M + M.transpose(0, 1, 3, 2)) / 2
+    n1 = np.abs(np.linalg.eigvalsh(M[0] - M0)).max(axis=1)
+    D = np.stack([(M[1 + 2 * i] - M[2 + 2 * i]) / (2 * h) for i in range(3)])       # (3, G, 6, 6)
+    Md = np.einsum("ui,igjk->ugjk", directions, D)                                # (64, G, 6, 6)
+    n2 = np.abs(np.linalg.eigvalsh(Md)).max(axis=2).max(axis=0)                   # per attitude
+    k1, k2 = int(np.argmax(n1)), int(np.argmax(n2))
+    best1, best2, at1, at2 = n1[k1], n2[k2], att[k1], att[k2]
     return {"envelope_deg": roll_pitch_deg, "alpha1": float(best1),
             "alpha1_at_deg": np.rad2deg(at1).tolist() if at1 is not None else None,
             "alpha2_per_rad_s": float(best2),

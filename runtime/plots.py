@@ -33,7 +33,7 @@ def save_figure(fig, path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        fig.savefig(tmp, dpi=110, format="png")  # constrained layout: one draw, no tight-bbox pass
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)
@@ -49,7 +49,7 @@ def fig_noise(result: Result, title: str):
     result : Result
     title : str
     """
-    fig, ax = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+    fig, ax = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True, layout="constrained")
     t, d = result.t, result["d"]
     for i, label in enumerate(("X", "Y", "Z")):
         ax[0].plot(t, d[i] / 1e3, lw=0.5, label=label)
@@ -74,7 +74,7 @@ def fig_attitude_errors(results: dict[str, Result], title: str):
         runs by legend label
     title : str
     """
-    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True, layout="constrained")
     styles = ["--", "-", ":", "-."]
     for k, (label, r) in enumerate(results.items()):
         ax[0].plot(r.t, np.rad2deg(r["eta"][3]), styles[k % 4], label=label)
@@ -113,7 +113,7 @@ def fig_added_mass(r: Result, rho: float, title: str):
         water density, kg/m^3
     title : str
     """
-    fig, ax = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
+    fig, ax = plt.subplots(3, 2, figsize=(9, 7), sharex=True, layout="constrained")
     _estimates(ax, r, ["X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"], rho, "abcdef")
     for a in ax[-1]:
         a.set_xlabel("t, s")
@@ -129,7 +129,7 @@ def fig_estimation_error(r: Result, title: str):
     r : Result
     title : str
     """
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
     err = r["theta_true"][:, None] - r["theta_hat"]
     rel = np.linalg.norm(err / np.abs(r["theta_true"])[:, None], axis=0)
     ax.plot(r.t, np.linalg.norm(err, axis=0), label="||Theta_p - Theta_hat|| (SI, mixed units)")
@@ -154,7 +154,7 @@ def fig_selected_estimates(r: Result, rho: float, title: str):
         water density, kg/m^3
     title : str
     """
-    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True, layout="constrained")
     _estimates(np.array(ax), r, ["Z_wdot", "K_pdot", "N_rdot"], rho, "abc")
     ax[-1].set_xlabel("t, s")
     fig.suptitle(title)

@@ -203,6 +203,9 @@ class RunSettings:
     chunks : int
         Integrator calls each segment is split into at least (default 1, the fastest);
         long runs are split further to show progress and to stop promptly on Ctrl-C.
+    method : str
+        ``"auto"`` (default: chosen by measured work on the run's first outputs, see
+        :mod:`~auvrac.runtime.integration`), ``"bdf"`` or ``"adams"``.
     """
 
     duration: float
@@ -212,6 +215,7 @@ class RunSettings:
     max_num_steps: int
     pitch_limit: float
     chunks: int
+    method: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -486,6 +490,7 @@ def _read_run(s: TableReader) -> RunSettings:
         max_num_steps=s.integer("max_num_steps", "CVODES step limit per call", minimum=1),
         pitch_limit=np.deg2rad(s.number("pitch_limit_deg", "deg", positive=True, required=False) or 85.0),
         chunks=s.integer("chunks", "integrator calls per segment, at least", minimum=1, required=False) or 1,
+        method=s.string("method", "CVODES method", choices=("auto", "bdf", "adams"), required=False) or "auto",
     )
     s.finish()
     return run

@@ -26,150 +26,14 @@ import numpy as np
 from auvrac import __version__
 
 from .closed_loop import ClosedLoop, build_closed_loop, guard_limits
-from .evaluate import BatchEvaluator, Bound
-from .inputs import Segment, noise_inputs, segments, time_grid
-from .interrupt import InterruptFlag, interruptible
+from .evaluate import BatchEvaluator
+from .inputs import segments
+from .integration import METHODS, Integration, integrate, tolerances
+from .interrupt import interruptible
 from .result import Result
 from .scenario import Scenario
 
-__all__ = ["simulate", "INTEGRATOR_OPTIONS"]
-
-#: CVODES options besides the tolerances. Measured on the nps-auv2 Remark 5 closed loop
-#: (Case II, 100 s, rtol 1e-6, x-only sparse Jacobian): see README, "Speed".
-INTEGRATOR_OPTIONS = {"linear_solver": "lapacklu"}
-_STAT_KEYS = {"nsteps": "nsteps", "nfevals": "nfevals", "n_call_jacF": "njevals", "netfails": "netfails",
-              "nniters": "nniters", "nncfails": "nncfails", "nlinsetups": "nlinsetups"}
-#: Progress mode: the share of the run integrated first to estimate the rest's cost.
-PROBE = 0.05
-#: Progress mode: split the rest into calls when it would take longer than this, s.
-LONG_RUN = 2.0
-
-
-def _integrator(loop: ClosedLoop, n_intervals: int) -> Bound:
-    run = loop.scenario.run
-    key = ("integrator", n_intervals, run.output_step, run.rtol, run.atol, run.max_num_steps)
-    if key not in loop.functions:
-        local = np.arange(n_intervals + 1) * run.output_step
-        F = ca.integrator("closed_loop", "cvodes", loop.loop.function("dae"), 0.0, local,
-                          {"abstol": run.atol, "reltol": run.rtol, "max_num_steps": run.max_num_steps,
-                           **INTEGRATOR_OPTIONS})
-        loop.functions[key] = [Bound(F, ["xf"]), {}]
-    return loop.functions[key]
-
-
-def _add_stats(total: dict, entry: list) -> None:
-    """Add the integrator's statistics of its last call.
-
-    CVODES's counters are per call; CasADi's function-call counters (``n_call_*``)
-    accumulate over the buffer's calls, so their differences are taken.
-    """
-    bound, seen = entry
-    stats = bound.stats()
-    for key, name in _STAT_KEYS.items():
-        value = int(stats.get(key, 0) or 0)
-        if key.startswith("n_call_"):
-            value, seen[key] = value - seen.get(key, 0), value
-        total[name] += value
-
-
-class _Run:
-    """The state of one simulation: the grid, the states reached, statistics, the outcome."""
-
-    def __init__(self, loop: ClosedLoop, flag: InterruptFlag) -> None:
-        self.loop = loop
-        run = loop.scenario.run
-        self.grid = time_grid(run.duration, run.output_step)
-        self.U = noise_inputs(loop.scenario.disturbance, self.grid)
-        self.X = np.full((loop.x0.size, self.grid.size), np.nan)
-        self.X[:, 0] = loop.x0
-        self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
-        self.reached = 0
-        self.status, self.message = 0, "The run reached the end time."
-        self.flag = flag
-
-    def parameters(self, seg: Segment, k0: int) -> np.ndarray:
-        t0 = self.grid[k0]
-        s = self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
-                                     seg.setpoint)
-        return np.concatenate([self.loop.p, s])
-
-    def call(self, seg: Segment, k0: int, k1: int) -> bool:
-        """Integrate outputs k0 -> k1 within a segment; False when the run must stop.
-
-        On a failure or an interrupt, the outputs the integrator completed before it
-        are kept (it writes them in place as it goes).
-        """
-        entry = _integrator(self.loop, k1 - k0)
-        F = entry[0]
-        F.set("x0", self.X[:, k0])
-        F.set("p", self.parameters(seg, k0))
-        F.set("u", self.U[:, k0:k1 + 1])
-        xf = F.res["xf"]                    # (k1 - k0 + 1, n_x), rows written as CVODES reaches them
-        xf[:] = np.nan
-        try:
-            F()
-        except (RuntimeError, KeyboardInterrupt) as exc:
-            done = np.flatnonzero(np.isnan(xf).all(axis=1))
-            good = int(done[0]) - 1 if done.size else k1 - k0
-            self.X[:, k0 + 1:k0 + good + 1] = xf[1:good + 1].T
-            self.reached = k0 + max(good, 0)
-            _add_stats(self.stats, entry)
-            if self.flag.set or isinstance(exc, KeyboardInterrupt):
-                self._stop(-2, f"Interrupted (Ctrl-C) at t = {self.grid[self.reached]:.6g} s; the results up to "
-                               "there are kept.")
-                return False
-            lines = [s for s in str(exc).splitlines() if s.strip()]
-            self._stop(-1, f"CVODES failed after t = {self.grid[self.reached]:.6g} s (within the next "
-                           f"{self.loop.scenario.run.output_step} s): {lines[-1] if lines else exc}")
-            return False
-        _add_stats(self.stats, entry)
-        self.X[:, k0 + 1:k1 + 1] = xf[1:].T
-        self.reached = k1
-        return True
-
-    def _stop(self, status: int, message: str) -> None:
-        self.status, self.message = status, message
-
-
-def _pieces(k0: int, k1: int, parts: int) -> list[tuple[int, int]]:
-    edges = np.unique(np.linspace(k0, k1, parts + 1).round().astype(int))
-    return list(zip(edges[:-1], edges[1:], strict=True))
-
-
-def _integrate(run: _Run, progress: Callable[[float, float], None] | None) -> None:
-    scenario = run.loop.scenario
-    t_end = float(run.grid[-1])
-    segs = segments(scenario, run.grid)
-    n = run.grid.size - 1
-    parts_per_segment = max(1, scenario.run.chunks)
-    starts = {id(seg): seg.k0 for seg in segs}
-    if progress is not None:
-        # Progress mode: integrate the first few percent, then split the rest if it would be long.
-        probe = max(1, int(round(PROBE * n)))
-        first = segs[0]
-        if probe < first.k1 - first.k0:
-            started = time.perf_counter()
-            if not run.call(first, first.k0, first.k0 + probe):
-                return
-            progress(float(run.grid[run.reached]), t_end)
-            projected = (time.perf_counter() - started) * n / probe
-            starts[id(first)] = first.k0 + probe
-            if projected > LONG_RUN:
-                parts_per_segment = max(parts_per_segment, int(np.ceil(1 / PROBE)))
-    for seg in segs:
-        k_start = starts[id(seg)]
-        parts = parts_per_segment
-        if progress is not None:
-            parts = max(1, int(round(parts_per_segment * (seg.k1 - k_start) / n)))
-        for k0, k1 in _pieces(k_start, seg.k1, parts):
-            if run.flag.set:
-                run._stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to "
-                              "there are kept.")
-                return
-            if not run.call(seg, k0, k1):
-                return
-            if progress is not None:
-                progress(float(run.grid[run.reached]), t_end)
+__all__ = ["simulate"]
 
 
 def _segment_matrix(loop: ClosedLoop, grid: np.ndarray, keep: int) -> np.ndarray:
@@ -277,12 +141,12 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     if closed_loop is not None and closed_loop.scenario is not scenario:
         loop = ClosedLoop(**{**closed_loop.__dict__, "scenario": scenario})
     with interruptible() as flag:
-        run = _Run(loop, flag)
+        run = Integration(loop, flag)
         try:
-            _integrate(run, progress)
+            integrate(run, progress)
         except KeyboardInterrupt:
-            run._stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to there "
-                          "are kept.")
+            run.stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to there "
+                         "are kept.")
     keep = run.reached + 1
     t, X = run.grid[:keep], run.X[:, :keep]
     S = _segment_matrix(loop, run.grid, keep)
@@ -308,7 +172,11 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "code": {b.manifest["bundle"]: {"hash": b.manifest["hash"], "compiled": b.compiled}
                  for b in (loop.model, loop.loop)},
         "integrator": {"solver": "cvodes", "rtol": scenario.run.rtol, "atol": scenario.run.atol,
-                       "max_num_steps": scenario.run.max_num_steps, **INTEGRATOR_OPTIONS},
+                       "max_num_steps": scenario.run.max_num_steps, "method": run.method,
+                       "choices": run.choices,
+                       "options": {m: {**METHODS[m], "reltol_abstol": tolerances(scenario.run.rtol,
+                                                                                  scenario.run.atol, m)}
+                                   for m in sorted({c["method"] for c in run.choices})}},
         "adapted": loop.adapted, "law": loop.law,
     }
     stats = {**run.stats, "wall_time": time.perf_counter() - wall}

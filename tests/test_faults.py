@@ -234,8 +234,15 @@ def test_output_paths_are_checked_before_any_work(tmp_path):
 @pytest.mark.slow
 def test_a_read_only_install_writes_nothing_inside_the_package(tmp_path):
     target = tmp_path / "site"
+    # Built from a copy of the sources: building writes build/ and *.egg-info next to them.
+    source = tmp_path / "source"
+    tracked = subprocess.run(["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True).stdout
+    for name in tracked.splitlines():
+        if (ROOT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
     pip = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-                          "--target", str(target), str(ROOT)], capture_output=True, text=True, timeout=600)
+                          "--target", str(target), str(source)], capture_output=True, text=True, timeout=600)
     assert pip.returncode == 0, pip.stderr
     env = {**os.environ, "PYTHONPATH": str(target), "PYTHONDONTWRITEBYTECODE": "1"}
     where = subprocess.run([sys.executable, "-c", "import auvrac; print(auvrac.__file__)"], capture_output=True,

@@ -1,74 +1,142 @@
-"""Benchmark: the paper's Case II (Remark 5 / Theorem 2, nps-auv2), 100 s, rtol 1e-6.
+"""Benchmark: the paper's runs compiled, against the same closed loop by hand in NumPy (a fair baseline).
 
-    .venv/bin/python tests/benchmarks/bench_closed_loop.py [--numpy-runs N]
+    .venv/bin/python tests/benchmarks/bench_closed_loop.py [--runs 15] [--numpy-method LSODA] [--skip-numpy]
 
-Reports the median wall time of the compiled run (CVODES call alone and the
-whole simulate() with post-processing; target <= 50 ms), then integrates the
-same closed loop written by hand in NumPy with scipy's solve_ivp at the same
-tolerances, checks that the two agree, and reports the speed ratio
-(target >= 100, aim 300).
+Case II (Remark 5, nps-auv2, 100 s, rtol 1e-6) and Case I (Theorem 1, white
+noise, 100 s): the median and the minimum over ``--runs`` of
+
+- the whole ``simulate()`` (integration, outputs, checks, result);
+- the integration alone, its step, RHS and Jacobian counts, the method chosen;
+- the batched outputs call;
+- the cost per call of the compiled RHS and Jacobian (CasADi's own timers).
+
+The baseline is tests/reference/closed_loop.py: the closed loop written by
+hand from the raw files (Fossen's formulas in NumPy), with the inputs handled
+as the compiled loop handles them: the biased sine, the current and the
+set-points as functions of time, the run split at the same discontinuities
+(the onset; for white noise every output time, where CVODES restarts too). It is
+integrated by scipy's ``solve_ivp`` at the same tolerances; the benchmark
+reports both RHS counts, the cost per RHS of each, the whole-run ratio and how
+well the two agree.
+
+Targets (issue 13): Case II whole simulate() <= 15 ms, integration <= 5 ms;
+Case I <= 300 ms.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import casadi as ca
 import numpy as np
-from numpy_closed_loop import NumpyClosedLoop
-from scipy.integrate import solve_ivp
 
-from auvrac.pipeline import ensure_closed_loop, ensure_model
-from auvrac.runtime.closed_loop import build_closed_loop
-from auvrac.runtime.inputs import disturbance_inputs, setpoint_inputs, time_grid
-from auvrac.runtime.scenario import load_scenario
-from auvrac.runtime.simulate import INTEGRATOR_OPTIONS, simulate
-from auvrac.vehicle import load_vehicle
+sys.path[:0] = [str(Path(__file__).resolve().parents[1] / "reference")]
+
+from closed_loop import ReferenceClosedLoop  # noqa: E402
+
+from auvrac.pipeline import ensure_for  # noqa: E402
+from auvrac.runtime.closed_loop import build_closed_loop  # noqa: E402
+from auvrac.runtime.integration import Integration, integrate  # noqa: E402
+from auvrac.runtime.interrupt import InterruptFlag  # noqa: E402
+from auvrac.runtime.scenario import load_scenario  # noqa: E402
+from auvrac.runtime.simulate import _evaluate, _noise_at_outputs, _segment_matrix, simulate  # noqa: E402
+from auvrac.vehicle import load_vehicle  # noqa: E402
+
+
+def timed(f, runs: int) -> tuple[float, float, object]:
+    times, out = [], None
+    for _ in range(runs):
+        t = time.perf_counter()
+        out = f()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), min(times), out
+
+
+def compiled(name: str, runs: int) -> dict:
+    scenario = load_scenario(name)
+    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law)
+    loop = build_closed_loop(scenario)
+    simulate(scenario, closed_loop=loop)                      # builds and caches the integrators
+
+    def integration():
+        run = Integration(loop, InterruptFlag())
+        integrate(run)
+        return run
+
+    whole = timed(lambda: simulate(scenario, closed_loop=loop), runs)
+    integ = timed(integration, runs)
+    run = integ[2]
+    keep = run.reached + 1
+    S = _segment_matrix(loop, run.grid, keep)
+    U, _ = _noise_at_outputs(run.U, keep)
+    outputs = timed(lambda: _evaluate(loop, "outputs", run.grid, run.X, S, U, loop.p_true), runs)
+    # Per-call costs from CasADi's timers on the integrator that ran.
+    costs = {}
+    for key, entry in loop.functions.items():
+        if key[0] == "integrator":
+            stats = entry[0].stats()
+            for f in ("daeF", "jacF"):
+                n = stats.get(f"n_call_{f}", 0)
+                if n:
+                    costs.setdefault(f, []).append(stats[f"t_proc_{f}"] / n)
+    return {"scenario": scenario, "result": whole[2], "whole": whole[:2], "integration": integ[:2],
+            "outputs": outputs[:2], "run": run,
+            "per_call_us": {f: 1e6 * statistics.median(v) for f, v in costs.items()}}
+
+
+def baseline(c: dict, method: str) -> dict:
+    scenario, result = c["scenario"], c["result"]
+    noise = c["run"].U if scenario.disturbance.noise_intensity.any() else None
+    ref = ReferenceClosedLoop(scenario.path, noise=noise)
+    t = time.perf_counter()
+    x = ref.simulate(result.t, rtol=scenario.run.rtol, atol=scenario.run.atol, method=method)
+    seconds = time.perf_counter() - t
+    x0 = ref.x0()
+    calls = 2000
+    t = time.perf_counter()
+    for _ in range(calls):
+        ref(1.0, x0)
+    per_rhs = (time.perf_counter() - t) / calls
+    p = len(result.metadata["adapted"])
+    e_ref = x[14 + p:20 + p] - x[:6]           # filter (eta_des without a multi-sine) - eta
+    e = result["e"]
+    agree = float(np.abs(e_ref - e).max() / np.abs(e).max())
+    return {"seconds": seconds, "stats": ref.stats, "per_rhs_us": 1e6 * per_rhs, "agree": agree}
+
+
+def report(name: str, c: dict, b: dict | None, numpy_method: str) -> None:
+    r, run = c["result"], c["run"]
+    print(f"== {name}: {r.t[-1]:g} s, rtol {c['scenario'].run.rtol:g}; method "
+          + ", ".join(f"{ch['method']} from t = {ch['t']:g} s ({ch['reason']})" for ch in run.choices))
+    print(f"   whole simulate():  median {c['whole'][0] * 1e3:7.1f} ms, min {c['whole'][1] * 1e3:7.1f} ms")
+    print(f"   integration alone: median {c['integration'][0] * 1e3:7.1f} ms, min {c['integration'][1] * 1e3:7.1f} ms;"
+          f" {run.stats['nsteps']} steps, {run.stats['nfevals']} RHS, {run.stats['njevals']} Jacobians")
+    print(f"   outputs (one batched call, {r.t.size} points): median {c['outputs'][0] * 1e3:.1f} ms")
+    print("   compiled cost per call: " + ", ".join(f"{f} {v:.2f} us" for f, v in c["per_call_us"].items()))
+    if b is None:
+        return
+    s = b["stats"]
+    print(f"   NumPy + solve_ivp ({numpy_method}), same inputs and splits: {b['seconds']:.2f} s, "
+          f"{s['nfev']} RHS + {s['njev']} Jacobians in {s['calls']} calls; {b['per_rhs_us']:.0f} us per RHS; "
+          f"tracking errors agree to {b['agree']:.1e} of their maximum")
+    print(f"   ratio, whole run: {b['seconds'] / c['whole'][0]:.0f} x the whole simulate(), "
+          f"{b['seconds'] / c['integration'][0]:.0f} x the integration; per RHS: "
+          f"{b['per_rhs_us'] / c['per_call_us'].get('daeF', np.nan):.0f} x")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--runs", type=int, default=9)
-    parser.add_argument("--method", default="LSODA")
+    parser.add_argument("--runs", type=int, default=15)
+    parser.add_argument("--numpy-method", default="LSODA")
+    parser.add_argument("--skip-numpy", action="store_true")
     args = parser.parse_args()
-    scenario = load_scenario("case2")
-    vehicle = load_vehicle(scenario.vehicle)
-    ensure_model(vehicle)
-    ensure_closed_loop(vehicle, scenario.controller.law)
-    loop = build_closed_loop(scenario)
-    run = scenario.run
-    grid = time_grid(run.duration, run.output_step)
-    U = np.vstack([disturbance_inputs(scenario.disturbance, grid), setpoint_inputs(scenario.reference, grid)])
-    F = ca.integrator("F", "cvodes", loop.loop[f"{loop.loop.manifest['bundle']}_dae"], 0.0, grid,
-                      {"abstol": run.atol, "reltol": run.rtol, "max_num_steps": run.max_num_steps,
-                       **INTEGRATOR_OPTIONS})
-    integrate, total = [], []
-    for _ in range(args.runs):
-        t = time.perf_counter()
-        F(x0=loop.x0, p=loop.p, u=U)
-        integrate.append(time.perf_counter() - t)
-        total.append(simulate(scenario, closed_loop=loop).stats["wall_time"])
-    result = simulate(scenario, closed_loop=loop)
-    print(f"compiled, CVODES call alone: median {statistics.median(integrate) * 1e3:.1f} ms "
-          f"(min {min(integrate) * 1e3:.1f}) over {args.runs} runs; {result.stats['nsteps']} steps, "
-          f"{result.nfev} RHS, {result.njev} Jacobian evaluations")
-    print(f"compiled, whole simulate() incl. post-processing: median {statistics.median(total) * 1e3:.1f} ms")
-
-    numpy_loop = NumpyClosedLoop(loop, U, run.output_step)
-    t = time.perf_counter()
-    ref = solve_ivp(numpy_loop, (0.0, run.duration), loop.x0, method=args.method, t_eval=grid,
-                    rtol=run.rtol, atol=run.atol)
-    numpy_time = time.perf_counter() - t
-    e_np = ref.y[14 + 12:20 + 12] - ref.y[:6]
-    e_ca = result["e"]
-    diff = np.abs(e_np - e_ca).max() / np.abs(e_ca).max()
-    print(f"NumPy + solve_ivp ({args.method}): {numpy_time:.2f} s, {ref.nfev} RHS evaluations, "
-          f"status {ref.status}; tracking error agrees to {diff:.2e} of its maximum")
-    print(f"speed ratio (NumPy + solve_ivp) / (compiled CVODES call): "
-          f"{numpy_time / statistics.median(integrate):.0f}; against whole simulate(): "
-          f"{numpy_time / statistics.median(total):.0f}")
+    for name in ("case2", "case1-rho1"):
+        c = compiled(name, args.runs if name == "case2" else max(3, args.runs // 3))
+        b = None if args.skip_numpy else baseline(c, args.numpy_method)
+        report(name, c, b, args.numpy_method)
 
 
 if __name__ == "__main__":

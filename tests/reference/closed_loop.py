@@ -73,7 +73,7 @@ class ReferenceClosedLoop:
         auvrac/vehicles/, read raw) or a path relative to the scenario.
     """
 
-    def __init__(self, scenario_path):
+    def __init__(self, scenario_path, noise=None):
         scenario_path = Path(scenario_path)
         doc = tomllib.loads(scenario_path.read_text())
         self.doc = doc
@@ -135,8 +135,12 @@ class ReferenceClosedLoop:
         self.omega_d = sn.get("omega", 0.0)
         self.onset = sn.get("onset", 0.0)
         self.v_c = np.asarray(d.get("current", {}).get("velocity", np.zeros(3)), float)
-        if "white_noise" in d:
-            raise ValueError("the reference closed loop has no white noise")
+        # White noise: a (6, N) array of samples, column k acting on (t_{k-1}, t_k] (the runtime's
+        # convention); the loop is then integrated interval by interval.
+        self.noise = None if noise is None else np.asarray(noise, float)
+        self.output_step = doc["simulation"]["output_step"]
+        if "white_noise" in d and self.noise is None:
+            raise ValueError("the scenario has white noise: pass its samples as noise=")
         r = doc["reference"]
         self.W, self.Z = np.diag(r["omega"]), np.diag(r["zeta"])
         self.times = np.array([s["t"] for s in r["setpoints"]])
@@ -159,10 +163,13 @@ class ReferenceClosedLoop:
         return sorted(pts)
 
     def d_eta(self, t):
-        """Earth-frame disturbance, N and N m (zero before the onset)."""
+        """Earth-frame disturbance, N and N m (zero before the onset), with the noise sample of t's interval."""
+        d = np.zeros(6)
+        if self.noise is not None and t > 0:
+            d = d + self.noise[:, min(int(np.ceil(t / self.output_step - 1e-9)), self.noise.shape[1] - 1)]
         if t < self.onset or not (np.any(self.bias) or np.any(self.amp)):
-            return np.zeros(6)
-        return self.bias + self.amp * np.sin(self.omega_d * t)
+            return d
+        return d + self.bias + self.amp * np.sin(self.omega_d * t)
 
     def setpoint(self, t):
         """The set-point in force on (t_k, t_k+1]: the last switch strictly before t (t_0 = 0 at t = 0)."""
@@ -234,8 +241,11 @@ class ReferenceClosedLoop:
 
         t_end = float(t_eval[-1])
         edges = [0.0, *self.breakpoints(t_end), t_end]
+        if self.noise is not None:       # the input jumps at every output time
+            edges = sorted(set(edges) | {float(t) for t in t_eval})
         x = self.x0()
         out = np.empty((x.size, t_eval.size))
+        self.stats = {"nfev": 0, "njev": 0, "calls": 0}
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             mask = (t_eval >= a) & (t_eval <= b)
             sol = solve_ivp(self, (a, b), x, method=method, rtol=rtol, atol=atol, dense_output=True)
@@ -243,4 +253,7 @@ class ReferenceClosedLoop:
                 raise RuntimeError(sol.message)
             out[:, mask] = sol.sol(t_eval[mask])
             x = sol.y[:, -1]
+            self.stats["nfev"] += sol.nfev
+            self.stats["njev"] += sol.njev
+            self.stats["calls"] += 1
         return out

@@ -1,0 +1,56 @@
+"""Today's runs against stored references (tests/data/regression, tools/make_regression_reference.py).
+
+Each reference holds, every second of each shipped scenario, the state from a run
+at the scenario's tolerances and from a run at rtol = atol = 1e-8, computed when
+the physics was last meant to change. A run today must be as close to the tight
+reference as the stored run was, up to a factor, plus a few times the local
+tolerance: per state, |x - x_tight| <= 3 max|x_stored - x_tight| + 10 (rtol
+max|x| + atol). A change of method or of solver options passes; a change of
+physics (a coefficient, a unit, a sign) does not, because the stored runs agree
+with the tight ones to far less than any such change moves a trajectory.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvrac.runtime.scenario import load_scenario, shipped_scenarios
+from auvrac.runtime.simulate import simulate
+
+REFERENCES = Path(__file__).parent / "data" / "regression"
+pytestmark = pytest.mark.xdist_group("compiled-loops")
+
+
+@pytest.mark.parametrize("name", shipped_scenarios())
+def test_runs_agree_with_the_stored_references(ensured, name):
+    ref = np.load(REFERENCES / f"{name}.npz")
+    scenario = ensured(load_scenario(name))
+    result = simulate(scenario)
+    assert result.success, result.message
+    assert list(ref["state_names"]) == result.state_names
+    every = int(round(1.0 / scenario.run.output_step))
+    x = result.y[:, ::every]
+    np.testing.assert_allclose(result.t[::every], ref["t"], rtol=0, atol=1e-12)
+    tight, stored = ref["x_tight"], ref["x_run"]
+    local = float(ref["rtol"]) * np.abs(tight).max(axis=1) + float(ref["atol"])
+    allowed = 3 * np.abs(stored - tight).max(axis=1) + 10 * local
+    error = np.abs(x - tight).max(axis=1)
+    worst = int(np.argmax(error / allowed))
+    assert np.all(error <= allowed), (f"{result.state_names[worst]}: {error[worst]:.3g} > {allowed[worst]:.3g} "
+                                      f"(stored run: {np.abs(stored - tight).max(axis=1)[worst]:.3g})")
+
+
+def test_the_references_separate_right_from_wrong():
+    # The stored runs are far closer to the tight ones than the margin a physics change needs:
+    # the largest allowed error is a small part of each state's range.
+    for path in sorted(REFERENCES.glob("*.npz")):
+        ref = np.load(path)
+        tight, stored = ref["x_tight"], ref["x_run"]
+        span = np.ptp(tight, axis=1)
+        local = float(ref["rtol"]) * np.abs(tight).max(axis=1) + float(ref["atol"])
+        moving = span > 1e3 * local           # the states that move (not those at rest up to the tolerance)
+        allowed = 3 * np.abs(stored - tight).max(axis=1) + 10 * local
+        assert moving.sum() >= 12, path.name
+        worst = np.max(allowed[moving] / span[moving])
+        assert worst < 0.05, f"{path.name}: an allowed error of {worst:.1%} of a state's range"

@@ -1,0 +1,51 @@
+"""Store the shipped scenarios' trajectories as regression references (tests/data/regression/).
+
+    .venv/bin/python tools/make_regression_reference.py
+
+For each shipped scenario: the state every second from a run at the scenario's
+own tolerances and from a run at tight tolerances (rtol = atol = 1e-8), with the
+commit they were computed at. tests/test_regression.py compares today's runs
+with them. Rerun this only when the physics is meant to change, and say why in
+the commit.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from auvrac.pipeline import ensure_for
+from auvrac.runtime.closed_loop import build_closed_loop
+from auvrac.runtime.scenario import load_scenario, shipped_scenarios
+from auvrac.runtime.simulate import simulate
+from auvrac.vehicle import load_vehicle
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "tests" / "data" / "regression"
+TIGHT = 1e-8
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    for name in shipped_scenarios():
+        scenario = load_scenario(name)
+        ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law)
+        loop = build_closed_loop(scenario)
+        run = simulate(scenario, closed_loop=loop)
+        tight = simulate(scenario.replace_run(rtol=TIGHT, atol=TIGHT), closed_loop=loop)
+        if not (run.success and tight.success):
+            raise RuntimeError(f"{name}: {run.message} / {tight.message}")
+        every = int(round(1.0 / scenario.run.output_step))
+        np.savez_compressed(OUT / f"{name}.npz", t=run.t[::every], x_run=run.y[:, ::every],
+                            x_tight=tight.y[:, ::every], rtol=scenario.run.rtol, atol=scenario.run.atol,
+                            tight=TIGHT, state_names=np.array(run.state_names), commit=commit)
+        err = np.abs(run.y - tight.y).max(axis=1) / (scenario.run.rtol * np.abs(tight.y).max(axis=1)
+                                                     + scenario.run.atol)
+        print(f"{name}: {run.stats['nsteps']} steps; |run - tight| <= {err.max():.1f} (rtol |x|max + atol)")
+
+
+if __name__ == "__main__":
+    main()
