@@ -187,7 +187,7 @@ def simulate(scenario, cache: str | os.PathLike | None = None,
         scenario = load_scenario(scenario)
     if duration is not None:
         scenario = scenario.replace_run(duration=duration)
-    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache)
+    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated)
     return _simulate(scenario, cache=cache, progress=progress)
 
 

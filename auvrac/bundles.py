@@ -7,6 +7,7 @@ writes it into the manifest. Both compute it here, so they cannot disagree.
 
 from __future__ import annotations
 
+from auvrac.errors import VehicleFileError
 from auvrac.vehicle import Vehicle
 
 __all__ = ["c_name", "model_bundle_name", "model_structure", "closed_loop_bundle_name",
@@ -30,8 +31,8 @@ def model_structure(vehicle: Vehicle) -> dict:
             "theta_p": list(vehicle.controller.adapted)}
 
 
-def closed_loop_bundle_name(vehicle_name: str, law: str) -> str:
-    """Name of a closed-loop bundle (``nps_auv2_theorem2``).
+def closed_loop_bundle_name(vehicle_name: str, law: str, actuated: bool = False) -> str:
+    """Name of a closed-loop bundle (``nps_auv2_theorem2``, ``nps_auv2_remark5_actuated``).
 
     Parameters
     ----------
@@ -39,11 +40,13 @@ def closed_loop_bundle_name(vehicle_name: str, law: str) -> str:
         vehicle name, e.g. ``nps-auv2``
     law : str
         controller law, e.g. ``remark5``
+    actuated : bool
+        With the vehicle's actuators (allocation, limits, lags) between the law and the plant.
     """
-    return f"{c_name(vehicle_name)}_{c_name(law)}"
+    return f"{c_name(vehicle_name)}_{c_name(law)}" + ("_actuated" if actuated else "")
 
 
-def closed_loop_structure(vehicle: Vehicle, law: str) -> dict:
+def closed_loop_structure(vehicle: Vehicle, law: str, actuated: bool = False) -> dict:
     """What the closed loop of ``vehicle`` under ``law`` is generated from.
 
     Parameters
@@ -51,6 +54,14 @@ def closed_loop_structure(vehicle: Vehicle, law: str) -> dict:
     vehicle : Vehicle
     law : str
         controller law
+    actuated : bool
+        With the vehicle's actuators.
     """
-    return {"kind": "closed_loop", "law": law, "vehicle": vehicle.structure(),
-            "theta_p": list(vehicle.controller.adapted)}
+    out = {"kind": "closed_loop", "law": law, "vehicle": vehicle.structure(),
+           "theta_p": list(vehicle.controller.adapted)}
+    if actuated:
+        if vehicle.actuators is None:
+            raise VehicleFileError(vehicle.path, "actuators", "is missing: the run asks for the vehicle's actuators",
+                                   "add an [actuators] block (docs/formats.md) or set [plant] actuators = false")
+        out["actuators"] = {"kind": vehicle.actuators.kind, "names": list(vehicle.actuators.names)}
+    return out

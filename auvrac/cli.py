@@ -95,8 +95,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     vehicles = [load_vehicle(name) for name in names]
     for vehicle in vehicles:
         reports = [ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)]
-        reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force)
-                    for law in args.controller]
+        reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force,
+                                       actuated=args.actuated) for law in args.controller]
         for report in reports:
             timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
             if report.status.startswith("up to date"):
@@ -141,7 +141,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
                           f"results of scenario {scenario.name!r}")
     vehicle = load_vehicle(scenario.vehicle)
-    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr)
+    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated)
     _stderr(f"simulating {scenario.name}: {scenario.run.duration:g} s of simulated time")
     progress = _Progress(f"simulating {scenario.name}")
     try:
@@ -231,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--cache", help="cache folder for compiled libraries (default $AUVRAC_CACHE "
                      "or ~/.cache/auvrac)")
     gen.add_argument("--force", action="store_true", help="regenerate and rebuild even when up to date")
+    gen.add_argument("--actuated", action="store_true",
+                     help="the closed loops with the vehicle's [actuators] (limits, allocation, lag)")
     gen.add_argument("--controller", action="append", default=[], metavar="LAW",
                      help=f"also generate the closed loop under LAW ({', '.join(law_names())})")
     gen.set_defaults(run=_cmd_generate)

@@ -139,6 +139,11 @@ for _info in (
             {"dead_zone_alpha": True}, (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),
     LawInfo("remark5-alpha-dz", "Remark 5 with a dead zone on alpha_hat too", "remark5",
             {"dead_zone_alpha": True}, (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),
+    LawInfo("theorem2-aw", "Theorem 2 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
+            "cannot produce the commanded force", "theorem2", {"anti_windup": True}, (*_BASE, "gamma_beta")),
+    LawInfo("remark5-aw", "Remark 5 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
+            "cannot produce the commanded force", "remark5", {"anti_windup": True},
+            (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),
 ):
     register(_info)
 

@@ -74,21 +74,24 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
 
 
 def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None = None,
-                       cache: str | os.PathLike | None = None, force: bool = False) -> GenerationReport:
+                       cache: str | os.PathLike | None = None, force: bool = False,
+                       actuated: bool = False) -> GenerationReport:
     """Make sure the closed loop of ``vehicle`` under ``law`` is generated and compiled.
 
     Parameters are those of :func:`ensure_model`, plus ``law`` (a registered law,
-    :mod:`auvrac.laws`).
+    :mod:`auvrac.laws`) and ``actuated`` (with the vehicle's ``[actuators]``
+    between the law and the plant).
     """
     from auvrac.derive.closed_loop import closed_loop_bundle
 
     law_info(law)
-    return _ensure(closed_loop_bundle_name(vehicle.name, law), closed_loop_structure(vehicle, law),
-                   lambda: closed_loop_bundle(vehicle, law), out, cache, force)
+    return _ensure(closed_loop_bundle_name(vehicle.name, law, actuated),
+                   closed_loop_structure(vehicle, law, actuated),
+                   lambda: closed_loop_bundle(vehicle, law, actuated), out, cache, force)
 
 
 def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
-               log: Callable[[str], None] | None = None) -> list[GenerationReport]:
+               log: Callable[[str], None] | None = None, actuated: bool = False) -> list[GenerationReport]:
     """The model and the closed loop a scenario needs, each up to date; reports what changed.
 
     Parameters
@@ -98,8 +101,10 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
     cache : path, optional
     log : callable, optional
         Receives a line per bundle that was not up to date.
+    actuated : bool
+        The closed loop with the vehicle's actuators.
     """
-    reports = [ensure_model(vehicle, cache=cache), ensure_closed_loop(vehicle, law, cache=cache)]
+    reports = [ensure_model(vehicle, cache=cache), ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)]
     for report in reports:
         if report.status != "up to date" and log is not None:
             log(f"{report.bundle}: {report.status} "
@@ -116,7 +121,8 @@ def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str
 
     Parameters
     ----------
-    pairs : iterable of (Vehicle, str)
+    pairs : iterable of (Vehicle, str) or (Vehicle, str, bool)
+        Vehicle, law and, optionally, whether actuated.
     cache : path, optional
     log : callable, optional
         Receives a line per bundle that was not up to date.
@@ -125,10 +131,11 @@ def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str
     from concurrent.futures import ThreadPoolExecutor
 
     tasks: dict[str, Callable[[], GenerationReport]] = {}
-    for vehicle, law in pairs:
+    for vehicle, law, *rest in pairs:
+        actuated = bool(rest and rest[0])
         tasks.setdefault(model_bundle_name(vehicle.name), lambda v=vehicle: ensure_model(v, cache=cache))
-        tasks.setdefault(closed_loop_bundle_name(vehicle.name, law),
-                         lambda v=vehicle, w=law: ensure_closed_loop(v, w, cache=cache))
+        tasks.setdefault(closed_loop_bundle_name(vehicle.name, law, actuated),
+                         lambda v=vehicle, w=law, a=actuated: ensure_closed_loop(v, w, cache=cache, actuated=a))
     # The biggest (closed loops) first, so that the small ones fill the gaps.
     order = sorted(tasks, key=lambda name: name.endswith("_model"))
     with ThreadPoolExecutor(max(1, workers or min(2, os.cpu_count() or 1))) as pool:

@@ -32,11 +32,13 @@ from auvrac.runtime.simulate import simulate
 from auvrac.vehicle import load_vehicle
 from auvrac.verification import law_jobs, start_certificates
 
-__all__ = ["CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
+__all__ = ["CASES", "SATURATION_CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
            "along_runs", "verifier_summary"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
+#: Beyond the paper: Case II with the actuators' limits, without and with anti-windup.
+SATURATION_CASES = ("case2-saturated", "case2-saturated-aw")
 #: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
 #: critically damped, third order) is within 1 % of the set-point after about 20 s.
 SETTLE_TIME = 20.0
@@ -201,7 +203,21 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
             f"Paper: the parameters converge in Case II (Figs. 5, 6). Measured: {len(conv)} of Z_wdot, K_pdot, "
             f"N_rdot within {CONVERGED:.0%}; excitation ratio {c2['excitation']['ratio']:.2e}.")
     summary["comparison_with_paper"] = claims
+    saturated = {name: _saturation(results[name]) for name in SATURATION_CASES if name in results}
+    if saturated:
+        summary["saturation"] = saturated
     return summary
+
+
+def _saturation(r: Result) -> dict:
+    """How long the actuators could not produce the command, and what the law did meanwhile."""
+    k = r.t >= min(SETTLE_TIME, settle_time(float(r.t[-1])))
+    return {"unattainable_fraction": float(1.0 - r["attainable"].mean()),
+            "peak_commanded_heave_N": float(np.abs(r["tau_cmd"][2]).max()),
+            "peak_achieved_heave_N": float(np.abs(r["tau"][2]).max()),
+            "beta_hat_max": float(r["beta_hat"].max()),
+            "max_abs_depth_error_after_settling_m": float(np.abs(r["e"][2, k]).max()),
+            "status": r.message}
 
 
 def _markdown(summary: dict) -> str:
@@ -259,6 +275,20 @@ def _markdown(summary: dict) -> str:
                          f"time, smallest margin {r['smallest']:.4g} at t = {r['at_t']:.1f} s (relative "
                          f"{r['relative']:.1e}), true alpha {r['alpha']:.4g}, beta {r['beta']:.4g}")
         lines.append("")
+    if "saturation" in summary:
+        lines += ["## Beyond the paper: actuator limits (Fig. 7)", "",
+                  "Case II with nps-auv2's [actuators] (per-axis limits, 5 kN in heave, 0.2 s lag, allocation "
+                  "at the 20 Hz output rate).", "",
+                  "| run | command unattainable | peak heave commanded | peak heave achieved | max beta_hat | "
+                  "max depth error after settling | status |", "|---|---|---|---|---|---|---|"]
+        for name, s in summary["saturation"].items():
+            lines.append(f"| {name} | {s['unattainable_fraction']:.1%} of outputs | "
+                         f"{s['peak_commanded_heave_N']:.4g} N | {s['peak_achieved_heave_N']:.4g} N | "
+                         f"{s['beta_hat_max']:.4g} N | "
+                         f"{s['max_abs_depth_error_after_settling_m']:.3g} m | {s['status']} |")
+        lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
+                  "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
+                  "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
     lines += ["## Where the result differs from the paper's claims", ""]
     lines += [f"- {c}" for c in summary["comparison_with_paper"]]
     return "\n".join(lines) + "\n"
@@ -282,7 +312,7 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     out = {"runs": {}}
     for name in cases:
         sc = load_scenario(name)
-        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache)
+        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, actuated=sc.actuated)
         r = results[name] if results and name in results else simulate(sc, cache=cache)
         check = integrated_inequality(r)
         out["runs"][name] = {"law": sc.controller.law, "holds": check["holds"], "smallest": check["smallest"],
@@ -367,7 +397,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         raise OutputPathError(f"{final} exists, is not empty and is not an earlier reproduction",
                               "choose another --out or remove the folder")
     started = time.perf_counter()
-    scenarios = {name: load_scenario(name) for name in CASES}
+    scenarios = {name: load_scenario(name) for name in CASES + SATURATION_CASES}
     if duration is not None:
         try:
             scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
@@ -381,7 +411,8 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     pending = start_certificates(law_jobs(None, False), VERIFIER_POINTS, 0, workers, cache) if verify else None
     out = None
     try:
-        ensure_all([(load_vehicle(sc.vehicle), sc.controller.law) for sc in scenarios.values()], cache=cache,
+        ensure_all([(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated) for sc in scenarios.values()],
+                   cache=cache,
                    log=log, workers=workers)
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
@@ -417,6 +448,9 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started) -> 
         "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
         "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
         "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
+        "fig7": plots.fig_saturation({"Remark 5": results["case2-saturated"],
+                                      "Remark 5, anti-windup": results["case2-saturated-aw"]}, 2,
+                                     "Fig. 7 (not in the paper): Case II with actuator limits, heave"),
     }
     for key, fig in figs.items():
         files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")

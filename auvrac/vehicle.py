@@ -24,6 +24,7 @@ from .errors import VehicleFileError
 from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
 
 __all__ = [
+    "Actuators",
     "CrossFlow",
     "ControllerModel",
     "Thrusters",
@@ -116,6 +117,41 @@ class Thrusters:
 
 
 @dataclass(frozen=True)
+class Actuators:
+    """Actuator limits and dynamics (the ``[actuators]`` block).
+
+    Attributes
+    ----------
+    kind : str
+        ``"thrusters"`` (the ``[thrusters]`` layout, allocation B = [e_i; r_i x e_i])
+        or ``"axes"`` (one virtual actuator per axis of tau, B = I).
+    names : tuple of str
+    forward, reverse : ndarray (m,)
+        Largest forward force and largest reverse force magnitude of each
+        actuator, N (N m for the moment axes): its force is in [-reverse, forward].
+    time_constant : float or None
+        First-order lag of every actuator, s (None: the force follows the command).
+    deadband : ndarray (m,)
+        Commands of magnitude below it give no force, N (0: none).
+    source : str
+        Where the numbers come from.
+    """
+
+    kind: str
+    names: tuple[str, ...]
+    forward: np.ndarray
+    reverse: np.ndarray
+    time_constant: float | None
+    deadband: np.ndarray
+    source: str
+
+    @property
+    def count(self) -> int:
+        """Number of actuators m."""
+        return len(self.names)
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A validated vehicle, all values dimensional (SI).
 
@@ -146,6 +182,8 @@ class Vehicle:
     thrusters : Thrusters or None
     unchecked : tuple of str
         Keys whose values could not be checked against the original source.
+    actuators : Actuators or None
+        Limits and dynamics of the actuators (scenarios with ``[plant] actuators = true``).
     """
 
     name: str
@@ -166,6 +204,7 @@ class Vehicle:
     controller: ControllerModel
     thrusters: Thrusters | None
     unchecked: tuple[str, ...] = field(default=())
+    actuators: Actuators | None = None
 
     def inertia_tensor(self) -> np.ndarray:
         """I_b about the body origin, kg m^2 (Fossen 2021 eq. 3.34 convention)."""
@@ -354,9 +393,12 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
                                   added_mass, damping, cross_flow)
     thr_table = top.table_of("thrusters", "thruster positions and directions", required=False)
     thrusters = None if thr_table is None else _read_thrusters(thr_table)
+    act_table = top.table_of("actuators", "actuator limits and dynamics", required=False)
+    actuators = None if act_table is None else _read_actuators(act_table, thrusters)
     top.finish()
 
-    known = set(added_mass) | set(damping) | {"thrusters", "cross_flow", "rigid_body", "environment"}
+    known = set(added_mass) | set(damping) | {"thrusters", "cross_flow", "rigid_body", "environment", "actuators"}
+    known |= {f"actuators.{k}" for k in ("forward", "reverse", "axis_limits", "time_constant", "deadband")}
     known |= {f"rigid_body.{k}" for k in ("mass", "weight", "buoyancy", "r_g", "r_b")}
     known |= {f"rigid_body.inertia.{k}" for k in ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz")}
     for key in unchecked:
@@ -367,7 +409,7 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     vehicle = Vehicle(name=name, description=description, source=source, path=path, rho=rho,
                       gravity=gravity, mass=mass, weight=weight, buoyancy=buoyancy, r_g=r_g, r_b=r_b,
                       inertia=inertia, added_mass=added_mass, damping=damping, cross_flow=cross_flow,
-                      controller=controller, thrusters=thrusters, unchecked=unchecked)
+                      controller=controller, thrusters=thrusters, unchecked=unchecked, actuators=actuators)
     _check_magnitudes(vehicle, path)
     _check_definite(vehicle, path)
     return vehicle
@@ -512,6 +554,65 @@ def _read_thrusters(table: TableReader) -> Thrusters:
         raise table.fail("directions", f"the allocation matrix has rank {rank} < 6",
                          "the paper's controller needs a fully actuated vehicle; check the layout")
     return thrusters
+
+
+AXIS_NAMES = ("X", "Y", "Z", "K", "M", "N")
+
+
+def _per_actuator(table: TableReader, key: str, m: int, what: str, required: bool = True,
+                  nonnegative_only: bool = False) -> np.ndarray | None:
+    """One number for every actuator, or one per actuator (m of them), each > 0 (or >= 0)."""
+    raw = table.table.get(key)
+    if raw is None:
+        if required:
+            table.number(key, what)            # raises the missing-key error
+        return None
+    if isinstance(raw, list):
+        values = np.array(table.vector(key, m, what), dtype=float)
+    else:
+        values = np.full(m, table.number(key, what))
+    bad = np.flatnonzero(values < 0 if nonnegative_only else values <= 0)
+    if bad.size:
+        raise table.fail(key, f"entry {bad[0]} is {values[bad[0]]:g}; {what} must be "
+                         + (">= 0" if nonnegative_only else "> 0"), "give magnitudes (positive numbers)")
+    return values
+
+
+def _read_actuators(table: TableReader, thrusters: Thrusters | None) -> Actuators:
+    source = table.string("source", "where the limits come from")
+    if thrusters is not None:
+        if "axis_limits" in table.table:
+            raise table.fail("axis_limits", "is for vehicles without a [thrusters] layout",
+                             "give forward and reverse thrust limits per thruster instead")
+        m, names, kind = len(thrusters.names), thrusters.names, "thrusters"
+        forward = _per_actuator(table, "forward", m, "largest forward thrust, N")
+        reverse = _per_actuator(table, "reverse", m, "largest reverse thrust (magnitude), N")
+        stronger = table.boolean("reverse_above_forward", "accept reverse limits above the forward ones",
+                                 required=False)
+        worse = np.flatnonzero(reverse > forward)
+        if worse.size and not stronger:
+            k = int(worse[0])
+            raise table.fail("reverse", f"{names[k]}'s reverse limit {reverse[k]:g} N is above its forward limit "
+                             f"{forward[k]:g} N (a propeller is usually weaker in reverse)",
+                             "check both; if it really is stronger in reverse, add `reverse_above_forward = true`")
+    else:
+        if "forward" in table.table or "reverse" in table.table:
+            raise table.fail("forward", "needs a [thrusters] layout", "give axis_limits = [X, Y, Z, K, M, N] "
+                             "(N, N m) for a vehicle without one, or add [thrusters]")
+        m, names, kind = 6, AXIS_NAMES, "axes"
+        limits = _per_actuator(table, "axis_limits", 6, "largest force or moment per axis, N and N m")
+        forward = reverse = limits
+    time_constant = table.number("time_constant", "first-order lag of the actuators, s", required=False,
+                                 positive=True)
+    deadband = _per_actuator(table, "deadband", m, "deadband, N", required=False, nonnegative_only=True)
+    deadband = np.zeros(m) if deadband is None else deadband
+    if np.any(deadband >= np.minimum(forward, reverse)):
+        raise table.fail("deadband", "reaches an actuator's limit", "give a deadband below the limits")
+    table.finish()
+    for key, values in (("forward", forward), ("reverse", reverse), ("deadband", deadband)):
+        for k, v in enumerate(values):
+            _check_magnitude(table.path, f"actuators.{key}[{k}]", v)
+    return Actuators(kind, tuple(names), forward, reverse, time_constant, deadband, source)
 
 
 def _check_definite(vehicle: Vehicle, path: str) -> None:

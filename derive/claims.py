@@ -138,6 +138,23 @@ class Claim:
     text: str
 
 
+def switch_region(law: ControllerLaw, w: sp.Expr) -> str:
+    """Where the law promises its switch w equals 1, in words.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    w : Expr
+        One of the law's switches.
+    """
+    parts = []
+    if sp.sympify(w).free_symbols & set(law.sig.e):
+        parts.append("||e|| >= epsilon + width")
+    if law.saturation_aware:
+        parts.append("no actuator saturated")
+    return " and ".join(parts) or "everywhere"
+
+
 def claimed_bound(law: ControllerLaw, plant: PlantSymbols, with_user_terms: bool = True) -> Claim:
     """The bound the law claims for V_dot (U_dot), see the module docstring.
 
@@ -167,10 +184,12 @@ def claimed_bound(law: ControllerLaw, plant: PlantSymbols, with_user_terms: bool
     extra = sp.S.Zero
     if law.dead_zone_beta is not None:
         extra += (1 - law.dead_zone_beta) * (plant.beta - sig.beta_hat) * nS
-        text += "; dead zone on beta_hat: + (1 - w) beta_tilde ||S||, 0 where w = 1 (||e|| >= epsilon + width)"
+        text += ("; switch on beta_hat: + (1 - w) beta_tilde ||S||, 0 where w = 1 "
+                 f"({switch_region(law, law.dead_zone_beta)})")
     if law.dead_zone_alpha is not None:
         extra += (1 - law.dead_zone_alpha) * (plant.alpha - sig.alpha_hat) * ((S.T * S)[0] / 2 + nS * nSr)
-        text += "; dead zone on alpha_hat: + (1 - w_a) alpha_tilde (||S||^2/2 + ||S|| ||S_r||)"
+        text += ("; switch on alpha_hat: + (1 - w_a) alpha_tilde (||S||^2/2 + ||S|| ||S_r||), 0 where w_a = 1 "
+                 f"({switch_region(law, law.dead_zone_alpha)})")
     if with_user_terms and law.claim_extra is not None:
         user_terms, _ = law.claim_extra(law, plant)
         extra += user_terms

@@ -53,6 +53,7 @@ from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
 from auvrac.laws import GAINS, law_info
 from auvrac.vehicle import Vehicle
 
+from .actuators import actuator_model, allocation_matrix
 from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, declare, signals
 from .environment import current, disturbance
@@ -90,6 +91,7 @@ class _Parts:
     lets: tuple
     ode_lets: tuple
     ode: sp.Matrix
+    tau_cmd: sp.Matrix
     outputs: tuple
     diagnostics: tuple
     lyapunov: tuple
@@ -190,7 +192,30 @@ def _segment(s: LayoutBuilder):
     return t_offset, gate0, gate_rate, setpoint
 
 
-def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regressor]:
+def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBuilder):
+    """Parameter, input and state blocks of the actuators, and their model (see derive/actuators.py)."""
+    act = vehicle.actuators
+    m = act.count
+    if act.kind == "thrusters":
+        positions = p.add("act.position", matrix_symbols("act.position", m, 3), "m",
+                          "thruster positions r_i in body axes, row by row", packing="matrix")
+        directions = p.add("act.direction", matrix_symbols("act.direction", m, 3), "-",
+                           "unit thrust directions e_i, row by row", packing="matrix")
+        B = allocation_matrix(positions, directions)
+    else:
+        B = sp.eye(6)
+    lag = p.add("act.lag", sp.Matrix([_sym("act.lag")]), "-", "1: first-order lag; 0: force = command")[0]
+    rate = p.add("act.rate", sp.Matrix([_sym("act.rate")]), "1/s", "1 / time constant")[0]
+    command = u.add("command", _col("act.command", m), "N (N m for moment axes)",
+                    "allocated actuator commands, held over the output interval", elements=list(act.names))
+    sat = u.add("saturation", sp.Matrix([_sym("act.saturation")]), "-",
+                "1 while the allocation cannot produce the commanded force (saturated), else 0")[0]
+    state = x.add("thrust_lag", _col("act.force", m), "N (N m for moment axes)", "actuator forces (lag states)",
+                  elements=[f"thrust_lag[{n}]" for n in act.names])
+    return actuator_model(B, command, state, lag, rate), sat
+
+
+def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
     plant_b = body_model(vehicle, "plant")
     plant = earth_model(plant_b)
     model_b = body_model(vehicle, "controller")
@@ -208,6 +233,7 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
                   elements=[f"guard.{g}" for g, _, _ in GUARDS])
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
+    actuators, sat = _actuators(vehicle, p, u, x) if actuated else (None, sp.S.Zero)
     theta_true = p_true.add("theta_true", _col("theta_true", sig.p), "SI", "the plant's Theta_p")
     M_plant = p_true.add("M_plant", matrix_symbols("M_plant", 6, 6), "kg...", "the plant's (perturbed) M",
                          packing="matrix")
@@ -229,6 +255,7 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
     binding |= {sig0.M0[i, j]: M0[i, j] for i in range(6) for j in range(6)}
     binding |= {sig0.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
     binding |= {getattr(sig0, name): value for name, value in gains.items()}
+    binding[sig0.sat] = sat          # the allocation's saturation indicator (0 with ideal actuators)
     bind = lambda e: e.xreplace(binding)  # noqa: E731
 
     eta_dot_sym = _col("eta_dot", 6)
@@ -253,15 +280,17 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
         Let(sig.eta_des_ddot, value=ref.eta_des_ddot),
         Let(tau_eta_sym, value=law.tau_eta.applyfunc(bind)),            # paper eq. 6
         Let(tau_sym, value=J.T * tau_eta_sym),                           # tau = J^T tau_eta
-        Let(nu_dot_sym, value=M_inv * (tau_sym + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
-                                       + plant_b.M_A * cur.nu_c_dot)),
     )
+    # The force on the plant: the command itself, or what the actuators make of it.
+    tau_plant = tau_sym if actuators is None else actuators.tau
+    lets += (Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
+                                            + plant_b.M_A * cur.nu_c_dot)),)
     running = _sym("running")
     ode_lets = lets + (Let(sp.Matrix([running]), value=sp.Matrix([_running(guard, eta, nu, sig.e, tau_sym)])),)
     ode = running * sp.Matrix.vstack(
         eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
         sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
-        x_f_dot, x_f_ddot, ref.x_f_dddot)
+        x_f_dot, x_f_ddot, ref.x_f_dddot, *(() if actuators is None else (actuators.force_dot,)))
 
     # Outputs: the true inertia in the earth frame and its rate, the lumped uncertainty of
     # eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta.
@@ -273,7 +302,8 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
     eta_dd = J * nu_dot_sym + plant.J_dot * nu
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
     outputs = (
-        Port("tau", tau_sym, TAU_UNITS, "body-frame control force"),
+        Port("tau", tau_plant, TAU_UNITS, "body-frame force on the plant (achieved by the actuators)"),
+        Port("tau_cmd", tau_sym, TAU_UNITS, "body-frame force the law commands, J^T tau_eta"),
         Port("tau_eta", tau_eta_sym, TAU_UNITS + " (earth frame)", "paper eq. 6"),
         Port("e", sig.e, ETA_UNITS, "eta_des - eta"),
         Port("e_dot", sig.e_dot, RATES, "eta_des_dot - eta_dot"),
@@ -287,7 +317,10 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
         Port("w_alpha", sp.Matrix([bind(w_alpha)]), "-", "dead-zone weight on alpha_hat_dot (1: none)"),
         Port("w_beta", sp.Matrix([bind(w_beta)]), "-", "dead-zone weight on beta_hat_dot (1: none)"),
         Port("c", sp.Matrix([bind(law.c)]), "W", "c(t)"),
-    )
+    ) + (() if actuators is None else (
+        Port("thrust", actuators.force, "N (N m for moment axes)", "actuator forces acting"),
+        Port("B", actuators.B, "m and -", "allocation matrix, tau = B f"),
+    ))
     diagnostics = (
         Port("eta_dd", eta_dd, ACCELERATIONS, "earth-frame acceleration"),
         Port("nu_dot", nu_dot_sym, ACCELERATIONS, "body acceleration"),
@@ -322,11 +355,12 @@ def _parts(vehicle: Vehicle, law_name: str) -> tuple[_Parts, ControllerLaw, Regr
     lyapunov_lets = tuple(Let(let.symbols, value=let.value.applyfunc(bind)) if let.value is not None else
                           Let(let.symbols, solve=tuple(m.applyfunc(bind) for m in let.solve))
                           for let in lyapunov_lets)
-    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, outputs, diagnostics, lyapunov, lyapunov_lets)
+    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
+                   lyapunov_lets)
     return parts, law, reg
 
 
-def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
+def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) -> Bundle:
     """Generate-ready closed loop of ``vehicle`` under the registered law ``law_name``.
 
     Parameters
@@ -334,6 +368,10 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
     vehicle : Vehicle
     law_name : str
         A law of :mod:`auvrac.laws` (``theorem1``, ``theorem2``, ``remark5``, ...).
+    actuated : bool
+        With the vehicle's actuators between the law and the plant (derive/actuators.py):
+        extra ``thrust`` states, ``command`` and ``saturation`` inputs, a ``command``
+        function giving the commanded force to the allocation.
 
     Returns
     -------
@@ -342,8 +380,8 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
         and p_true and the law's metadata.
     """
     info = law_info(law_name)
-    parts, law, reg = _parts(vehicle, law_name)
-    name = closed_loop_bundle_name(vehicle.name, law_name)
+    parts, law, reg = _parts(vehicle, law_name, actuated)
+    name = closed_loop_bundle_name(vehicle.name, law_name, actuated)
     empty = sp.zeros(0, 1)
     t_port = Port("t", sp.Matrix([parts.t_int]), "s", "integrator time (t + t_offset is the run's time)")
     x_port = Port("x", parts.x.column(), "see layouts.x", "closed-loop state")
@@ -366,13 +404,18 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str) -> Bundle:
                                lets=parts.lets)
     lyapunov = FunctionSpec(f"{name}_lyapunov", signature, parts.lyapunov,
                             "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets)
+    functions = (dae, outputs, diagnostics, lyapunov)
+    if actuated:
+        functions += (FunctionSpec(f"{name}_command", (t_port, x_port, p_port, s_port, u_port),
+                                   (Port("tau_cmd", parts.tau_cmd, TAU_UNITS, "commanded body force, J^T tau_eta"),),
+                                   "the force the law commands, for the allocation", lets=parts.lets),)
     metadata = {
         "name": law_name, "description": info.description, "uses_beta": law.uses_beta,
         "dead_zone_alpha": law.dead_zone_alpha is not None, "dead_zone_beta": law.dead_zone_beta is not None,
         "gains": list(info.gains), "adapted": [q.name for q in reg.adapted],
-        "dae_parameter": ["p", "s"],
+        "dae_parameter": ["p", "s"], "saturation_aware": law.saturation_aware,
     }
-    return Bundle(name=name, functions=(dae, outputs, diagnostics, lyapunov),
+    return Bundle(name=name, functions=functions,
                   layouts={k: getattr(parts, k).layout() for k in ("x", "p", "s", "u", "p_true")},
-                  structure=closed_loop_structure(vehicle, law_name),
+                  structure=closed_loop_structure(vehicle, law_name, actuated),
                   metadata={"prefix": name, "law": metadata})

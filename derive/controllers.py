@@ -46,7 +46,7 @@ ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
 #: Fields of :class:`Signals` a law may read: what a vehicle's computer has (measurements,
 #: reference, estimates, model, gains, time). The plant's true values are not among them.
 IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "Theta_hat", "alpha_hat",
-                 "beta_hat", "K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon",
+                 "beta_hat", "sat", "K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon",
                  "width")
 
 
@@ -89,6 +89,9 @@ class Signals:
     Theta_hat : Matrix (p, 1)
     alpha_hat, beta_hat : Symbol
         Real: their signs are derived by the verifier from the update laws.
+    sat : Symbol
+        The allocation's saturation indicator, in [0, 1] (1: an actuator is at its
+        limit; always 0 with ideal actuators).
     K, M0 : Matrix (n, n)
         Gain (declared positive definite) and nominal inertia (symmetric,
         declared positive definite: it is the nominal model's M_eta).
@@ -112,6 +115,7 @@ class Signals:
     Theta_hat: sp.Matrix
     alpha_hat: sp.Symbol
     beta_hat: sp.Symbol
+    sat: sp.Symbol
     K: sp.Matrix
     M0: sp.Matrix
     Gamma: sp.Matrix
@@ -146,7 +150,8 @@ def signals(n: int = 6, p: int = 12) -> Signals:
         zeta=sp.Matrix(n, p, lambda i, j: sp.Symbol(f"zeta_{i}_{j}", real=True)),
         H0=col("H0_", n), Theta_hat=col("Theta_hat", p),
         alpha_hat=sp.Symbol("alpha_hat", real=True), beta_hat=sp.Symbol("beta_hat", real=True),
-        K=positive_definite_matrix("K", n), M0=positive_definite_matrix("M0", n),
+        sat=sp.Symbol("sat", nonnegative=True), K=positive_definite_matrix("K", n),
+        M0=positive_definite_matrix("M0", n),
         Gamma=positive_definite_matrix("Gamma", p),
         **{g.signal: pos(g.signal) for g in GAINS},
     )
@@ -196,9 +201,11 @@ class ControllerLaw:
     uses_beta : bool
         Whether beta_hat and U = V + beta_tilde^2/(2 gamma_b) belong to the law.
     dead_zone_beta, dead_zone_alpha : Expr or None
-        The switches w(||e||) on the beta_hat and alpha_hat updates. The claim
-        adds (1 - w) times the update's term, and promises w = 1 wherever
-        ||e|| >= epsilon + width (outside the dead zone).
+        The switches w on the beta_hat and alpha_hat updates (a dead zone in
+        ||e||, the saturation indicator, or both). The claim adds (1 - w) times
+        the update's term, and promises w = 1 wherever ||e|| >= epsilon + width
+        (outside the dead zone) and, for a saturation-aware law, no actuator
+        saturates (sat = 0).
     errata : tuple of str
         Printed errata reproduced (empty for the corrected law).
     claim_extra : callable, optional
@@ -225,6 +232,7 @@ class ControllerLaw:
     dead_zone_alpha: sp.Expr | None = None
     errata: tuple[str, ...] = field(default=())
     claim_extra: Callable | None = None
+    saturation_aware: bool = False
 
 
 def _common(sig: Signals, errata: tuple[str, ...]):
@@ -274,7 +282,8 @@ def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
                          errata=tuple(errata))
 
 
-def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False) -> ControllerLaw:
+def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
+             anti_windup: bool = False) -> ControllerLaw:
     """Theorem 2: robust adaptive control for bounded perturbations (paper eq. 22, 23).
 
     tau_s = 0, tau_a = tau_a1 + beta_hat^2 S / (||S|| beta_hat + c(t)),
@@ -288,6 +297,9 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
         printed errata to reproduce
     dead_zone_alpha : bool
         also a dead zone on alpha_hat_dot
+    anti_windup : bool
+        stop the alpha_hat and beta_hat updates while an actuator saturates:
+        both rates times (1 - sat)
     """
     if "tau_s_sign" in errata:
         raise ValueError("erratum 'tau_s_sign' concerns Theorem 1 only (Theorem 2 has tau_s = 0)")
@@ -296,14 +308,20 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
     tau_s = sp.zeros(sig.n, 1)
     tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a             # eq. 6
     w_alpha = smoothstep_dead_zone(norm(sig.e), sig.epsilon, sig.width) if dead_zone_alpha else None
-    return ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else ""),
+    w_beta = None
+    if anti_windup:                                                 # conditional adaptation
+        w_alpha = (1 - sig.sat) * (w_alpha if w_alpha is not None else 1)
+        w_beta = 1 - sig.sat
+    return ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else "") + ("-aw" if anti_windup else ""),
                          "Theorem 2, robust adaptive (bounded perturbations)", sig, S, S_r, c, tau_a,
                          tau_s, tau_eta, Theta_hat_dot,
                          alpha_rate * (w_alpha if w_alpha is not None else 1),
-                         sig.gamma_b * nS, True, None, w_alpha, tuple(errata))  # eq. 23
+                         sig.gamma_b * nS * (w_beta if w_beta is not None else 1), True, w_beta, w_alpha,
+                         tuple(errata), saturation_aware=anti_windup)  # eq. 23
 
 
-def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False) -> ControllerLaw:
+def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
+            anti_windup: bool = False) -> ControllerLaw:
     """Remark 5: Theorem 2 with a dead zone on beta_hat (paper eq. 29).
 
     beta_hat_dot = gamma_b w(||e||) ||S||, w = 0 inside ||e|| <= epsilon.
@@ -316,10 +334,15 @@ def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = 
         printed errata to reproduce
     dead_zone_alpha : bool
         also a dead zone on alpha_hat_dot
+    anti_windup : bool
+        stop the alpha_hat and beta_hat updates while an actuator saturates
     """
-    base = theorem2(sig, errata, dead_zone_alpha)
+    base = theorem2(sig, errata, dead_zone_alpha, anti_windup)
     w = smoothstep_dead_zone(norm(base.sig.e), base.sig.epsilon, base.sig.width)
-    return dataclasses.replace(base, name="remark5" + ("-alpha-dz" if dead_zone_alpha else ""),
+    if anti_windup:
+        w = w * (1 - base.sig.sat)
+    return dataclasses.replace(base, name="remark5" + ("-alpha-dz" if dead_zone_alpha else "")
+                               + ("-aw" if anti_windup else ""),
                                description="Remark 5, Theorem 2 with a dead zone on beta_hat",
                                beta_hat_dot=base.sig.gamma_b * w * norm(base.S), dead_zone_beta=w)
 

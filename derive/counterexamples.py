@@ -12,7 +12,8 @@ repaired after the fact:
   decades; estimates proven non-negative as such);
 - time t = 0 or log-uniform over 10^-3 .. 10^4 s.
 
-Local maximisation perturbs the parameters (the factors A, B, the vectors),
+Local maximisation climbs from the best tenth of the random points: each round
+perturbs the parameters (the factors A, B, the vectors) with shrinking steps,
 so every trial point satisfies the assumptions too. A point reported as a
 counterexample is re-checked: its assumptions numerically (eigenvalues,
 norms) and V_dot - bound in 30-digit arithmetic.
@@ -249,25 +250,29 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
 
     def evaluate(raw):
         vals = sampler.realize(raw)
+        n = raw["t"].size
         with np.errstate(all="ignore"):
             args = [vals[s] for s in symbols]
-            val = np.asarray(f(*args), dtype=float) * np.ones(points)
-            sc = np.asarray(g(*args), dtype=float) * np.ones(points)
+            val = np.asarray(f(*args), dtype=float) * np.ones(n)
+            sc = np.asarray(g(*args), dtype=float) * np.ones(n)
         rel = np.where(np.isfinite(val) & np.isfinite(sc), val / (sc + 1e-300), -np.inf)
         return vals, val, rel
 
+    # Explore with `points` random points, then climb from the best tenth: each round perturbs
+    # every climber (shrinking steps) and keeps the moves that raise (V_dot - bound)/scale.
     raw = sampler.draw(rng, points)
-    vals, val, rel = evaluate(raw)
+    _, _, rel = evaluate(raw)
+    finite = np.isfinite(rel)
+    climbers = max(1, points // 10)
+    best = np.argsort(np.where(finite, rel, -np.inf))[::-1][:climbers]
+    raw, rel = _take(raw, best), rel[best]
+    everyone = np.ones(best.size, bool)
     for it in range(climb):
-        keep = rel >= np.quantile(rel[np.isfinite(rel)], 0.9) if np.isfinite(rel).any() else np.ones(points, bool)
-        trial = sampler.perturb(raw, rng, 0.3 * 0.8**it, keep)
-        fresh = sampler.draw(np.random.default_rng(seed + 1 + it), points)
-        trial = _mix(trial, fresh, ~keep)
-        _, v2, r2 = evaluate(trial)
+        trial = sampler.perturb(raw, rng, 0.3 * 0.8**it, everyone)
+        _, _, r2 = evaluate(trial)
         better = r2 > rel
         raw = _mix(raw, trial, better)
         rel = np.where(better, r2, rel)
-        val = np.where(better, v2, val)
     vals = sampler.realize(raw)
     k = int(np.nanargmax(rel))
     margin = float(rel[k])
@@ -286,6 +291,13 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     report["V_dot - bound"] = float(exact)
     return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
                         "in 30-digit arithmetic")
+
+
+def _take(raw: dict, idx: np.ndarray) -> dict:
+    """The points ``idx`` of a batch of raw parameters."""
+    return {"declared": [a[idx] for a in raw["declared"]], "M_eta": raw["M_eta"][idx], "near": raw["near"][idx],
+            "M_Delta_dot": raw["M_Delta_dot"][idx], "Delta": raw["Delta"][idx], "slack": raw["slack"][idx],
+            "t": raw["t"][idx], "scalars": {s: a[idx] for s, a in raw["scalars"].items()}}
 
 
 def _scaled(a: np.ndarray, idx: np.ndarray, factor: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ def plant_force(law: ControllerLaw, plant: PlantSymbols) -> sp.Matrix:
 def time_varying(law: ControllerLaw, plant: PlantSymbols) -> set:
     """Every symbol that changes along a run (signals, estimates, time, the plant's signals)."""
     sig = law.sig
-    out = {sig.t, sig.alpha_hat, sig.beta_hat}
+    out = {sig.t, sig.alpha_hat, sig.beta_hat, sig.sat}
     for m in (sig.e, sig.e_dot, sig.eta_des_dot, sig.eta_des_ddot, sig.zeta, sig.H0, sig.Theta_hat,
               plant.M_Delta, plant.M_Delta_dot, plant.d, plant.Delta, plant.eta_dd):
         out |= set(m)

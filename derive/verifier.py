@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from .claims import PlantSymbols, claimed_bound, plant_symbols, true_S_r
+from .claims import PlantSymbols, claimed_bound, plant_symbols, switch_region, true_S_r
 from .controllers import IMPLEMENTABLE, ControllerLaw, declare, norm, signals
 from .counterexamples import search
 from .definiteness import prove_definite
@@ -70,7 +70,7 @@ SYMBOLIC_UP_TO = 1
 #: Sizes up to which V_dot is also derived by the generic chain rule and compared with the matrix form.
 CHAIN_RULE_UP_TO = 2
 #: Bumped when the verifier's verdicts may change; part of a certificate's cache key.
-VERIFIER_VERSION = "2"
+VERIFIER_VERSION = "3"
 
 
 @dataclass
@@ -288,7 +288,11 @@ def _dead_zones(law: ControllerLaw, facts: Facts) -> tuple[list[StepResult], Fac
         w_r = sp.sympify(w).xreplace(rep)
         lo = decide(w_r, ">= 0", facts)
         hi = decide(1 - w_r, ">= 0", facts)
-        outside = decide(sp.expand(w_r - 1), ">= 0", facts, assumptions=[sp.GreaterThan(r, sig.epsilon + sig.width)])
+        # Where the claim says the term vanishes: outside the dead zone and, for a
+        # saturation-aware law, with no actuator saturated.
+        w_one = w_r.xreplace({sig.sat: 0}) if law.saturation_aware else w_r
+        outside = decide(sp.expand(w_one - 1), ">= 0", facts,
+                         assumptions=[sp.GreaterThan(r, sig.epsilon + sig.width)])
         ok = lo.proved and hi.proved and outside.proved
         problems = []
         if not lo.proved:
@@ -296,10 +300,12 @@ def _dead_zones(law: ControllerLaw, facts: Facts) -> tuple[list[StepResult], Fac
         if not hi.proved:
             problems.append("w > 1 somewhere" + (f" ({hi.detail})" if hi.detail else ""))
         if not outside.proved:
-            problems.append("w is not 1 wherever ||e|| >= epsilon + width, where the claim says the dead-zone term "
-                            "vanishes" + (f" ({outside.detail})" if outside.detail else ""))
-        out.append(StepResult(f"dead-zone switch on {name}", ok, "; ".join(problems) or
-                              "0 <= w <= 1 everywhere, w = 1 wherever ||e|| >= epsilon + width",
+            problems.append(f"w is not 1 wherever {switch_region(law, w)}, where the claim says its term vanishes"
+                            + (f" ({outside.detail})" if outside.detail else ""))
+        symbols = sp.sympify(w).free_symbols
+        kind = "saturation switch" if sig.sat in symbols and not symbols & set(sig.e) else "dead-zone switch"
+        out.append(StepResult(f"{kind} on {name}", ok, "; ".join(problems) or
+                              f"0 <= w <= 1 everywhere, w = 1 wherever {switch_region(law, w)}",
                               "range of a piecewise switch", ", ".join(sorted({lo.engine, hi.engine,
                                                                                outside.engine} - {""}))))
         if lo.proved and hi.proved:
@@ -475,7 +481,7 @@ def _check_size(law: ControllerLaw, n: int, p: int) -> _Size:  # noqa: C901 - th
     steps.append(_constant_gains(law, plant))
     gain_steps = _gains_definite(law)
     steps += gain_steps
-    zone_steps, facts = _dead_zones(law, Facts())
+    zone_steps, facts = _dead_zones(law, Facts().with_unit_interval(law.sig.sat))
     steps += zone_steps
     step, facts = _invariance(law, facts)
     steps.append(step)

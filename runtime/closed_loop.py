@@ -4,7 +4,8 @@ Assembles, from a scenario, everything the generated closed-loop code takes
 as input, block by block through the layouts in the code's manifest: the
 plant's perturbed values, the plant's M^-1 with the unstructured inertia
 perturbation, the nominal model's values, M0, K, Gamma, gains, reference,
-disturbance, current.
+disturbance, current, and, with actuators, their geometry, lag and the
+allocation (:mod:`~auvrac.runtime.allocation`).
 """
 
 from __future__ import annotations
@@ -15,14 +16,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
-from auvrac.errors import ScenarioError, StaleCodeError
+from auvrac.errors import ScenarioError, StaleCodeError, VehicleFileError
 from auvrac.laws import GAINS
 from auvrac.vehicle import Vehicle, load_vehicle
 
+from .allocation import Allocator
 from .loader import LoadedBundle, load_bundle, load_model
 from .scenario import Scenario
 
-__all__ = ["ClosedLoop", "build_closed_loop", "guard_limits", "inertia_perturbation", "load_closed_loop"]
+__all__ = ["ClosedLoop", "allocator_for", "build_closed_loop", "guard_limits", "inertia_perturbation",
+           "load_closed_loop"]
 
 
 def inertia_perturbation(M: np.ndarray, size: float, seed: int) -> np.ndarray:
@@ -78,7 +81,8 @@ def guard_limits(scenario: Scenario, vehicle: Vehicle) -> dict[str, float]:
             "moment": 1e3 * weight * radius, "speed": 1e3, "rate": 1e3}
 
 
-def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None) -> LoadedBundle:
+def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
+                     actuated: bool = False) -> LoadedBundle:
     """Load the closed-loop bundle of ``vehicle`` under ``law``.
 
     Parameters
@@ -87,9 +91,12 @@ def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None
     law : str
         controller law
     cache : path, optional
+    actuated : bool
+        The bundle with the vehicle's actuators.
     """
-    return load_bundle(closed_loop_bundle_name(vehicle.name, law), closed_loop_structure(vehicle, law),
-                       cache, regenerate_hint=f"auvrac generate {vehicle.path} --controller {law}")
+    hint = f"auvrac generate {vehicle.path} --controller {law}" + (" --actuated" if actuated else "")
+    return load_bundle(closed_loop_bundle_name(vehicle.name, law, actuated),
+                       closed_loop_structure(vehicle, law, actuated), cache, regenerate_hint=hint)
 
 
 @dataclass
@@ -130,6 +137,8 @@ class ClosedLoop:
     M_plant: np.ndarray
     functions: dict = field(default_factory=dict, repr=False)
     """Integrators and mapped functions built for this loop, reused across runs."""
+    allocator: Allocator | None = None
+    """The allocation with limits, for a scenario with actuators (``[plant] actuators = true``)."""
 
     @property
     def law(self) -> dict:
@@ -224,7 +233,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     """
     vehicle = load_vehicle(scenario.vehicle)
     model = load_model(vehicle, cache)
-    loop = load_closed_loop(vehicle, scenario.controller.law, cache)
+    loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated)
     ctl, dist, ref = scenario.controller, scenario.disturbance, scenario.reference
     plant_values = _plant_values(scenario, vehicle)
     nominal = vehicle.nominal_values()
@@ -250,6 +259,10 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
                   for e in loop.layout("p").block("guard").elements],
     }
+    allocator = None
+    if scenario.actuated:
+        values.update(_actuator_values(vehicle))
+        allocator = allocator_for(vehicle)
     p = loop.layout("p").pack(values)
     theta_true = np.array([plant_values[a] for a in adapted])
     theta_nominal = np.array([nominal[a] for a in adapted])
@@ -260,10 +273,45 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         if theta0.size != len(adapted):
             raise ScenarioError(scenario.path, "controller.theta_hat0", f"has {theta0.size} values, "
                                 f"{vehicle.name} adapts {len(adapted)}", f"give {len(adapted)} values or \"nominal\"")
-    x0 = loop.layout("x").pack({
+    initial = {
         "eta": scenario.eta0, "nu": scenario.nu0, "theta_hat": theta0, "alpha_hat": ctl.alpha_hat0,
         "beta_hat": ctl.beta_hat0, "filter": scenario.eta0, "filter_dot": np.zeros(6),
-        "filter_ddot": np.zeros(6)})
+        "filter_ddot": np.zeros(6)}
+    if allocator is not None:
+        initial["thrust_lag"] = np.zeros(allocator.B.shape[1])   # set from the first allocation
+    x0 = loop.layout("x").pack(initial)
     p_true = loop.layout("p_true").pack({"theta_true": theta_true, "M_plant": M_plant, "alpha": 0.0, "beta": 0.0})
     return ClosedLoop(scenario, vehicle, model, loop, p, p_true, x0, theta_true, theta_nominal, adapted,
-                      M0, ctl.K, Gamma, M_plant)
+                      M0, ctl.K, Gamma, M_plant, allocator=allocator)
+
+
+def _require_actuators(vehicle: Vehicle):
+    if vehicle.actuators is None:
+        raise VehicleFileError(vehicle.path, "actuators", "the scenario asks for actuators "
+                               "([plant] actuators = true) but the vehicle file has no [actuators] block",
+                               "add one (docs/formats.md, \"[actuators]\") or remove `actuators = true`")
+    return vehicle.actuators
+
+
+def _actuator_values(vehicle: Vehicle) -> dict[str, object]:
+    """The ``act.*`` blocks of p: thruster geometry, and the lag (derive/actuators.py)."""
+    act = _require_actuators(vehicle)
+    values: dict[str, object] = {"act.lag": 0.0 if act.time_constant is None else 1.0,
+                                 "act.rate": 0.0 if act.time_constant is None else 1.0 / act.time_constant}
+    if act.kind == "thrusters":
+        values["act.position"] = vehicle.thrusters.positions
+        values["act.direction"] = vehicle.thrusters.directions
+    return values
+
+
+def allocator_for(vehicle: Vehicle) -> Allocator:
+    """The allocation of ``vehicle``'s ``[actuators]`` (B from its thrusters, or I per axis).
+
+    Raises
+    ------
+    VehicleFileError
+        If the vehicle has no ``[actuators]`` block.
+    """
+    act = _require_actuators(vehicle)
+    B = vehicle.thrusters.allocation() if act.kind == "thrusters" else np.eye(6)
+    return Allocator(B, act.forward, act.reverse, act.deadband)

@@ -30,6 +30,14 @@ reached. Both methods are error-controlled to the same tolerances; the
 choice depends on step counts only, never on wall time, so a run is
 reproducible. A scenario may fix the method (``[simulation] method``).
 Measured in the README, "Speed".
+
+With actuators (``[plant] actuators = true``) the allocation runs at every
+output time, as a digital allocator does: the law's commanded force at t_k
+(the bundle's ``command`` function) is allocated within the limits
+(:mod:`~auvrac.runtime.allocation`), and the actuator commands and the
+saturation indicator are held over (t_k, t_k+1]. The input then jumps at
+every output, the integrator is called interval by interval, with BDF unless
+the scenario fixes the method.
 """
 
 from __future__ import annotations
@@ -163,6 +171,15 @@ class Integration:
         self.U = noise_inputs(loop.scenario.disturbance, self.grid)
         self.X = np.full((loop.x0.size, self.grid.size), np.nan)
         self.X[:, 0] = loop.x0
+        self.allocations: list = []
+        if loop.allocator is not None:
+            u = loop.loop.layout("u")
+            noise, self.U = self.U, np.zeros((u.size, self.grid.size))
+            self.U[u.slice("noise")] = noise
+            m = loop.allocator.B.shape[1]
+            self.commanded = np.full((6, self.grid.size), np.nan)
+            self.saturated = np.zeros((m, self.grid.size), bool)
+            self.attainable = np.ones(self.grid.size, bool)
         self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
         self.reached = 0
         self.status, self.message = 0, "The run reached the end time."
@@ -257,6 +274,47 @@ class Integration:
             self._fail(error)
         return False, stats
 
+    def allocate(self, seg: Segment, k: int) -> None:
+        """Allocate the law's command at output k; hold the result over (t_k, t_k+1]."""
+        loop = self.loop
+        s = loop.segment_vector(self.grid[k], seg.gate + seg.gate_rate * (self.grid[k] - self.grid[seg.k0]),
+                                seg.gate_rate, seg.setpoint)
+        if "command" not in loop.functions:
+            loop.functions["command"] = loop.loop.function("command")
+        # (u is an input of the function for the shared definitions; the command does not depend on it)
+        tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, s, self.U[:, k])).ravel()
+        a = loop.allocator(tau_cmd)
+        u, x = loop.loop.layout("u"), loop.loop.layout("x")
+        cols = ([0] if k == 0 else []) + ([k + 1] if k + 1 < self.grid.size else [])
+        for c in cols:
+            self.U[u.slice("command"), c] = a.force
+            self.U[u.slice("saturation"), c] = 0.0 if a.attainable else 1.0
+        if k == 0:                      # the actuators start at the first command (no start-up transient)
+            self.X[x.slice("thrust_lag"), 0] = a.force
+        self.commanded[:, k] = tau_cmd
+        self.saturated[:, k] = a.saturated
+        self.attainable[k] = a.attainable
+
+    def _call_actuated(self, seg: Segment, k0: int, k1: int) -> bool:
+        method = self.method or "bdf"
+        if not self.choices:
+            self._note(k0, method, "actuators: the allocation runs at every output, the input jumps there")
+        for k in range(k0, k1):
+            if self.flag.set:
+                return self._interrupted()
+            self.allocate(seg, k)
+            finished, _ = self._run(seg, k, k + 1, method)
+            if self.status:
+                return False
+            if not finished:                       # Adams (fixed by the scenario) ran out of steps
+                self._note(self.reached, "bdf", f"adams exceeded {ADAMS_STEPS_PER_OUTPUT} steps in one "
+                           "output interval (the loop turned stiff)")
+                self.method = method = "bdf"
+                finished, _ = self._run(seg, k, k + 1, method)
+                if not finished:
+                    return False
+        return True
+
     def call(self, seg: Segment, k0: int, k1: int) -> bool:
         """Integrate outputs k0 -> k1 within a segment; False when the run must stop.
 
@@ -265,7 +323,10 @@ class Integration:
         output (white noise), the method that does less work on a probe, Adams in
         windows of :data:`WINDOW` outputs, probed again when its work per output
         exceeds BDF's. An Adams call that exhausts its step budget continues with BDF.
+        With actuators, interval by interval after the allocation (:meth:`allocate`).
         """
+        if self.loop.allocator is not None:
+            return self._call_actuated(seg, k0, k1)
         k = k0
         while k < k1 and not self.status:
             if self.method is not None:            # fixed by the scenario, or BDF after a fallback

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
-           "fig_selected_estimates"]
+           "fig_selected_estimates", "fig_saturation"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -157,5 +157,40 @@ def fig_selected_estimates(r: Result, rho: float, title: str):
     fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True, layout="constrained")
     _estimates(np.array(ax), r, ["Z_wdot", "K_pdot", "N_rdot"], rho, "abc")
     ax[-1].set_xlabel("t, s")
+    fig.suptitle(title)
+    return fig
+
+
+def fig_saturation(results: dict[str, Result], axis: int, title: str):
+    """Actuators at their limits: the law's command against the force achieved on one axis,
+    the error there, and beta_hat (winding up, or frozen by an anti-windup law).
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        Runs with actuators (``[plant] actuators = true``), by label.
+    axis : int
+        0-5: X, Y, Z (N), K, M, N (N m), body frame.
+    title : str
+    """
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True, layout="constrained")
+    unit = ("kN", 1e3) if axis < 3 else ("kN m", 1e3)
+    for k, (label, r) in enumerate(results.items()):
+        color = f"C{k}"
+        ax[0].plot(r.t, r["tau_cmd"][axis] / unit[1], color=color, lw=0.7, ls=":", label=f"{label}: commanded")
+        ax[0].plot(r.t, r["tau"][axis] / unit[1], color=color, lw=1.0, label=f"{label}: achieved")
+        scale = 180 / np.pi if axis >= 3 else 1.0
+        ax[1].plot(r.t, r["e"][axis] * scale, color=color, lw=1.0, label=label)
+        ax[2].semilogy(r.t, np.maximum(r["beta_hat"], 1e-3), color=color, lw=1.0, label=label)
+    name = "XYZKMN"[axis]
+    ax[0].set_ylabel(f"tau {name}, {unit[0]}")
+    ymax = max(np.abs(r["tau"][axis]).max() for r in results.values()) / unit[1]
+    ax[0].set_ylim(-2.5 * ymax, 2.5 * ymax)     # the commands of a wound-up law leave the plot
+    ax[1].set_ylabel(f"error {AXES[axis]}, " + ("deg" if axis >= 3 else "m"))
+    ax[2].set_ylabel("beta_hat, N")
+    ax[2].set_xlabel("t, s")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, loc="upper right")
     fig.suptitle(title)
     return fig

@@ -235,6 +235,9 @@ class Scenario:
     run : RunSettings
     document : dict
         The parsed TOML, kept for the results' metadata.
+    actuated : bool
+        ``[plant] actuators = true``: the vehicle's ``[actuators]`` (limits,
+        allocation, lag) stand between the law and the plant.
     """
 
     name: str
@@ -249,6 +252,7 @@ class Scenario:
     nu0: np.ndarray
     run: RunSettings
     document: dict = field(repr=False, default_factory=dict)
+    actuated: bool = False
 
     def replace_run(self, **changes) -> Scenario:
         """A copy with some run settings changed (e.g. a shorter duration), checked again.
@@ -555,6 +559,8 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
     top.string("rationale", "why the chosen numbers", required=False)
     plant = top.table_of("plant", "plant vehicle")
     vehicle = plant.string("vehicle", "shipped vehicle name or path to a vehicle file")
+    actuated = bool(plant.boolean("actuators", "the vehicle's [actuators] between the law and the plant",
+                                  required=False))
     plant.finish()
     if vehicle.endswith(".toml") and not Path(vehicle).is_absolute() and path != "<string>":
         vehicle = str(Path(path).parent / vehicle)
@@ -571,4 +577,4 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
                             "kinematics T_zyx is singular at +-90 deg)", "start with |pitch| below the limit")
     _check_run(run, path, disturbance, reference)
     return Scenario(name, description, path, vehicle, settings, uncertainty, disturbance, reference,
-                    eta0, nu0, run, doc)
+                    eta0, nu0, run, doc, actuated)

@@ -10,7 +10,9 @@ Every output is checked, whatever path the run took: a non-finite value,
 |pitch| beyond the limit, an attitude error beyond 180 deg, or a force,
 moment or velocity beyond a physical sanity bound for the vehicle ends the
 run at the first output past the limit, with that status; nothing past it is
-kept. An integrator failure is located to the output interval where it
+kept. With actuators, ``command`` (the allocated commands), ``saturated``
+(per actuator, 1 at a limit) and ``attainable`` (1 where the allocation met
+the command) join the signals. An integrator failure is located to the output interval where it
 happened; Ctrl-C ends the run at the last output reached, marked interrupted.
 """
 
@@ -82,7 +84,7 @@ def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[i
     layout = loop.loop.layout("x")
     eta, nu = layout.get(X, "eta"), layout.get(X, "nu")
     g = guard_limits(loop.scenario, loop.vehicle)
-    tau, e = signals["tau"], signals["e"]
+    tau, e = signals.get("tau_cmd", signals["tau"]), signals["e"]   # the law's force, before any limits
     with np.errstate(over="ignore", invalid="ignore"):  # norms of 1e300 overflow to inf: past the bound
         norms = {k: np.linalg.norm(v, axis=0) for k, v in (("force", tau[:3]), ("moment", tau[3:]),
                                                            ("speed", nu[:3]), ("rate", nu[3:]))}
@@ -148,6 +150,9 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
             run.stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to there "
                          "are kept.")
     keep = run.reached + 1
+    if loop.allocator is not None:         # the allocation at the last output, for the record
+        last = next(seg for seg in segments(scenario, run.grid) if seg.k0 <= run.reached <= seg.k1)
+        run.allocate(last, run.reached)
     t, X = run.grid[:keep], run.X[:, :keep]
     S = _segment_matrix(loop, run.grid, keep)
     U, U_left = _noise_at_outputs(run.U, keep)
@@ -163,6 +168,10 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     layout = loop.loop.layout("x")
     for block in layout.names:
         signals[block] = layout.get(X, block)
+    if loop.allocator is not None:
+        signals["command"] = loop.loop.layout("u").get(U, "command")
+        signals["saturated"] = run.saturated[:, :keep].astype(float)
+        signals["attainable"] = run.attainable[:keep].astype(float)
     signals["theta_true"], signals["theta_nominal"] = loop.theta_true, loop.theta_nominal
     metadata = {
         "scenario": {"name": scenario.name, "path": scenario.path, "description": scenario.description,

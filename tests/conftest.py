@@ -77,19 +77,19 @@ DATA = __import__("pathlib").Path(__file__).parent / "data"
 
 
 @functools.cache
-def _ensured_loop(vehicle_path: str, law: str, cache: str) -> None:
+def _ensured_loop(vehicle_path: str, law: str, cache: str, actuated: bool = False) -> None:
     from auvrac.pipeline import ensure_closed_loop, ensure_model
 
     vehicle = load_vehicle(vehicle_path)
     ensure_model(vehicle, cache=cache)
-    ensure_closed_loop(vehicle, law, cache=cache)
+    ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)
 
 
 @pytest.fixture
 def ensured(cache_dir):
     """Generate and compile (once per session) what a scenario needs."""
     def ensure(scenario):
-        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir))
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated)
         return scenario
     return ensure
 
@@ -98,6 +98,6 @@ def ensured(cache_dir):
 def ensured_module(cache_dir):
     """Like :func:`ensured`, for module-scoped fixtures."""
     def ensure(scenario):
-        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir))
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated)
         return scenario
     return ensure

@@ -114,7 +114,8 @@ def test_a_damaged_library_is_rebuilt_with_a_warning(private_cache, damage):
 
 
 def test_a_damaged_closed_loop_is_rebuilt_before_a_run(private_cache, tmp_path):
-    [library] = [p for p in libraries(private_cache) if p.name.startswith("libnps_auv2_remark5")]
+    [library] = [p for p in libraries(private_cache) if p.name.startswith("libnps_auv2_remark5_")
+                 and "_aw_" not in p.name and "_actuated_" not in p.name]
     DAMAGE["truncated"](library)
     proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out", cache=private_cache)
     assert proc.returncode == 0, proc.stderr

@@ -16,7 +16,7 @@ import pytest
 from auvrac.cli import main
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.study import CASES, SETTLE_TIME
+from auvrac.study import CASES, SATURATION_CASES, SETTLE_TIME
 
 # One reproduction per run: every test of this file on the same xdist worker.
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reproduction")]
@@ -33,14 +33,24 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 7):
+    for k in range(1, 8):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
-    for case in CASES:
+    for case in CASES + SATURATION_CASES:
         for ext in ("npz", "json", "csv"):
             assert (out / "results" / f"{case}.{ext}").is_file()
     md = (out / "summary.md").read_text()
     assert "Where the result differs from the paper's claims" in md
-    assert set(summary["cases"]) == set(CASES)
+    assert set(summary["cases"]) == set(CASES + SATURATION_CASES)
+    assert "Beyond the paper: actuator limits" in md
+
+
+def test_anti_windup_is_shown_to_work(reproduction):
+    _, summary = reproduction
+    plain, aw = (summary["saturation"][n] for n in SATURATION_CASES)
+    assert plain["peak_achieved_heave_N"] <= 5000.0 * (1 + 1e-9) and aw["peak_achieved_heave_N"] <= 5000.0 * (1 + 1e-9)
+    assert plain["peak_commanded_heave_N"] > 2 * 5000.0
+    assert plain["beta_hat_max"] > 100 * aw["beta_hat_max"]
+    assert aw["max_abs_depth_error_after_settling_m"] < plain["max_abs_depth_error_after_settling_m"]
 
 
 def test_case1_errors_settle_below_the_noise_bound(reproduction):

@@ -30,7 +30,7 @@ def declared(name, errata=(), points=POINTS, climb=CLIMB):
     return verify_declaration(lambda sig: declare(name, sig, errata), points=points, climb=climb)
 
 
-@pytest.mark.parametrize("name", ["theorem1", "theorem2", "remark5", "remark5-alpha-dz"])
+@pytest.mark.parametrize("name", ["theorem1", "theorem2", "remark5", "remark5-alpha-dz", "theorem2-aw", "remark5-aw"])
 def test_corrected_laws_are_accepted(name):
     cert = declared(name)
     assert cert.passed, cert.failed_steps()
@@ -70,6 +70,9 @@ def _mutants():
     s1, s2 = t1.sig, t2.sig
     nS1 = norm(t1.S)
     c = s1.delta * sp.exp(-s1.sigma * s1.t)
+    taw = law("theorem2-aw")
+    saw = taw.sig
+    c_aw = saw.delta * sp.exp(-saw.sigma * saw.t)
     return {
         "K S sign flipped": dataclasses.replace(t1, tau_eta=t1.tau_eta - 2 * s1.K * t1.S),
         "M0 S_r dropped": dataclasses.replace(t1, tau_eta=t1.tau_eta - s1.M0 * t1.S_r),
@@ -90,6 +93,12 @@ def _mutants():
             + s2.beta_hat * t2.S / (norm(t2.S) * s2.beta_hat + c)),
         "robust beta term dropped": dataclasses.replace(
             t2, tau_eta=t2.tau_eta - s2.beta_hat**2 * t2.S / (norm(t2.S) * s2.beta_hat + c)),
+        # anti-windup done wrong: the robust term switched off while saturated, or the switch inverted
+        "robust term off while saturated": dataclasses.replace(
+            taw, tau_eta=taw.tau_eta - saw.sat * saw.beta_hat**2 * taw.S / (norm(taw.S) * saw.beta_hat + c_aw)),
+        "anti-windup switch inverted": dataclasses.replace(
+            taw, beta_hat_dot=taw.beta_hat_dot / (1 - saw.sat) * saw.sat,
+            dead_zone_beta=saw.sat),
     }
 
 

@@ -1,6 +1,6 @@
 """Store the shipped scenarios' trajectories as regression references (tests/data/regression/).
 
-    .venv/bin/python tools/make_regression_reference.py
+    .venv/bin/python tools/make_regression_reference.py [SCENARIO ...]
 
 For each shipped scenario: the state every second from a run at the scenario's
 own tolerances and from a run at tight tolerances (rtol = atol = 1e-8), with the
@@ -12,6 +12,7 @@ the commit.
 from __future__ import annotations
 
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +31,11 @@ TIGHT = 1e-8
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    for name in shipped_scenarios():
+    for name in sys.argv[1:] or shipped_scenarios():
         scenario = load_scenario(name)
-        ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law)
+        if scenario.actuated:       # not reproducible enough for a reference (tests/test_regression.py)
+            continue
+        ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
         loop = build_closed_loop(scenario)
         run = simulate(scenario, closed_loop=loop)
         tight = simulate(scenario.replace_run(rtol=TIGHT, atol=TIGHT), closed_loop=loop)

@@ -1,0 +1,184 @@
+"""Actuators in the loop: the allocation against a QP solver, limits in closed loop, windup, bad input.
+
+The allocation (runtime/allocation.py) is checked against an independent
+two-stage constrained least-squares solved by OSQP through qpsolvers: first the
+closest attainable force in the scaled norm, then the least-effort forces that
+produce it. Where the command is attainable both must give it exactly.
+"""
+
+import dataclasses
+import re
+import textwrap
+
+import numpy as np
+import pytest
+import qpsolvers  # in the test extras: the independent reference for the allocation
+
+from auvrac.derive.actuators import allocation_matrix
+from auvrac.errors import VehicleFileError
+from auvrac.runtime.allocation import Allocator
+from auvrac.runtime.closed_loop import allocator_for, build_closed_loop
+from auvrac.runtime.scenario import load_scenario
+from auvrac.runtime.simulate import simulate
+from auvrac.vehicle import load_vehicle, parse_vehicle, vehicle_path
+
+
+def _qp_allocation(al: Allocator, tau: np.ndarray) -> np.ndarray:
+    """Two-stage QP: min ||C^-1 (B f - tau)||^2 on the box, then min ||F^-1 f||^2 with B f fixed."""
+    B, m = al.B, al.B.shape[1]
+    Bs = B / al.capacity[:, None]
+    opts = {"solver": "osqp", "eps_abs": 1e-11, "eps_rel": 1e-11, "max_iter": 400000, "polish": True,
+            "verbose": False}
+    f1 = qpsolvers.solve_qp(Bs.T @ Bs + 1e-12 * np.eye(m), -Bs.T @ (tau / al.capacity), lb=al.lo, ub=al.hi,
+                            **opts)
+    target = B @ f1
+    f2 = qpsolvers.solve_qp(np.diag(1 / al.scale**2), np.zeros(m), A=B, b=target, lb=al.lo, ub=al.hi, **opts)
+    return f1 if f2 is None else f2
+
+
+@pytest.mark.filterwarnings("ignore::Warning")
+@pytest.mark.parametrize("size", [0.2, 0.6, 1.5, 3.0])
+def test_allocation_agrees_with_a_qp_solver(size):
+    al = allocator_for(load_vehicle("bluerov2-heavy"))
+    rng = np.random.default_rng(int(size * 10))
+    cap = np.abs(al.B).max()
+    for _ in range(15):
+        tau = rng.standard_normal(6) * al.capacity * size / 2
+        a = al(tau)
+        f = _qp_allocation(al, tau)
+        assert np.all(a.force <= al.hi + 1e-9) and np.all(a.force >= al.lo - 1e-9)
+        # closest: the achieved forces agree (unique); least effort: the forces agree too
+        np.testing.assert_allclose(a.achieved, al.B @ f, atol=1e-5 * cap * al.scale.max())
+        np.testing.assert_allclose(a.force, f, atol=1e-4 * al.scale.max())
+        if a.attainable:
+            np.testing.assert_allclose(a.achieved, tau, rtol=0, atol=1e-9 * np.abs(tau).max())
+        else:
+            assert np.any(a.saturated)
+
+
+def test_small_commands_are_attainable_and_exact():
+    al = allocator_for(load_vehicle("bluerov2-heavy"))
+    for tau in np.eye(6):                       # 1 N or 1 N m along each axis
+        a = al(tau)
+        assert a.attainable and not a.saturated.any()
+        np.testing.assert_allclose(a.achieved, tau, atol=1e-12)
+
+
+def test_per_axis_allocation_is_the_clip():
+    al = allocator_for(load_vehicle("nps-auv2"))
+    limits = load_vehicle("nps-auv2").actuators.forward
+    tau = np.array([1e4, -100.0, -2e4, 10.0, 500.0, -9e3])
+    a = al(tau)
+    np.testing.assert_allclose(a.force, np.clip(tau, -limits, limits), atol=1e-9 * limits.max())
+    assert list(a.saturated) == [True, False, True, False, False, True]
+    assert not a.attainable
+
+
+def test_deadband_zeroes_small_commands():
+    B = np.eye(6)
+    al = Allocator(B, np.full(6, 10.0), np.full(6, 10.0), deadband=np.full(6, 0.5))
+    a = al(np.array([0.3, -0.4, 2.0, 0.0, 0.6, -0.2]))
+    np.testing.assert_allclose(a.force, [0.0, 0.0, 2.0, 0.0, 0.6, 0.0])
+
+
+def test_symbolic_allocation_matrix_is_the_vehicles():
+    import sympy as sp
+
+    v = load_vehicle("bluerov2-heavy")
+    B = allocation_matrix(sp.Matrix(v.thrusters.positions), sp.Matrix(v.thrusters.directions))
+    np.testing.assert_allclose(np.array(B, dtype=float), v.thrusters.allocation(), atol=1e-15)
+    # Fossen eq. 11.4 by hand for T1: e = (1/sqrt2, -1/sqrt2, 0) at r = (x1, y1, z1)
+    r, e = v.thrusters.positions[0], v.thrusters.directions[0]
+    np.testing.assert_allclose(v.thrusters.allocation()[3:, 0],
+                               [r[1] * e[2] - r[2] * e[1], r[2] * e[0] - r[0] * e[2], r[0] * e[1] - r[1] * e[0]])
+
+
+@pytest.fixture(scope="module")
+def saturated_runs(ensured_module):
+    runs = {}
+    for name in ("case2-saturated", "case2-saturated-aw"):
+        runs[name] = simulate(ensured_module(load_scenario(name)).replace_run(duration=40.0))
+    return runs
+
+
+pytestmark = pytest.mark.xdist_group("compiled-loops")
+
+
+@pytest.mark.slow
+def test_limits_hold_and_the_plant_gets_B_f(saturated_runs):
+    limits = load_vehicle("nps-auv2").actuators.forward
+    for name, r in saturated_runs.items():
+        assert r.success, r.message
+        thrust = r["thrust"]
+        assert np.all(np.abs(thrust) <= limits[:, None] * (1 + 1e-12)), name
+        assert np.all(np.abs(r["command"]) <= limits[:, None] * (1 + 1e-12)), name
+        np.testing.assert_allclose(r["tau"], thrust, atol=1e-9)        # B = I for per-axis actuators
+        # The lag: T f_dot = f_cmd - f, so the force trails its command; the dive saturates heave.
+        assert np.abs(r["tau_cmd"][2]).max() > 2 * limits[2]
+        assert r["saturated"][2].mean() > 0.05 and 0 < r["attainable"].mean() < 1
+
+
+@pytest.mark.slow
+def test_anti_windup_stops_beta_hat_winding_up(saturated_runs):
+    plain, aw = saturated_runs["case2-saturated"], saturated_runs["case2-saturated-aw"]
+    assert plain["beta_hat"].max() > 100 * aw["beta_hat"].max()
+    # frozen while the command is unattainable: beta_hat does not move over those intervals
+    frozen = aw["attainable"][:-1] == 0
+    d_beta = np.diff(aw["beta_hat"])
+    assert np.abs(d_beta[frozen]).max() <= 1e-9 * max(1.0, aw["beta_hat"].max())
+    late = aw.t >= 35.0
+    assert np.abs(aw["e"][2, late]).max() < 0.1 < np.abs(plain["e"][2, late]).max()
+
+
+@pytest.mark.slow
+def test_lag_follows_the_first_order_law(ensured):
+    sc = ensured(load_scenario("case2-saturated")).replace_run(duration=2.0)
+    loop = build_closed_loop(sc)
+    r = simulate(sc, closed_loop=loop)
+    T = load_vehicle("nps-auv2").actuators.time_constant
+    f, cmd, dt = r["thrust"], r["command"], sc.run.output_step
+    # over (t_k, t_k+1] the command is constant: f_{k+1} = cmd_k + (f_k - cmd_k) exp(-dt/T)
+    predicted = cmd[:, :-1] + (f[:, :-1] - cmd[:, :-1]) * np.exp(-dt / T)
+    np.testing.assert_allclose(f[:, 1:], predicted, atol=1e-4 * np.abs(f).max())
+
+
+def test_scenario_with_actuators_needs_them_in_the_vehicle(tmp_path):
+    text = vehicle_path("remus100").read_text()
+    assert "[actuators]" not in text
+    scenario = dataclasses.replace(load_scenario("case2-saturated"), vehicle="remus100")
+    with pytest.raises(VehicleFileError, match=r"\[actuators\].*(missing|no \[actuators\])"):
+        build_closed_loop(scenario, cache=tmp_path)
+
+
+def _with_actuators(block: str):
+    import tomllib
+
+    text = vehicle_path("bluerov2-heavy").read_text()
+    text = re.sub(r"\n\[actuators\].*", "\n", text, flags=re.S) + textwrap.dedent(block)
+    return parse_vehicle(tomllib.loads(text), "edited.toml")
+
+
+@pytest.mark.parametrize("block, key, words", [
+    ('[actuators]\nsource = "x"\nforward = -5.0\nreverse = 4.0\n', "forward", "must be > 0"),
+    ('[actuators]\nsource = "x"\nforward = 5.0\nreverse = 40.0\n', "reverse", "reverse_above_forward"),
+    ('[actuators]\nsource = "x"\nforward = [5.0, 5.0]\nreverse = 4.0\n', "forward", "8"),
+    ('[actuators]\nsource = "x"\naxis_limits = [1, 1, 1, 1, 1, 1]\n', "axis_limits", "[thrusters]"),
+    ('[actuators]\nsource = "x"\nforward = 5.0\nreverse = 4.0\ndeadband = 4.5\n', "deadband", "limit"),
+    ('[actuators]\nsource = "x"\nforward = 5.0\nreverse = 4.0\ntime_constant = 0.0\n', "time_constant", ">"),
+    ('[actuators]\nforward = 5.0\nreverse = 4.0\n', "source", "source"),
+])
+def test_bad_actuator_blocks_name_key_and_fix(block, key, words):
+    with pytest.raises(VehicleFileError) as info:
+        _with_actuators(block)
+    assert info.value.key.endswith(key), info.value
+    assert words in str(info.value)
+
+
+def test_shipped_limits_are_the_cited_ones():
+    act = load_vehicle("bluerov2-heavy").actuators
+    assert act.kind == "thrusters" and act.count == 8
+    np.testing.assert_array_equal(act.forward, 51.5)     # T200 at 16 V, 5.25 kgf
+    np.testing.assert_array_equal(act.reverse, 40.2)     # 4.1 kgf
+    assert "T200" in act.source
+    nps = load_vehicle("nps-auv2").actuators
+    assert nps.kind == "axes" and "assumption" in nps.source
