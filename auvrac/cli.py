@@ -209,6 +209,27 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from auvrac.export import check_export, export_law
+
+    if args.check:
+        ok, reasons = check_export(args.check)
+        print(f"{args.check}: " + ("matches the vehicle and law it was exported from" if ok else
+                                   "STALE: " + "; ".join(reasons) + " (re-export it)"))
+        return EXIT_OK if ok else EXIT_FAILED
+    if not args.vehicle or not args.law or not args.out:
+        raise BadInputError("export needs VEHICLE, --law and --out (or --check DIR)",
+                            "e.g. auvrac export nps-auv2 --law remark5 --out nps_remark5")
+    from auvrac.paths import check_output_folder
+
+    check_output_folder(args.out, "folder for the exported package")
+    files = export_law(args.vehicle, args.law, args.out, rate=args.rate, name=args.name, scenario=args.scenario,
+                       cache=args.cache)
+    print(f"wrote {len(files)} files under {args.out}: " + ", ".join(f.name for f in files))
+    print(f"  build: cd {args.out} && make && ./{files[0].stem}_example")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
     from auvrac.laws import law_names
@@ -265,6 +286,17 @@ def build_parser() -> argparse.ArgumentParser:
                      "search")
     ver.add_argument("--seed", type=int, default=0)
     ver.set_defaults(run=_cmd_verify)
+
+    exp = sub.add_parser("export", help="export a law as a standalone C99 package for the vehicle's computer")
+    exp.add_argument("vehicle", nargs="?", help="shipped vehicle name or .toml path")
+    exp.add_argument("--law", choices=law_names(), help="the controller law")
+    exp.add_argument("--out", help="folder for the package")
+    exp.add_argument("--rate", type=float, default=100.0, help="sampling rate of the example, Hz (default 100)")
+    exp.add_argument("--name", help="C prefix (default <vehicle>_<law>)")
+    exp.add_argument("--scenario", help="scenario whose gains fill PREFIX_params_default (default: the shipped one)")
+    exp.add_argument("--cache", help="cache folder for compiled libraries")
+    exp.add_argument("--check", metavar="DIR", help="whether an exported package still matches its vehicle and law")
+    exp.set_defaults(run=_cmd_export)
     return parser
 
 

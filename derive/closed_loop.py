@@ -64,7 +64,7 @@ from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
 from .regressor import Regressor, regressor
 
-__all__ = ["closed_loop_bundle", "GUARDS"]
+__all__ = ["closed_loop_bundle", "law_parameters", "GUARDS"]
 
 RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
 ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
@@ -115,12 +115,31 @@ def _state(x: LayoutBuilder, plant_b: BodyModel, law: ControllerLaw, reg: Regres
 
 
 def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: ControllerLaw):
-    sig = law.sig
     p.add("plant", sp.Matrix([q.symbol for q in plant_b.parameters]), "see elements",
           "the plant's parameter vector (its model bundle's p, same order)",
           elements=[q.name for q in plant_b.parameters])
     M_inv = p.add("M_plant_inv", matrix_symbols("M_plant_inv", 6, 6), "1/kg, 1/(kg m), 1/(kg m^2)",
                   "inverse of the plant's (perturbed) inertia M, row by row", packing="matrix")
+    own, M0, K, Gamma, gains, kappa_g = law_parameters(p, model_b, law)
+    return M_inv, own, M0, K, Gamma, gains, kappa_g
+
+
+def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
+    """The parameter blocks the law reads: the nominal model's vector, M0, K, Gamma, gains, kappa_g.
+
+    Shared by the closed loop and the exported law (:mod:`~auvrac.derive.export`), so that
+    both read the same blocks by the same names.
+
+    Returns
+    -------
+    own : dict
+        The model's parameter symbols to their ``model.*`` block symbols.
+    M0, K, Gamma : Matrix
+    gains : dict
+        The law's gain signals to their ``gain.*`` symbols.
+    kappa_g : Symbol
+    """
+    sig = law.sig
     own = {q.symbol: _sym(f"model.{q.name}") for q in model_b.parameters}
     p.add("model", sp.Matrix([own[q.symbol] for q in model_b.parameters]), "see elements",
           "the controller's nominal model's parameter vector (model bundle's p_model)",
@@ -136,7 +155,7 @@ def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: C
     for g in GAINS:
         gains[g.signal] = p.add(f"gain.{g.key}", sp.Matrix([_sym(f"gain.{g.key}")]), g.unit, g.description)[0]
     kappa_g = p.add("kappa_g", sp.Matrix([_sym("kappa_g")]), "-", "1: the model's g_eta is in H0; 0: in d")[0]
-    return M_inv, own, M0, K, Gamma, gains, kappa_g
+    return own, M0, K, Gamma, gains, kappa_g
 
 
 #: The guard limits, in the order of the ``guard`` block of p.

@@ -1,0 +1,150 @@
+"""The control law alone, for export to a vehicle's computer: its functions and their layouts.
+
+Two functions, over the vehicle's nominal (controller) model, from the same
+declaration the verifier certifies (:func:`~auvrac.derive.controllers.declare`)
+and with the parameter blocks of the closed loop
+(:func:`~auvrac.derive.closed_loop.law_parameters`), so the exported law reads
+the numbers the simulated one reads, by the same names:
+
+- ``{prefix}_law_eval(t, eta, nu, eta_des, eta_des_dot, eta_des_ddot, theta_hat,
+  alpha_hat, beta_hat, sat, p)``: tau (body frame, tau = J^T tau_eta), tau_eta
+  (paper eq. 6), and the rates of the estimates Theta_hat, alpha_hat, beta_hat
+  (eq. 9, 10, 23, 29);
+- ``{prefix}_filter_eval(x, setpoint, p_ref)``: the third-order reference
+  filter (Fossen 2021 eq. 12.12): eta_des and its two derivatives, and the
+  state's rate, for a user who generates the reference from set-points.
+
+The C around them (state, step, discretisation) is written by
+:mod:`auvrac.export_package`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import sympy as sp
+
+from auvrac.bundles import c_name
+from auvrac.laws import law_info
+from auvrac.vehicle import Vehicle
+
+from .closed_loop import law_parameters
+from .controllers import declare, signals
+from .functions import Bundle, FunctionSpec, Let, Port
+from .layouts import LayoutBuilder
+from .model import body_model, earth_model
+from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
+from .reference import reference
+from .regressor import regressor
+
+__all__ = ["law_bundle", "export_prefix"]
+
+RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
+ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
+
+
+def export_prefix(vehicle_name: str, law: str) -> str:
+    """Default C prefix of an exported law (``nps_auv2_remark5``)."""
+    return f"{c_name(vehicle_name)}_{c_name(law)}"
+
+
+def _col(name: str, k: int) -> sp.Matrix:
+    return sp.Matrix([sp.Symbol(f"{name}[{i}]", real=True) for i in range(k)])
+
+
+def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bundle:
+    """The exported law of ``vehicle`` under ``law_name``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law_name : str
+        A registered law (:mod:`auvrac.laws`).
+    prefix : str, optional
+        C prefix of the functions (default :func:`export_prefix`).
+
+    Returns
+    -------
+    Bundle
+        Functions ``{prefix}_law_eval`` and ``{prefix}_filter_eval``; layouts ``p``
+        (the law's parameters) and ``p_ref`` (the filter's).
+    """
+    info = law_info(law_name)
+    prefix = prefix or export_prefix(vehicle.name, law_name)
+    model_b = body_model(vehicle, "controller")
+    model = earth_model(model_b)
+    reg = regressor(model, vehicle.controller.adapted)
+    sig0 = signals(6, len(reg.adapted))
+    law = declare(law_name, sig0)
+    sig = law.sig
+    p = LayoutBuilder("p")
+    own, M0, K, Gamma, gains, kappa_g = law_parameters(p, model_b, law)
+    binding = {sig0.K[i, j]: K[i, j] for i in range(6) for j in range(6)}
+    binding |= {sig0.M0[i, j]: M0[i, j] for i in range(6) for j in range(6)}
+    binding |= {sig0.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
+    binding |= {getattr(sig0, name): value for name, value in gains.items()}
+    bind = lambda e: e.xreplace(binding)  # noqa: E731
+
+    eta, nu = model_b.eta, model_b.nu
+    eta_des, eta_des_dot, eta_des_ddot = _col("eta_des", 6), _col("eta_des_dot", 6), _col("eta_des_ddot", 6)
+    tau_eta = _col("tau_eta", 6)
+    lets = (
+        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
+        Let(sig.H0, value=(reg.H0 + kappa_g * model.g_eta).xreplace(own)),
+        Let(sig.e, value=eta_des - eta),
+        Let(sig.e_dot, value=eta_des_dot - model_b.J * nu),
+        Let(sig.eta_des_dot, value=eta_des_dot),
+        Let(sig.eta_des_ddot, value=eta_des_ddot),
+        Let(tau_eta, value=law.tau_eta.applyfunc(bind)),                  # paper eq. 6
+    )
+    inputs = (
+        Port("t", sp.Matrix([sig.t]), "s", "time since the controller started (c(t) = delta exp(-sigma t))"),
+        Port("eta", eta, ETA_UNITS, "position (NED) and Euler angles (zyx), from the navigation filter"),
+        Port("nu", nu, NU_UNITS, "body-fixed velocities, from the navigation filter"),
+        Port("eta_des", eta_des, ETA_UNITS, "desired position and attitude"),
+        Port("eta_des_dot", eta_des_dot, RATES, "its rate"),
+        Port("eta_des_ddot", eta_des_ddot, ACCELERATIONS, "its acceleration"),
+        Port("theta_hat", sig.Theta_hat, "SI of each parameter", "estimates of Theta_p"),
+        Port("alpha_hat", sp.Matrix([sig.alpha_hat]), "N m", "estimate of alpha"),
+        Port("beta_hat", sp.Matrix([sig.beta_hat]), "N", "estimate of beta"),
+        Port("sat", sp.Matrix([sig.sat]), "-", "1 while the actuators cannot produce the command (anti-windup laws)"),
+        Port("p", p.column(), "see layouts.p", "the law's parameters"),
+    )
+    outputs = (
+        Port("tau", model_b.J.T * tau_eta, TAU_UNITS, "body-frame force and moment to command, J^T tau_eta"),
+        Port("tau_eta", tau_eta, TAU_UNITS + " (earth frame)", "paper eq. 6"),
+        Port("theta_hat_dot", law.Theta_hat_dot.applyfunc(bind), "SI/s", "rate of Theta_hat"),
+        Port("alpha_hat_dot", sp.Matrix([bind(law.alpha_hat_dot)]), "N m/s", "rate of alpha_hat (>= 0)"),
+        Port("beta_hat_dot", sp.Matrix([bind(law.beta_hat_dot) if law.uses_beta else sp.S.Zero]), "N/s",
+             "rate of beta_hat (>= 0; 0 without it)"),
+    )
+    law_fn = FunctionSpec(f"{prefix}_law_eval", inputs, outputs, f"{info.description}: the control law", lets=lets)
+
+    p_ref = LayoutBuilder("p_ref")
+    omega = p_ref.add("omega", _col("ref.omega", 6), "rad/s", "reference filter bandwidth per axis")
+    zeta = p_ref.add("zeta", _col("ref.zeta", 6), "-", "reference filter damping ratio per axis")
+    x_f, x_f_dot, x_f_ddot = _col("x_f", 6), _col("x_f_dot", 6), _col("x_f_ddot", 6)
+    setpoint = _col("setpoint", 6)
+    none = sp.zeros(6, 0)
+    ref = reference(sp.Symbol("t", real=True), x_f, x_f_dot, x_f_ddot, setpoint, omega, zeta, none, none, none)
+    filter_state = sp.Matrix.vstack(x_f, x_f_dot, x_f_ddot)
+    ref_fn = FunctionSpec(
+        f"{prefix}_filter_eval",
+        (Port("x", filter_state, "m, rad and their first two rates", "filter state [x_f; x_f_dot; x_f_ddot]"),
+         Port("setpoint", setpoint, ETA_UNITS, "set-point"),
+         Port("p_ref", p_ref.column(), "see layouts.p_ref", "filter parameters")),
+        (Port("x_dot", sp.Matrix.vstack(x_f_dot, x_f_ddot, ref.x_f_dddot), "per s", "the filter state's rate"),
+         Port("eta_des", ref.eta_des, ETA_UNITS, "desired trajectory"),
+         Port("eta_des_dot", ref.eta_des_dot, RATES, "its rate"),
+         Port("eta_des_ddot", ref.eta_des_ddot, ACCELERATIONS, "its acceleration")),
+        "third-order reference filter (Fossen 2021 eq. 12.12)")
+    metadata = {"prefix": prefix, "law": {"name": law_name, "description": info.description,
+                                          "uses_beta": law.uses_beta, "adapted": [q.name for q in reg.adapted],
+                                          "gains": list(info.gains), "saturation_aware": law.saturation_aware}}
+    declaration = (law.tau_eta, law.Theta_hat_dot, law.alpha_hat_dot, law.beta_hat_dot, law.dead_zone_alpha,
+                   law.dead_zone_beta)
+    metadata["law"]["declaration_sha256"] = hashlib.sha256(sp.srepr(declaration).encode()).hexdigest()
+    structure = {"kind": "exported law", "vehicle": vehicle.name, "law": law_name,
+                 "coefficients": list(vehicle.controller.coefficients), "adapted": [q.name for q in reg.adapted]}
+    return Bundle(name=prefix, functions=(law_fn, ref_fn), layouts={"p": p.layout(), "p_ref": p_ref.layout()},
+                  structure=structure, metadata=metadata)

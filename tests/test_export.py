@@ -1,0 +1,106 @@
+"""`auvrac export`: the package compiles warning-free as strict C99, runs, and computes the simulated law."""
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from auvrac.cli import main
+from auvrac.runtime.closed_loop import build_closed_loop
+from auvrac.runtime.controller import Controller
+from auvrac.runtime.scenario import load_scenario
+from auvrac.vehicle import vehicle_path
+
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("compiled-loops")]
+STRICT = "-O2 -std=c99 -Wall -Wextra -Werror -pedantic"
+
+
+@pytest.fixture(scope="module")
+def package(tmp_path_factory, cache_dir):
+    out = tmp_path_factory.mktemp("export") / "nps_remark5"
+    assert main(["export", "nps-auv2", "--law", "remark5", "--out", str(out), "--cache", str(cache_dir)]) == 0
+    return out
+
+
+def test_package_builds_strict_and_its_example_runs(package):
+    if shutil.which("make") is None:
+        pytest.fail("make is needed to build the exported package's Makefile")
+    proc = subprocess.run(["make", f"CFLAGS={STRICT}"], cwd=package, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "warning" not in proc.stderr
+    run = subprocess.run(["./nps_auv2_remark5_example"], cwd=package, capture_output=True, text=True, check=True)
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith("t =  0.00 s") and len(lines) == 6
+
+
+def test_step_computes_the_simulated_law_at_random_states(package, cache_dir):
+    loop = build_closed_loop(load_scenario("case2"), cache_dir)
+    ctl = Controller(package)
+    x_layout = loop.loop.layout("x")
+    outputs = loop.loop.function("outputs")
+    dae = loop.loop.function("dae")
+    rng = np.random.default_rng(7)
+    for _ in range(8):
+        x = loop.x0.copy()
+        x[x_layout.slice("eta")] = rng.uniform(-1, 1, 6) * [5, 5, 5, 0.5, 0.5, 1.5]
+        x[x_layout.slice("nu")] = rng.uniform(-1, 1, 6) * [1, 0.5, 0.5, 0.2, 0.2, 0.2]
+        x[x_layout.slice("theta_hat")] *= rng.uniform(0.5, 1.5, ctl.n_theta)
+        x[x_layout.slice("alpha_hat")] = rng.uniform(0, 50)
+        x[x_layout.slice("beta_hat")] = rng.uniform(0, 500)
+        x[x_layout.slice("filter")] = rng.uniform(-1, 1, 6)
+        x[x_layout.slice("filter_dot")] = rng.uniform(-1, 1, 6) * 0.1
+        t = rng.uniform(0, 50)
+        s = loop.segment_vector(0.0, 0.0, 0.0, rng.uniform(-1, 1, 6))
+        u = np.zeros(loop.loop.layout("u").size)
+        out = outputs.call({"t": t, "x": x, "p": loop.p, "s": s, "u": u, "p_true": loop.p_true})
+        ode = np.array(dae.call({"t": t, "x": x, "p": np.r_[loop.p, s], "u": u})["ode"]).ravel()
+        theta = x[x_layout.slice("theta_hat")]
+        ctl.set_state(t, theta, float(x[x_layout.slice("alpha_hat")][0]), float(x[x_layout.slice("beta_hat")][0]))
+        dt = 1e-3
+        res = ctl.step(x[x_layout.slice("eta")], x[x_layout.slice("nu")], np.array(out["eta_des"]).ravel(),
+                       np.array(out["eta_des_dot"]).ravel(), np.array(out["eta_des_ddot"]).ravel(), dt)
+        assert res["status"] == 0
+        tau = np.array(out["tau"]).ravel()
+        np.testing.assert_allclose(res["tau"], tau, rtol=1e-12, atol=1e-12 * np.abs(tau).max())
+        rate = (ctl.theta_hat - theta) / dt
+        expected = ode[x_layout.slice("theta_hat")]
+        np.testing.assert_allclose(rate, expected, rtol=1e-7, atol=1e-9 * np.abs(expected).max())
+
+
+def test_nan_measurement_leaves_the_state_unchanged(package):
+    ctl = Controller(package)
+    before = ctl.theta_hat.copy(), ctl.state.t
+    res = ctl.step([np.nan, 0, 0, 0, 0, 0], np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), 0.01)
+    assert res["status"] == -1
+    assert np.array_equal(ctl.theta_hat, before[0]) and ctl.state.t == before[1]
+    assert ctl.step(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), 0.0)["status"] == -2
+
+
+def test_check_detects_a_changed_vehicle(tmp_path, cache_dir, capsys):
+    vehicle = tmp_path / "nps-auv2.toml"
+    vehicle.write_text(vehicle_path("nps-auv2").read_text())
+    out = tmp_path / "pkg"
+    assert main(["export", str(vehicle), "--law", "remark5", "--out", str(out), "--cache", str(cache_dir)]) == 0
+    assert main(["export", "--check", str(out)]) == 0
+    vehicle.write_text(vehicle.read_text().replace("rho = 1000.0", "rho = 1025.0", 1))
+    capsys.readouterr()
+    assert main(["export", "--check", str(out)]) == 1
+    assert "STALE" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, words", [
+    (["nps-auv2", "--law", "remark5", "--rate", "0"], "positive sampling rate"),
+    (["nps-auv2", "--law", "remark5", "--name", "1bad"], "C identifier"),
+    (["remus100", "--law", "remark5"], "no shipped scenario"),
+])
+def test_bad_export_input(tmp_path, cache_dir, capsys, args, words):
+    assert main(["export", *args, "--out", str(tmp_path / "o"), "--cache", str(cache_dir)]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_slow_rate_warns_with_the_bandwidth(tmp_path, cache_dir, capsys):
+    assert main(["export", "nps-auv2", "--law", "remark5", "--rate", "0.5", "--out", str(tmp_path / "o"),
+                 "--cache", str(cache_dir)]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "rad/s" in err
