@@ -103,20 +103,20 @@ def committed_closed_loops():
         if manifest.is_file():
             structure = json.loads(manifest.read_text())["structure"]
             if structure["kind"] == "closed_loop":
-                out.append((structure["vehicle"]["vehicle"], structure["law"]))
+                out.append((structure["vehicle"]["vehicle"], structure["law"], "actuators" in structure))
     return out
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle_name, law", committed_closed_loops())
-def test_committed_closed_loops_are_fresh(vehicle_name, law):
+@pytest.mark.parametrize("vehicle_name, law, actuated", committed_closed_loops())
+def test_committed_closed_loops_are_fresh(vehicle_name, law, actuated):
     from auvrac.derive.closed_loop import closed_loop_bundle
 
-    code = generate(closed_loop_bundle(load_vehicle(vehicle_name), law))
+    code = generate(closed_loop_bundle(load_vehicle(vehicle_name), law, actuated))
     manifest = json.loads((package_generated_dir() / code.name / "manifest.json").read_text())
     assert manifest["hash"] == code.hash, (
         f"generated/{code.name} is stale: run `auvrac generate {vehicle_name} --controller {law} "
-        "--out generated --force` and commit")
+        + ("--actuated " if actuated else "") + "--out generated --force` and commit")
 
 
 def test_instruction_budgets():
