@@ -230,6 +230,37 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    if args.summary:
+        import xarray as xr
+
+        from auvrac.runtime.campaign_summary import summary_figures, summary_table
+
+        files = sorted(Path(args.summary).glob("*.nc"))
+        if not files:
+            raise BadInputError(f"{args.summary} holds no campaign result (*.nc)", "give the --out of a campaign")
+        with xr.open_dataset(files[0], engine="h5netcdf") as ds:
+            ds = ds.load()
+        print(summary_table(ds), end="")
+        for f in summary_figures(ds, Path(args.summary) / "figures"):
+            print(f"  figure: {f}")
+        return EXIT_OK
+    if not args.campaign:
+        raise BadInputError("no campaign given", "give a campaign file or shipped name (case2-montecarlo, "
+                            "rho-sweep), or --summary DIR")
+    from auvrac.campaign import run_campaign
+
+    ds = run_campaign(args.campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                            resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
+                            lyapunov=not args.no_lyapunov, log=_stderr, progress=True)
+    failed = int((ds["status"].values != 0).sum())
+    print(f"{ds.attrs['campaign']}: {ds.sizes['run']} runs, {failed} failed or stopped early; "
+          f"wrote {ds.attrs['written_to']}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
     from auvrac.laws import law_names
@@ -297,6 +328,19 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--cache", help="cache folder for compiled libraries")
     exp.add_argument("--check", metavar="DIR", help="whether an exported package still matches its vehicle and law")
     exp.set_defaults(run=_cmd_export)
+
+    cam = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo on local cores or a Dask cluster")
+    cam.add_argument("campaign", nargs="?", help="campaign file (.toml) or shipped name")
+    cam.add_argument("--workers", type=_positive_int, help="local worker processes (default: the cores)")
+    cam.add_argument("--scheduler", help="a Dask scheduler's address, tcp://host:port (from `dask scheduler`)")
+    cam.add_argument("--out", help="output folder (default campaigns/NAME)")
+    cam.add_argument("--resume", action="store_true", help="skip the runs already done in --out")
+    cam.add_argument("--keep-trajectories", type=_positive_int, metavar="K",
+                     help="also keep e and tau at every K-th output")
+    cam.add_argument("--no-lyapunov", action="store_true", help="skip the along-run Lyapunov margin")
+    cam.add_argument("--cache", help="cache folder for compiled libraries")
+    cam.add_argument("--summary", metavar="DIR", help="print the table and draw the figures of a finished campaign")
+    cam.set_defaults(run=_cmd_campaign)
     return parser
 
 

@@ -20,7 +20,7 @@ from auvrac.laws import law_info
 from auvrac.layout import Layout
 from auvrac.vehicle import Vehicle, load_vehicle
 
-__all__ = ["export_law", "check_export", "closed_loop_bandwidth"]
+__all__ = ["export", "export_law", "check_export", "closed_loop_bandwidth"]
 
 #: Samples per period of the fastest closed-loop mode below which the rate draws a warning.
 SAMPLES_PER_PERIOD = 10
@@ -148,3 +148,7 @@ def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
     except (OSError, ValueError) as exc:
         reasons.append(f"cannot regenerate the law: {exc}")
     return not reasons, reasons
+
+
+#: The facade name of :func:`export_law`.
+export = export_law

@@ -225,6 +225,10 @@ class TableReader:
         self._seen.update(self.table)
         return list(self.table.items())
 
+    def read_elsewhere(self, name: str) -> None:
+        """Mark ``name`` as read (its value is validated by the caller, e.g. an array of tables)."""
+        self._seen.add(name)
+
     def finish(self) -> None:
         """Raise on any key that was never read (unknown or misspelt)."""
         unknown = sorted(set(self.table) - self._seen)

@@ -1,0 +1,107 @@
+"""Glue of `auvrac campaign`: generate the base closed loop once, then run the campaign (runtime).
+
+With :mod:`auvrac.cli`, :mod:`auvrac.pipeline`, :mod:`auvrac.study` and
+:mod:`auvrac.export`, one of the modules that import both stages.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from auvrac.errors import BadInputError
+
+__all__ = ["run_campaign"]
+
+
+class _Bar:
+    """tqdm bar on stderr: done / failed / remaining and the time left."""
+
+    def __init__(self, total: int, name: str) -> None:
+        import sys
+
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, desc=name, unit="run", file=sys.stderr, leave=False, delay=1.0)
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        self.bar.n = done
+        self.bar.set_postfix(failed=failed, remaining=total - done, refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, workers: int | None = None,
+                 scheduler: str | None = None, resume: bool = False, cache: str | os.PathLike | None = None,
+                 keep_every: int = 0, lyapunov: bool = True, log: Callable[[str], None] | None = None,
+                 progress: bool = False):
+    """Run a campaign: a shipped name, a ``.toml`` path or a loaded Campaign.
+
+    Parameters
+    ----------
+    campaign : str, path or Campaign
+    client : dask.distributed.Client, optional
+        Run on this cluster.
+    out : path, optional
+        Output folder (default ``campaigns/NAME``).
+    workers : int, optional
+        Local worker processes (without a client or scheduler).
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:port``); a client is opened on it.
+    resume : bool
+        Skip the runs already in ``out``.
+    cache : path, optional
+    keep_every : int
+        Keep trajectories at every k-th output (0: none).
+    lyapunov : bool
+        Compute each run's along-run Lyapunov margin.
+    log : callable, optional
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    xarray.Dataset
+        Also written to ``out/NAME.nc`` (``attrs["written_to"]``).
+
+    Examples
+    --------
+    >>> from auvrac import run_campaign                      # doctest: +SKIP
+    >>> ds = run_campaign("rho-sweep", workers=2)            # doctest: +SKIP
+    >>> ds["rms_error_after_settling"].sel(axis="roll")      # doctest: +SKIP
+    """
+    from auvrac.pipeline import ensure_for
+    from auvrac.runtime.campaign import run_campaign as _run
+    from auvrac.runtime.campaign_file import Campaign, load_campaign
+    from auvrac.vehicle import load_vehicle
+
+    c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
+    ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,
+               actuated=c.base.actuated)
+    out = Path(out) if out is not None else Path("campaigns") / c.name
+    owned = None
+    if client is None and scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise BadInputError("--scheduler needs Dask distributed", "pip install 'auvrac[campaign]'") from None
+        try:
+            owned = client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise BadInputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
+                                "start one with `dask scheduler` (and workers with `dask worker ADDRESS`), "
+                                "or check the address") from None
+    bar = _Bar(c.size, c.name) if progress else None
+    try:
+        ds = _run(c, out, workers=workers, client=client, resume=resume, cache=cache, lyapunov=lyapunov,
+                  keep_every=keep_every, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+        if owned is not None:
+            owned.close()
+    ds.attrs["written_to"] = str(out / f"{c.name}.nc")
+    return ds

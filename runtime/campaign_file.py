@@ -1,0 +1,311 @@
+"""Campaign files (TOML): a base scenario and the factors to vary, each with its design.
+
+::
+
+    name = "case2-montecarlo"
+    description = "..."
+    base = "case2"              # shipped scenario or path (relative to this file)
+    runs = 200                  # samples of the random factors
+    seed = 1                    # the samples' seed
+
+    [[factors]]
+    key = "uncertainty.scale.X_udot"     # any numeric key of the scenario ...
+    design = "uniform"                   # grid | list | uniform | normal | loguniform | lhs | sobol
+    low = 0.7
+    high = 1.3
+
+    [[factors]]
+    key = "vehicle.rigid_body.mass"      # ... or of its vehicle file, with the prefix "vehicle."
+    design = "list"
+    values = [5400.0, 5500.0]
+
+Designs: ``grid`` (``low``, ``high``, ``points``, optional ``log = true``) and
+``list`` (``values``) factors form a Cartesian product; the random factors
+(``uniform`` and ``loguniform`` in [low, high], ``normal`` with ``mean``,
+``std``; ``lhs`` and ``sobol`` in [low, high] from :mod:`scipy.stats.qmc`,
+jointly over every factor with that design) are drawn ``runs`` times, and
+every draw is combined with every grid point. Run i of a campaign is the
+same on every machine: the values come from the file and i alone.
+Element ``k`` of a list-valued key is ``key[k]`` (``disturbance.sinusoid.amplitude[2]``);
+an absent per-axis key is created as six zeros, its default.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from auvrac.errors import ScenarioError
+from auvrac.strict_toml import TableReader
+from auvrac.vehicle import parse_vehicle, vehicle_path
+
+from .scenario import Scenario, load_scenario, parse_scenario
+
+__all__ = ["Factor", "Campaign", "load_campaign", "parse_campaign", "apply_overrides", "DESIGNS",
+           "shipped_campaigns", "campaign_path"]
+
+#: Keys whose values are integers (rounded); every other key takes the value as drawn.
+INTEGER_KEYS = ("max_num_steps", "chunks")
+DESIGNS = ("grid", "list", "uniform", "normal", "loguniform", "lhs", "sobol")
+_KEY = re.compile(r"^(vehicle\.)?[A-Za-z_][\w|]*(\.[A-Za-z_][\w|]*)*(\[\d+\])?$")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One varied key: its name and its values over the runs (after the design is expanded)."""
+
+    key: str
+    design: str
+    spec: dict
+
+
+@dataclass
+class Campaign:
+    """A validated campaign.
+
+    Attributes
+    ----------
+    name, description, path : str
+    base : Scenario
+    factors : tuple of Factor
+    runs : int
+        Samples of the random factors.
+    seed : int
+    values : dict of str to ndarray
+        Every factor's value in every run (the design expanded), by key.
+    document : dict
+    """
+
+    name: str
+    description: str
+    path: str
+    base: Scenario
+    factors: tuple[Factor, ...]
+    runs: int
+    seed: int
+    values: dict[str, np.ndarray] = field(default_factory=dict)
+    document: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def size(self) -> int:
+        """Number of runs."""
+        return len(next(iter(self.values.values()))) if self.values else 1
+
+    def overrides(self, index: int) -> dict[str, float]:
+        """The factor values of run ``index``."""
+        return {k: float(v[index]) for k, v in self.values.items()}
+
+
+def _campaign_dir() -> Path:
+    return Path(__file__).parent / "campaigns"
+
+
+def shipped_campaigns() -> list[str]:
+    """Names of the shipped campaigns."""
+    return sorted(p.stem for p in _campaign_dir().glob("*.toml"))
+
+
+def campaign_path(name_or_path: str | os.PathLike) -> Path:
+    """The file of a shipped campaign name, or the path given."""
+    text = str(name_or_path)
+    if text.endswith(".toml") or os.sep in text:
+        return Path(text)
+    return _campaign_dir() / f"{text}.toml"
+
+
+def load_campaign(name_or_path: str | os.PathLike) -> Campaign:
+    """Load and validate a campaign: a shipped name or a ``.toml`` path.
+
+    Every factor's smallest and largest value is applied to the base scenario and
+    validated there (and in the vehicle file for ``vehicle.`` keys) before any run.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the campaign file, the key and the fix.
+    """
+    path = campaign_path(name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "", "no such campaign file", "give a path or one of: "
+                            + ", ".join(shipped_campaigns())) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), "", f"is not valid TOML: {exc}", "fix the syntax") from None
+    return parse_campaign(doc, str(path))
+
+
+def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int, where: str) -> np.ndarray | None:
+    """Values of a grid or list factor, or independent random draws (None for lhs/sobol)."""
+    if design == "list":
+        f.read_elsewhere("values")
+        values = f.table.get("values")
+        if not isinstance(values, list) or not values or not all(isinstance(v, int | float) for v in values):
+            raise f.fail("values", "must be a non-empty list of numbers", "give e.g. values = [0.5, 1.0]")
+        return np.array(values, float)
+    if design == "grid":
+        low, high = f.number("low", "lowest value"), f.number("high", "highest value")
+        points = int(f.number("points", "number of grid points", positive=True))
+        log = bool(f.boolean("log", "log-spaced", required=False))
+        if log and (low <= 0 or high <= 0):
+            raise f.fail("low", "a log-spaced grid needs positive low and high", "give positive bounds")
+        return np.geomspace(low, high, points) if log else np.linspace(low, high, points)
+    rng = np.random.default_rng(rng_seed)
+    if design == "normal":
+        mean, std = f.number("mean", "mean"), f.number("std", "standard deviation", positive=True)
+        return rng.normal(mean, std, n_random)
+    low, high = f.number("low", "lowest value"), f.number("high", "highest value")
+    if not high > low:
+        raise f.fail("high", f"must exceed low ({low:g})", "give low < high")
+    if design == "uniform":
+        return rng.uniform(low, high, n_random)
+    if design == "loguniform":
+        if low <= 0:
+            raise f.fail("low", "must be > 0 for a log-uniform design", "give positive bounds")
+        return np.exp(rng.uniform(np.log(low), np.log(high), n_random))
+    return None                                     # lhs / sobol: drawn jointly below
+
+
+def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
+    """Validate a parsed campaign document (see :func:`load_campaign`)."""
+    top = TableReader(doc, path, "", ScenarioError)
+    name = top.string("name", "campaign name (also the stem of its result file)")
+    description = top.string("description", "what the campaign asks")
+    base_name = top.string("base", "base scenario: shipped name or path")
+    if base_name.endswith(".toml") and not Path(base_name).is_absolute() and path != "<string>":
+        base_name = str(Path(path).parent / base_name)
+    base = load_scenario(base_name)
+    runs = int(top.number("runs", "samples of the random factors", required=False, positive=True) or 1)
+    seed = int(top.number("seed", "seed of the samples", required=False) or 0)
+    raw = doc.get("factors")
+    if not isinstance(raw, list) or not raw:
+        raise ScenarioError(path, "factors", "is missing or empty: a campaign varies at least one key",
+                            "add [[factors]] tables with key and design")
+    factors, grid_values, random_values, joint = [], {}, {}, {}
+    for k, table in enumerate(raw):
+        f = TableReader(table, path, f"factors[{k}]", ScenarioError)
+        key = f.string("key", "the scenario (or vehicle.) key to vary")
+        if not _KEY.match(key):
+            raise f.fail("key", f"{key!r} is not a dotted key", "write e.g. controller.rho or "
+                         "disturbance.sinusoid.amplitude[2]")
+        if key in grid_values or key in random_values or key in joint:
+            raise f.fail("key", f"{key!r} is varied twice", "give each key once")
+        design = f.string("design", "one of " + ", ".join(DESIGNS))
+        if design not in DESIGNS:
+            raise f.fail("design", f"unknown design {design!r}", "use one of " + ", ".join(DESIGNS))
+        values = _design_values(f, design, runs, seed * 1000 + k, path)
+        if design in ("lhs", "sobol"):
+            joint[key] = (design, f.number("low", "lowest value"), f.number("high", "highest value"))
+            if not joint[key][2] > joint[key][1]:
+                raise f.fail("high", "must exceed low", "give low < high")
+        elif design in ("grid", "list"):
+            grid_values[key] = values
+        else:
+            random_values[key] = values
+        f.finish()
+        factors.append(Factor(key, design, dict(table)))
+    top.read_elsewhere("factors")                   # read above, table by table
+    top.finish()
+    for design in ("lhs", "sobol"):
+        keys = [key for key, (d, _, _) in joint.items() if d == design]
+        if keys:
+            from scipy.stats import qmc
+
+            engine = (qmc.LatinHypercube(d=len(keys), seed=seed) if design == "lhs"
+                      else qmc.Sobol(d=len(keys), scramble=True, seed=seed))
+            unit = engine.random(runs)
+            for j, key in enumerate(keys):
+                _, low, high = joint[key]
+                random_values[key] = low + (high - low) * unit[:, j]
+    grid_keys = list(grid_values)
+    grid = list(itertools.product(*(grid_values[k] for k in grid_keys))) or [()]
+    n_rand = runs if random_values else 1
+    values = {k: np.empty(len(grid) * n_rand) for k in [*grid_keys, *random_values]}
+    for i, (g, r) in enumerate(itertools.product(range(len(grid)), range(n_rand))):
+        for j, key in enumerate(grid_keys):
+            values[key][i] = grid[g][j]
+        for key, draws in random_values.items():
+            values[key][i] = draws[r]
+    campaign = Campaign(name, description, path, base, tuple(factors), runs, seed, values, doc)
+    for key, v in values.items():                   # the extremes must be valid scenarios
+        for extreme in (v.min(), v.max()):
+            try:
+                apply_overrides(base, {key: float(extreme)})
+            except ScenarioError as exc:
+                raise ScenarioError(path, f"factors ({key})", f"value {extreme:g} is not valid in the base "
+                                    f"scenario: {exc.problem}", exc.fix) from None
+    return campaign
+
+
+def _split(key: str) -> tuple[list[str], int | None]:
+    m = re.match(r"^(.*?)(?:\[(\d+)\])?$", key)
+    return m.group(1).split("."), (int(m.group(2)) if m.group(2) is not None else None)
+
+
+def _set(doc: dict, key: str, value: float, where: str) -> None:
+    parts, index = _split(key)
+    table = doc
+    for part in parts[:-1]:
+        if not isinstance(table.get(part), dict):
+            raise ScenarioError(where, key, f"has no table {part!r} to hold it", "vary a key the base file has "
+                                "(or whose table it has)")
+        table = table[part]
+    leaf = parts[-1]
+    old = table.get(leaf)
+    if index is not None:
+        if old is None and index < 6:               # an absent per-axis key: six zeros (its default)
+            old = [0.0] * 6
+        if not isinstance(old, list) or index >= len(old):
+            raise ScenarioError(where, key, f"{leaf!r} is not a list with an element {index}",
+                                "check the key and the index")
+        table[leaf] = list(old)
+        table[leaf][index] = value
+        return
+    if isinstance(old, list | dict | str | bool):
+        raise ScenarioError(where, key, f"is not a number in the base file ({type(old).__name__})",
+                            "vary a numeric key, or one element as key[k]")
+    table[leaf] = int(round(value)) if leaf in INTEGER_KEYS or leaf.endswith("seed") else value
+
+
+def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | os.PathLike | None = None) -> Scenario:
+    """The base scenario with some numeric keys replaced, validated.
+
+    Parameters
+    ----------
+    base : Scenario
+    overrides : dict
+        Key (``controller.rho``, ``vehicle.rigid_body.mass``, ``...amplitude[2]``) to value.
+    workdir : path, optional
+        Where a varied vehicle file is written (needed for ``vehicle.`` keys that are run;
+        without it the vehicle is only validated).
+
+    Raises
+    ------
+    ScenarioError, VehicleFileError
+        For a key that does not exist or a value out of its domain.
+    """
+    doc = copy.deepcopy(base.document)
+    vehicle_keys = {k.removeprefix("vehicle."): v for k, v in overrides.items() if k.startswith("vehicle.")}
+    for key, value in overrides.items():
+        if not key.startswith("vehicle."):
+            _set(doc, key, value, base.path)
+    if vehicle_keys:
+        source = vehicle_path(base.vehicle) if not base.vehicle.endswith(".toml") else Path(base.vehicle)
+        vdoc = tomllib.loads(Path(source).read_text(encoding="utf-8"))
+        for key, value in vehicle_keys.items():
+            _set(vdoc, key, value, str(source))
+        parse_vehicle(copy.deepcopy(vdoc), str(source))            # validates
+        if workdir is not None:
+            import tomli_w
+
+            target = Path(workdir) / f"{Path(source).stem}.toml"
+            target.write_text(tomli_w.dumps(vdoc), encoding="utf-8")
+            doc.setdefault("plant", {})["vehicle"] = str(target)
+    return parse_scenario(doc, base.path)

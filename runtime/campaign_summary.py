@@ -1,0 +1,114 @@
+"""What a campaign found: a table of metric distributions, and figures (ECDFs, metric against factor)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["summary_table", "summary_figures", "success"]
+
+#: Metrics shown, with how to reduce them to one number per run and the unit shown.
+SHOWN = {
+    "max depth error after settling, m": ("max_error_after_settling", 2, 1.0),
+    "max yaw error after settling, deg": ("max_error_after_settling", 5, 180 / np.pi),
+    "RMS roll error after settling, deg": ("rms_error_after_settling", 3, 180 / np.pi),
+    "peak force, kN": ("peak_force", None, 1e-3),
+    "RMS force, kN": ("rms_force", None, 1e-3),
+    "peak moment, kN m": ("peak_moment", None, 1e-3),
+    "Lyapunov margin (relative)": ("lyapunov_margin_relative", None, 1.0),
+    "wall time, ms": ("wall_time", None, 1e3),
+}
+
+
+def _values(ds, name: str) -> np.ndarray:
+    var, axis, scale = SHOWN[name]
+    v = ds[var].values
+    return (v[:, axis] if axis is not None else v) * scale
+
+
+def success(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> np.ndarray:
+    """Per run: reached the end, and every error after settling within the bounds."""
+    e = ds["max_error_after_settling"].values
+    with np.errstate(invalid="ignore"):
+        ok = (ds["status"].values == 0) & np.all(e[:, :3] <= max_position_m, axis=1) & np.all(
+            e[:, 3:] <= np.deg2rad(max_attitude_deg), axis=1)
+    return ok
+
+
+def summary_table(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> str:
+    """A Markdown table: runs, failures, success rate, and quantiles of the metrics."""
+    ok = success(ds, max_position_m, max_attitude_deg)
+    status = ds["status"].values
+    lines = [f"{ds.attrs.get('campaign', '')}: {status.size} runs, {int(np.sum(status != 0))} stopped early or "
+             f"failed; success (reached the end, errors after settling <= {max_position_m:g} m and "
+             f"{max_attitude_deg:g} deg on every axis): {ok.mean():.1%}", "",
+             "| metric | min | 5 % | median | 95 % | max |", "|---|---|---|---|---|---|"]
+    for name in SHOWN:
+        v = _values(ds, name)
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            continue
+        q = np.quantile(v, [0, 0.05, 0.5, 0.95, 1])
+        lines.append(f"| {name} | " + " | ".join(f"{x:.4g}" for x in q) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
+                    max_attitude_deg: float = 2.0) -> list[Path]:
+    """ECDFs of the metrics, each metric against each factor, and the success rate against each factor.
+
+    Returns
+    -------
+    list of Path
+        PNG files written into ``out``.
+    """
+    import matplotlib.pyplot as plt
+
+    from .plots import save_figure
+
+    out = Path(out)
+    files = []
+    names = list(SHOWN)
+    fig, axes = plt.subplots(2, 4, figsize=(13, 6), layout="constrained")
+    for ax, name in zip(axes.ravel(), names, strict=False):
+        v = np.sort(_values(ds, name)[np.isfinite(_values(ds, name))])
+        if v.size:
+            ax.step(v, np.arange(1, v.size + 1) / v.size, where="post")
+        ax.set_xlabel(name, fontsize=8)
+        ax.set_ylabel("fraction of runs", fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{ds.attrs.get('campaign', '')}: empirical CDFs over {ds.sizes['run']} runs")
+    files.append(save_figure(fig, out / "ecdf.png"))
+
+    factors = [c for c in ds.coords if c.startswith("factor_")]
+    ok = success(ds, max_position_m, max_attitude_deg)
+    for c in factors:
+        x = ds[c].values
+        key = ds[c].attrs.get("key", c)
+        log = np.all(x > 0) and x.max() / max(x.min(), 1e-300) > 100
+        fig, axes = plt.subplots(2, 4, figsize=(13, 6), layout="constrained")
+        for ax, name in zip(axes.ravel()[:-1], names[:-1], strict=False):
+            ax.plot(x, _values(ds, name), ".", ms=3)
+            ax.set_ylabel(name, fontsize=8)
+            ax.set_xlabel(key, fontsize=8)
+            if log:
+                ax.set_xscale("log")
+            ax.grid(alpha=0.3)
+        ax = axes.ravel()[-1]
+        edges = np.unique(np.quantile(x, np.linspace(0, 1, min(8, np.unique(x).size) + 1)))
+        if edges.size > 1:
+            bins = np.clip(np.digitize(x, edges[1:-1]), 0, edges.size - 2)
+            rate = [ok[bins == b].mean() if np.any(bins == b) else np.nan for b in range(edges.size - 1)]
+            ax.step(edges, [*rate, rate[-1]], where="post")
+            if log:
+                ax.set_xscale("log")
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("success rate", fontsize=8)
+        ax.set_xlabel(key, fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.suptitle(f"{ds.attrs.get('campaign', '')}: metrics against {key}")
+        files.append(save_figure(fig, out / f"against_{c.removeprefix('factor_')}.png"))
+    return files
+
