@@ -234,8 +234,10 @@ def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
         for key, draws in random_values.items():
             values[key][i] = draws[r]
     campaign = Campaign(name, description, path, base, tuple(factors), runs, seed, values, doc)
-    for key, v in values.items():                   # the extremes must be valid scenarios
-        for extreme in (v.min(), v.max()):
+    bounds = {f.key: [f.spec[b] for b in ("low", "high") if isinstance(f.spec.get(b), int | float)]
+              for f in factors}
+    for key, v in values.items():                   # the declared bounds and the extremes drawn must be valid
+        for extreme in sorted({float(v.min()), float(v.max()), *map(float, bounds.get(key, []))}):
             try:
                 apply_overrides(base, {key: float(extreme)})
             except ScenarioError as exc:

@@ -1,0 +1,200 @@
+"""Campaigns: local pool and a real Dask cluster give identical rows; resume, failures, metrics, bad input."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvrac.cli import main
+from auvrac.errors import ScenarioError
+from auvrac.runtime.campaign import load_runs, run_campaign
+from auvrac.runtime.campaign_file import apply_overrides, load_campaign, parse_campaign
+from auvrac.runtime.simulate import simulate
+
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("compiled-loops")]
+
+SMALL = """
+name = "small"
+description = "8 runs of Case II, for the tests"
+base = "case2"
+runs = 4
+seed = 5
+
+[[factors]]
+key = "uncertainty.scale.Z_wdot"
+design = "lhs"
+low = 0.8
+high = 1.2
+
+[[factors]]
+key = "disturbance.sinusoid.amplitude[2]"
+design = "lhs"
+low = 1500.0
+high = 2500.0
+
+[[factors]]
+key = "controller.gamma_beta"
+design = "list"
+values = [1e3, 1e4]
+"""
+
+COMPARED = ("iae", "ise", "max_error_after_settling", "peak_force", "rms_moment", "theta_hat_final",
+            "lyapunov_margin", "status")
+
+
+@pytest.fixture(scope="module")
+def small_file(tmp_path_factory, ensured_module):
+    from auvrac.runtime.scenario import load_scenario
+
+    ensured_module(load_scenario("case2"))
+    path = tmp_path_factory.mktemp("campaign") / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+@pytest.fixture(scope="module")
+def local_result(small_file, cache_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return run_campaign(load_campaign(small_file), out, workers=2, cache=cache_dir), out
+
+
+def test_design_and_local_pool(local_result):
+    ds, out = local_result
+    assert ds.sizes["run"] == 8 and (out / "small.nc").is_file() and len(list((out / "runs").glob("*.json"))) == 8
+    assert set(np.unique(ds["factor_controller_gamma_beta"].values)) == {1e3, 1e4}
+    z = ds["factor_uncertainty_scale_Z_wdot"].values
+    assert z.min() >= 0.8 and z.max() <= 1.2 and np.unique(z).size == 4     # LHS: 4 draws, each grid value
+    assert np.all(ds["status"].values == 0)
+
+
+def test_metrics_match_a_hand_computation(local_result, small_file, cache_dir):
+    ds, _ = local_result
+    c = load_campaign(small_file)
+    k = 5
+    r = simulate(apply_overrides(c.base, c.overrides(k)), cache=cache_dir)
+    e, t = r["e"], r.t
+    iae = [sum((abs(e[i, j]) + abs(e[i, j + 1])) / 2 * (t[j + 1] - t[j]) for j in range(t.size - 1)) for i in range(6)]
+    np.testing.assert_allclose(ds["iae"].values[k], iae, rtol=1e-9)
+    late = t >= 20.0
+    np.testing.assert_allclose(ds["max_error_after_settling"].values[k], np.abs(e[:, late]).max(axis=1), rtol=1e-9)
+    peak = max(np.sqrt(r["tau"][0, j] ** 2 + r["tau"][1, j] ** 2 + r["tau"][2, j] ** 2) for j in range(t.size))
+    np.testing.assert_allclose(ds["peak_force"].values[k], peak, rtol=1e-12)
+    np.testing.assert_allclose(ds["theta_hat_final"].values[k], r["theta_hat"][:, -1], rtol=1e-9)
+    # the run used the factor values: the plant's Z_wdot is scaled
+    j = r.metadata["adapted"].index("Z_wdot")
+    np.testing.assert_allclose(r["theta_true"][j] / r["theta_nominal"][j], c.overrides(k)["uncertainty.scale.Z_wdot"])
+
+
+def _start(cmd, **kw):
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, **kw)
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_dask_cluster_from_the_command_line_gives_identical_rows(local_result, small_file, cache_dir, tmp_path):
+    from distributed import Client
+
+    dask = Path(sys.executable).parent / "dask"
+    scheduler_file = tmp_path / "scheduler.json"
+    scheduler = _start([str(dask), "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file",
+                        str(scheduler_file)])
+    worker = None
+    try:
+        for _ in range(300):
+            if scheduler_file.exists() and scheduler_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        worker = _start([str(dask), "worker", "--scheduler-file", str(scheduler_file), "--nworkers", "2",
+                         "--nthreads", "1", "--no-dashboard"])
+        with Client(scheduler_file=str(scheduler_file), timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+            ds = run_campaign(load_campaign(small_file), tmp_path / "dask", client=client, cache=cache_dir)
+    finally:
+        for proc in (worker, scheduler):
+            if proc is not None:
+                _stop(proc)
+    local, _ = local_result
+    for name in COMPARED:
+        np.testing.assert_array_equal(ds[name].values, local[name].values, err_msg=name)
+
+
+def test_resume_after_a_killed_campaign(small_file, cache_dir, tmp_path):
+    out = tmp_path / "killed"
+    env = {**os.environ, "AUVRAC_CACHE": str(cache_dir)}
+    proc = subprocess.Popen([sys.executable, "-m", "auvrac", "campaign", str(small_file), "--out", str(out),
+                             "--workers", "1"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    for _ in range(600):
+        if len(list((out / "runs").glob("*.json"))) >= 2 or proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    assert 0 < len(before) < 8, "the campaign should have been killed part-way"
+    assert main(["campaign", str(small_file), "--out", str(out)]) == 2        # refuses without --resume
+    assert main(["campaign", str(small_file), "--out", str(out), "--resume", "--cache", str(cache_dir)]) == 0
+    after = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    assert len(after) == 8 and all(after[n] == m for n, m in before.items())   # done runs not redone
+    assert (out / "small.nc").is_file()
+
+
+def test_a_failing_run_is_a_row(small_file, cache_dir, tmp_path):
+    text = SMALL.replace('name = "small"', 'name = "failing"') + """
+[[factors]]
+key = "simulation.max_num_steps"
+design = "list"
+values = [100000, 3]
+"""
+    path = tmp_path / "failing.toml"
+    path.write_text(text)
+    ds = run_campaign(load_campaign(path), tmp_path / "out", workers=2, cache=cache_dir, lyapunov=False)
+    steps = ds["factor_simulation_max_num_steps"].values
+    assert ds.sizes["run"] == 16
+    assert np.all(ds["status"].values[steps == 3] != 0) and np.all(ds["status"].values[steps == 100000] == 0)
+    assert all("CVODES" in m for m in ds["message"].values[steps == 3])
+    assert len(load_runs(tmp_path / "out" / "runs")) == 16
+
+
+@pytest.mark.parametrize("factor, words", [
+    ('key = "controller.no_such_gain"\ndesign = "list"\nvalues = [1.0]', "not a known key"),
+    ('key = "uncertainty.inertia"\ndesign = "uniform"\nlow = -0.5\nhigh = 0.5', "uncertainty.inertia"),
+    ('key = "controller.rho"\ndesign = "list"\nvalues = []', "non-empty"),
+    ('key = "controller.rho"\ndesign = "spiral"', "unknown design"),
+    ('key = "vehicle.rigid_body.mass"\ndesign = "list"\nvalues = [-5.0]', "mass"),
+])
+def test_bad_campaigns_fail_before_any_run(factor, words):
+    import tomllib
+
+    doc = tomllib.loads(f'name = "bad"\ndescription = "x"\nbase = "case1-rho1"\n[[factors]]\n{factor}\n')
+    with pytest.raises(ValueError) as info:
+        parse_campaign(doc, "bad.toml")
+    assert words in str(info.value)
+    assert isinstance(info.value, ScenarioError) or "vehicle" in str(info.value).lower()
+
+
+def test_unreachable_scheduler_is_bad_input(small_file, cache_dir, tmp_path, capsys):
+    code = main(["campaign", str(small_file), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
+                 "--cache", str(cache_dir)])
+    assert code == 2 and "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert not (tmp_path / "o" / "runs").exists() or not list((tmp_path / "o" / "runs").iterdir())
+
+
+def test_summary_table_and_figures(local_result, capsys):
+    _, out = local_result
+    assert main(["campaign", "--summary", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "8 runs" in text and "| peak force, kN |" in text
+    assert (out / "figures" / "ecdf.png").stat().st_size > 10_000
