@@ -39,6 +39,8 @@ __all__ = ["CASES", "SATURATION_CASES", "SETTLE_TIME", "Reproduction", "reproduc
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
 #: Beyond the paper: Case II with the actuators' limits, without and with anti-windup.
 SATURATION_CASES = ("case2-saturated", "case2-saturated-aw")
+#: Beyond the paper: the shipped campaigns (runtime/campaigns), with the ``campaign`` extra.
+CAMPAIGNS = ("case2-montecarlo", "rho-sweep")
 #: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
 #: critically damped, third order) is within 1 % of the set-point after about 20 s.
 SETTLE_TIME = 20.0
@@ -289,6 +291,21 @@ def _markdown(summary: dict) -> str:
         lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
                   "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
                   "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
+    if "campaigns" in summary:
+        lines += ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
+        camps = summary["campaigns"]
+        if "skipped" in camps:
+            lines += [f"Skipped: {camps['skipped']}.", ""]
+        for name, c in camps.items():
+            if name == "skipped":
+                continue
+            lines += [f"### {name}: {c['runs']} runs, {c['failed']} failed, {c['seconds']:.1f} s", "", c["table"]]
+            if "rho" in c:
+                lines += ["RMS attitude error after settling against rho (Fig. 8), mean over the noise seeds:", "",
+                          "| rho | roll, deg | pitch, deg | yaw, deg |", "|---|---|---|---|"]
+                lines += [f"| {r['rho']:.3g} | {r['roll']:.4g} | {r['pitch']:.4g} | {r['yaw']:.4g} |"
+                          for r in c["rho"]]
+                lines.append("")
     lines += ["## Where the result differs from the paper's claims", ""]
     lines += [f"- {c}" for c in summary["comparison_with_paper"]]
     return "\n".join(lines) + "\n"
@@ -417,7 +434,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
         os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
-        rep = _run_study(scenarios, out, cache, duration, log, pending, started)
+        rep = _run_study(scenarios, out, cache, duration, log, pending, started, workers)
         _install(out, final, log)
     except BaseException:
         if pending is not None:
@@ -429,7 +446,52 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     return rep
 
 
-def _run_study(scenarios, out: Path, cache, duration, log, pending, started) -> Reproduction:
+def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[str, Path]:
+    """Run the shipped campaigns into ``out/campaigns``; their numbers go into the summary."""
+    try:
+        import xarray  # noqa: F401
+
+        from auvrac.runtime.campaign import run_campaign
+        from auvrac.runtime.campaign_file import load_campaign
+        from auvrac.runtime.campaign_summary import (
+            fig_rho_sweep,
+            rho_sweep_table,
+            success,
+            summary_figures,
+            summary_table,
+        )
+    except ImportError:
+        summary["campaigns"] = {"skipped": "install the campaign extra: pip install -e '.[campaign]'"}
+        log("campaigns skipped (pip install -e '.[campaign]' to run them)")
+        return {}
+    files, found = {}, {}
+    for name in CAMPAIGNS:
+        c = load_campaign(name)
+        if duration is not None:                 # shortened runs (tests): the campaign's too
+            c.values["simulation.duration"] = np.full(c.size, float(duration))
+        t0 = time.perf_counter()
+        ds = run_campaign(c, out / "campaigns" / name, workers=workers, cache=cache)
+        seconds = time.perf_counter() - t0
+        log(f"campaign {name}: {ds.sizes['run']} runs in {seconds:.1f} s")
+        files[f"campaign.{name}"] = out / "campaigns" / name / f"{name}.nc"
+        entry = {"runs": int(ds.sizes["run"]), "failed": int((ds["status"].values != 0).sum()),
+                 "seconds": seconds, "table": summary_table(ds)}
+        if name == "rho-sweep":
+            entry["rho"] = rho_sweep_table(ds)
+            files["fig8"] = plots.save_figure(fig_rho_sweep(ds), out / "figures" / "fig8.png")
+        else:
+            entry["success_rate"] = float(success(ds).mean())
+            entry["max_depth_error_after_settling_m"] = {
+                q: float(np.nanquantile(ds["max_error_after_settling"].values[:, 2], p))
+                for q, p in (("median", 0.5), ("p95", 0.95), ("max", 1.0))}
+            for f in summary_figures(ds, out / "campaigns" / name / "figures"):
+                files[f"campaign.{name}.{f.stem}"] = f
+        found[name] = entry
+    summary["campaigns"] = found
+    return files
+
+
+def _run_study(scenarios, out: Path, cache, duration, log, pending, started, workers=None) -> Reproduction:
     results = {}
     for name, sc in scenarios.items():
         results[name] = simulate(sc, cache=cache)
@@ -460,6 +522,9 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started) -> 
         summary["verifier"] = _verifier_table(pending.result())
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
+    campaign_files = _campaigns(summary, out, cache, duration, log, workers)
+    for key, path in campaign_files.items():
+        files[key] = path
     summary["total_wall_time_s"] = time.perf_counter() - started
     atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     atomic_write(out / "summary.md", _markdown(summary))

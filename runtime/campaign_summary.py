@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["summary_table", "summary_figures", "success"]
+__all__ = ["summary_table", "summary_figures", "success", "fig_rho_sweep", "rho_sweep_table"]
 
 #: Metrics shown, with how to reduce them to one number per run and the unit shown.
 SHOWN = {
@@ -112,3 +112,39 @@ def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
         files.append(save_figure(fig, out / f"against_{c.removeprefix('factor_')}.png"))
     return files
 
+
+
+def fig_rho_sweep(ds):
+    """RMS attitude error after settling against rho (mean and range over the seeds), log-log.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign varying ``controller.rho``.
+    """
+    import matplotlib.pyplot as plt
+
+    rho = ds["factor_controller_rho"].values
+    levels = np.unique(rho)
+    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
+    for k, axis in ((3, "roll"), (4, "pitch"), (5, "yaw")):
+        v = ds["rms_error_after_settling"].values[:, k] * 180 / np.pi
+        mean = np.array([v[rho == r].mean() for r in levels])
+        lo = np.array([v[rho == r].min() for r in levels])
+        hi = np.array([v[rho == r].max() for r in levels])
+        ax.loglog(levels, mean, "o-", label=axis)
+        ax.fill_between(levels, lo, hi, alpha=0.2)
+    ax.set_xlabel("rho (attenuation level)")
+    ax.set_ylabel("RMS error after settling, deg")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    fig.suptitle("Case I: noise attenuation against rho (mean and range over noise seeds)")
+    return fig
+
+
+def rho_sweep_table(ds) -> list[dict]:
+    """Per rho: the RMS attitude errors after settling (deg), averaged over the other factors."""
+    rho = ds["factor_controller_rho"].values
+    v = ds["rms_error_after_settling"].values[:, 3:] * 180 / np.pi
+    return [{"rho": float(r), **dict(zip(("roll", "pitch", "yaw"), v[rho == r].mean(axis=0).tolist(), strict=True))}
+            for r in np.unique(rho)]

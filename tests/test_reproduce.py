@@ -33,7 +33,7 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 8):
+    for k in range(1, 9):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
     for case in CASES + SATURATION_CASES:
         for ext in ("npz", "json", "csv"):
@@ -41,7 +41,19 @@ def test_every_promised_file_is_written(reproduction):
     md = (out / "summary.md").read_text()
     assert "Where the result differs from the paper's claims" in md
     assert set(summary["cases"]) == set(CASES + SATURATION_CASES)
-    assert "Beyond the paper: actuator limits" in md
+    assert "Beyond the paper: actuator limits" in md and "Beyond the paper: campaigns" in md
+    assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
+
+
+def test_campaigns_answer_with_numbers(reproduction):
+    _, summary = reproduction
+    mc = summary["campaigns"]["case2-montecarlo"]
+    assert mc["runs"] >= 200 and mc["failed"] == 0
+    assert mc["max_depth_error_after_settling_m"]["max"] < 3 * 0.02 + 0.01   # the dead zone's bound (3 epsilon)
+    rho = {r["rho"]: r for r in summary["campaigns"]["rho-sweep"]["rho"]}
+    # 1/(2 rho) only matters against K (8300-98000) when rho is small: the roll error falls tenfold by 1e-5
+    assert rho[1e-6]["roll"] < 0.1 * rho[1.0]["roll"]
+    assert abs(rho[10.0]["roll"] / rho[0.1]["roll"] - 1) < 0.01
 
 
 def test_anti_windup_is_shown_to_work(reproduction):
