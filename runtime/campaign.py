@@ -9,7 +9,9 @@ cluster on another machine compiles the shipped sources into its own cache.
 Every finished run is written at once to ``DIR/runs/NNNNNN.json``, so a killed
 campaign loses only the runs in flight, and ``resume`` skips the ones done.
 A run that raises is a row with status :data:`ERROR` and the message; a run
-whose worker died is retried once, then recorded with :data:`LOST`. The
+whose worker died is retried once, then recorded with :data:`LOST`. On Dask,
+runs travel in chunks of up to :data:`CHUNK` (the scheduler's latency per task
+is comparable with a run of Case II), retried as a chunk. The
 dataset (``DIR/NAME.nc``) has a ``run`` dimension with the factor values as
 coordinates (named by their keys in the ``key`` attribute).
 """
@@ -36,6 +38,9 @@ __all__ = ["run_campaign", "run_one", "ERROR", "LOST", "load_runs", "to_dataset"
 ERROR = -10
 #: Status of a run whose worker died twice.
 LOST = -11
+
+#: Runs per Dask task at most (fewer when there are few runs per worker).
+CHUNK = 8
 
 _LOOPS: dict = {}
 
@@ -133,20 +138,29 @@ def _local(tasks: list[dict], workers: int, on_row: Callable[[dict], None]) -> N
                             pending.append(task)
 
 
+def run_chunk(tasks: list[dict]) -> list[dict]:
+    """Several runs in one Dask task (amortises the scheduler's per-task latency)."""
+    return [run_one(t) for t in tasks]
+
+
 def _dask(tasks: list[dict], client, on_row: Callable[[dict], None]) -> None:
     from distributed import as_completed
 
-    futures = client.map(run_one, tasks, pure=False, retries=1, key=[f"auvrac-run-{t['index']}-{id(t)}"
-                                                                    for t in tasks])
-    index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    size = max(1, min(CHUNK, len(tasks) // (4 * workers)))       # >= 4 chunks per worker for balance
+    chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
+    futures = client.map(run_chunk, chunks, pure=False, retries=1,
+                         key=[f"auvrac-runs-{c[0]['index']}-{c[-1]['index']}-{id(c)}" for c in chunks])
+    index = {f.key: c for f, c in zip(futures, chunks, strict=True)}
     for fut in as_completed(futures):
-        task = index[fut.key]
+        chunk = index[fut.key]
         try:
-            row = fut.result()
+            rows = fut.result()
         except Exception as exc:                 # the worker died twice (Dask's retry spent)
-            row = {**failed_metrics(task["n_parameters"], LOST, f"lost on the cluster: {exc}"),
-                   "index": task["index"]}
-        on_row(row)
+            rows = [{**failed_metrics(t["n_parameters"], LOST, f"lost on the cluster: {exc}"), "index": t["index"]}
+                    for t in chunk]
+        for row in rows:
+            on_row(row)
         fut.release()
 
 

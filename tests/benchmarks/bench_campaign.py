@@ -1,0 +1,75 @@
+"""Campaign machinery: overhead per run, speed-up with workers, Dask LocalCluster against the pool.
+
+    .venv/bin/python tests/benchmarks/bench_campaign.py
+
+Case II (60 runs of case2-montecarlo) and Case I (12 runs of rho-sweep), without the
+Lyapunov margin (a bare simulate() has none) and, for Case II, with it.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from auvrac.pipeline import ensure_for
+from auvrac.runtime.campaign import run_campaign
+from auvrac.runtime.campaign_file import apply_overrides, load_campaign
+from auvrac.runtime.closed_loop import build_closed_loop
+from auvrac.runtime.simulate import simulate
+from auvrac.vehicle import load_vehicle
+
+
+def _subset(name: str, n: int):
+    c = load_campaign(name)
+    c.values = {k: v[:n] for k, v in c.values.items()}
+    return c
+
+
+def _timed(fn, *args, **kwargs) -> float:
+    t = time.perf_counter()
+    fn(*args, **kwargs)
+    return time.perf_counter() - t
+
+
+def _bare(scenarios) -> None:
+    for s in scenarios:
+        simulate(s, closed_loop=build_closed_loop(s))
+
+
+def main() -> None:
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        for name, n in (("case2-montecarlo", 60), ("rho-sweep", 12)):
+            c = _subset(name, n)
+            ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law)
+            loop = build_closed_loop(c.base)
+            scenarios = [apply_overrides(c.base, c.overrides(i)) for i in range(c.size)]
+            simulate(scenarios[0], closed_loop=loop)
+            bare = _timed(_bare, scenarios)
+            one = _timed(run_campaign, c, tmp / f"{name}-1", workers=1, lyapunov=False)
+            two = _timed(run_campaign, c, tmp / f"{name}-2", workers=2, lyapunov=False)
+            print(f"{name}: {c.size} runs; bare simulate() {bare / c.size * 1e3:.1f} ms per run; campaign, 1 worker "
+                  f"{one / c.size * 1e3:.1f} ms per run (overhead {100 * (one / bare - 1):.0f} %, pool start-up "
+                  f"included); 2 workers {c.size / two:.1f} runs/s, speed-up {one / two:.2f}x")
+            if name == "case2-montecarlo":
+                lyap = _timed(run_campaign, c, tmp / f"{name}-lyap", workers=2)
+                print(f"  with the along-run Lyapunov margin: {c.size / lyap:.1f} runs/s on 2 workers")
+                from distributed import Client, LocalCluster
+
+                with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, Client(cluster) as client:
+                    run_campaign(_subset(name, 4), tmp / "warm", client=client, lyapunov=False)  # warm the workers
+                    dask = _timed(run_campaign, c, tmp / f"{name}-dask", client=client, lyapunov=False)
+                print(f"  Dask LocalCluster, 2 workers: {c.size / dask:.1f} runs/s ({100 * (dask / two - 1):+.0f} % "
+                      "against the local pool, whose time includes its start-up)")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
