@@ -44,8 +44,17 @@ def _scenario_for(vehicle: Vehicle, law: str, scenario):
 
 
 def closed_loop_bandwidth(M0: np.ndarray, K: np.ndarray, omega_ref: np.ndarray) -> float:
-    """The fastest mode of the nominal loop, rad/s: M0 S_dot = -K S (the eigenvalues of M0^-1 K), the
-    error's own rate 1 (e_dot = -e + S), and the reference filter's bandwidths."""
+    """The fastest mode of the nominal loop, rad/s.
+
+    Parameters
+    ----------
+    M0 : ndarray (6, 6)
+        Nominal inertia: M0 S_dot = -K S has the rates eig(M0^-1 K).
+    K : ndarray (6, 6)
+        Gain.
+    omega_ref : ndarray (6,)
+        Reference filter bandwidths, rad/s (and e_dot = -e + S adds the rate 1).
+    """
     s_modes = np.linalg.eigvals(np.linalg.solve(M0, K)).real
     return float(max(s_modes.max(), 1.0, np.max(omega_ref)))
 

@@ -130,6 +130,15 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     Shared by the closed loop and the exported law (:mod:`~auvrac.derive.export`), so that
     both read the same blocks by the same names.
 
+    Parameters
+    ----------
+    p : LayoutBuilder
+        The parameter vector the blocks are appended to.
+    model_b : BodyModel
+        The controller's nominal model (body frame).
+    law : ControllerLaw
+        The declared law (its signals give the size of Gamma).
+
     Returns
     -------
     own : dict

@@ -44,7 +44,15 @@ ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
 
 
 def export_prefix(vehicle_name: str, law: str) -> str:
-    """Default C prefix of an exported law (``nps_auv2_remark5``)."""
+    """Default C prefix of an exported law (``nps_auv2_remark5``).
+
+    Parameters
+    ----------
+    vehicle_name : str
+        e.g. ``nps-auv2``
+    law : str
+        e.g. ``remark5``
+    """
     return f"{c_name(vehicle_name)}_{c_name(law)}"
 
 

@@ -174,7 +174,15 @@ def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int, wh
 
 
 def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
-    """Validate a parsed campaign document (see :func:`load_campaign`)."""
+    """Validate a parsed campaign document (see :func:`load_campaign`).
+
+    Parameters
+    ----------
+    doc : dict
+        Parsed TOML.
+    path : str
+        File name for messages (and the folder relative paths start from).
+    """
     top = TableReader(doc, path, "", ScenarioError)
     name = top.string("name", "campaign name (also the stem of its result file)")
     description = top.string("description", "what the campaign asks")

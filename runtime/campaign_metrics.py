@@ -78,7 +78,19 @@ def run_metrics(r: Result, settle_time: float = 20.0, lyapunov: bool = True) -> 
 
 
 def failed_metrics(n_parameters: int, status: int, message: str, wall_time: float = np.nan) -> dict:
-    """A row for a run that produced no result (an exception, a worker lost twice): NaN metrics."""
+    """A row for a run that produced no result (an exception, a worker lost twice): NaN metrics.
+
+    Parameters
+    ----------
+    n_parameters : int
+        Adapted parameters (length of the per-parameter metrics).
+    status : int
+        The row's status.
+    message : str
+        Why.
+    wall_time : float
+        s spent before it failed.
+    """
     out = {k: np.nan for k in SCALARS}
     out.update({k: np.full(6, np.nan) for k in PER_AXIS})
     out.update({k: np.full(n_parameters, np.nan) for k in PER_PARAMETER})

@@ -38,7 +38,15 @@ def success(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> 
 
 
 def summary_table(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> str:
-    """A Markdown table: runs, failures, success rate, and quantiles of the metrics."""
+    """A Markdown table: runs, failures, success rate, and quantiles of the metrics.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign's result.
+    max_position_m, max_attitude_deg : float
+        The errors after settling a successful run stays within, m and deg.
+    """
     ok = success(ds, max_position_m, max_attitude_deg)
     status = ds["status"].values
     lines = [f"{ds.attrs.get('campaign', '')}: {status.size} runs, {int(np.sum(status != 0))} stopped early or "

@@ -63,6 +63,10 @@ PUBLIC_MODULES = [
     "auvrac.derive.verifier", "auvrac.runtime.build", "auvrac.runtime.cache", "auvrac.runtime.loader",
     "auvrac.runtime.scenario", "auvrac.runtime.inputs", "auvrac.runtime.closed_loop", "auvrac.runtime.simulate",
     "auvrac.runtime.result", "auvrac.runtime.plots", "auvrac.runtime.lyapunov",
+    "auvrac.derive.actuators", "auvrac.derive.export", "auvrac.runtime.allocation", "auvrac.runtime.integration",
+    "auvrac.runtime.controller", "auvrac.runtime.campaign", "auvrac.runtime.campaign_file",
+    "auvrac.runtime.campaign_metrics", "auvrac.runtime.campaign_summary", "auvrac.campaign", "auvrac.export",
+    "auvrac.export_package",
 ]
 
 
