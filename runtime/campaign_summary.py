@@ -67,6 +67,15 @@ def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
                     max_attitude_deg: float = 2.0) -> list[Path]:
     """ECDFs of the metrics, each metric against each factor, and the success rate against each factor.
 
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign's result.
+    out : path
+        Folder for the PNG files.
+    max_position_m, max_attitude_deg : float
+        The success criterion (see :func:`success`).
+
     Returns
     -------
     list of Path
