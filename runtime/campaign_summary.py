@@ -29,7 +29,17 @@ def _values(ds, name: str) -> np.ndarray:
 
 
 def success(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> np.ndarray:
-    """Per run: reached the end, and every error after settling within the bounds."""
+    """Per run: reached the end, and every error after settling within the bounds.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign's result.
+    max_position_m : float
+        m, on x, y, z.
+    max_attitude_deg : float
+        deg, on roll, pitch, yaw.
+    """
     e = ds["max_error_after_settling"].values
     with np.errstate(invalid="ignore"):
         ok = (ds["status"].values == 0) & np.all(e[:, :3] <= max_position_m, axis=1) & np.all(
