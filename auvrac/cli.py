@@ -126,6 +126,26 @@ class _Progress:
         self.bar.close()
 
 
+def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
+    """The exported law at --controller-rate against the continuous plant (runtime/sil.py)."""
+    import tempfile
+
+    from auvrac.export import export_law
+    from auvrac.pipeline import ensure_for
+    from auvrac.runtime.controller import Controller
+    from auvrac.runtime.sil import simulate_sil
+
+    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=True)
+    folder = args.exported
+    if folder is None:
+        folder = tempfile.mkdtemp(prefix="auvrac-export-")
+        export_law(vehicle.path, scenario.controller.law, folder, rate=args.controller_rate,
+                   scenario=scenario.path, cache=args.cache)
+    _stderr(f"software in the loop: {scenario.name} with the exported law ({folder}) at "
+            f"{args.controller_rate:g} Hz")
+    return simulate_sil(scenario, Controller(folder), args.controller_rate, cache=args.cache)
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -141,13 +161,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
                           f"results of scenario {scenario.name!r}")
     vehicle = load_vehicle(scenario.vehicle)
-    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated)
-    _stderr(f"simulating {scenario.name}: {scenario.run.duration:g} s of simulated time")
-    progress = _Progress(f"simulating {scenario.name}")
-    try:
-        result = simulate(scenario, cache=args.cache, progress=progress)
-    finally:
-        progress.close()
+    if args.controller_rate is not None:
+        result = _software_in_the_loop(args, scenario, vehicle)
+    else:
+        ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated)
+        _stderr(f"simulating {scenario.name}: {scenario.run.duration:g} s of simulated time")
+        progress = _Progress(f"simulating {scenario.name}")
+        try:
+            result = simulate(scenario, cache=args.cache, progress=progress)
+        finally:
+            progress.close()
     paths = result.save(args.out, overwrite=args.overwrite)
     e = result["e"][:, -1]
     print(f"{scenario.name}: {result.message}")
@@ -294,6 +317,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
     sim.add_argument("--overwrite", action="store_true", help="replace results of the same name")
     sim.add_argument("--cache", help="cache folder for compiled libraries")
+    sim.add_argument("--controller-rate", type=float, metavar="HZ",
+                     help="software in the loop: the exported law sampled at HZ against the continuous plant")
+    sim.add_argument("--exported", metavar="DIR", help="with --controller-rate: a package from `auvrac export` "
+                     "(default: exported now from the scenario)")
     sim.set_defaults(run=_cmd_simulate)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's simulation study (figures, summary)")

@@ -139,6 +139,9 @@ class ClosedLoop:
     """Integrators and mapped functions built for this loop, reused across runs."""
     allocator: Allocator | None = None
     """The allocation with limits, for a scenario with actuators (``[plant] actuators = true``)."""
+    commander: object = None
+    """Optional ``commander(t, x) -> Allocation``: actuator commands from elsewhere (an exported
+    controller, :mod:`~auvrac.runtime.sil`), held over each output interval like the allocation's."""
 
     @property
     def law(self) -> dict:

@@ -283,7 +283,8 @@ class Integration:
             loop.functions["command"] = loop.loop.function("command")
         # (u is an input of the function for the shared definitions; the command does not depend on it)
         tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, s, self.U[:, k])).ravel()
-        a = loop.allocator(tau_cmd)
+        # a commander (software in the loop, runtime/sil.py) replaces the law's command by its own
+        a = loop.allocator(tau_cmd) if loop.commander is None else loop.commander(float(self.grid[k]), self.X[:, k])
         u, x = loop.loop.layout("u"), loop.loop.layout("x")
         cols = ([0] if k == 0 else []) + ([k + 1] if k + 1 < self.grid.size else [])
         for c in cols:
