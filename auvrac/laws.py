@@ -52,6 +52,8 @@ GAINS = (
     Gain("sigma", "sigma", "1/s", "decay rate of c(t)"),
     Gain("epsilon", "epsilon", "m and rad", "dead-zone radius on ||e|| (Remark 5)"),
     Gain("dead_zone_width", "width", "m and rad", "width of the C^1 dead-zone transition"),
+    Gain("projection_width", "proj_eps", "-", "boundary layer of the Theta_hat projection, as a fraction of "
+         "each half-width of the box (the estimate may leave the box by this much)"),
 )
 
 
@@ -141,6 +143,11 @@ for _info in (
             {"dead_zone_alpha": True}, (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),
     LawInfo("theorem2-aw", "Theorem 2 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
             "cannot produce the commanded force", "theorem2", {"anti_windup": True}, (*_BASE, "gamma_beta")),
+    LawInfo("theorem2-proj", "Theorem 2 with Theta_hat projected onto a box", "theorem2", {"projection": True},
+            (*_BASE, "gamma_beta", "projection_width")),
+    LawInfo("remark5-awp", "Remark 5 with anti-windup and Theta_hat projected onto a box", "remark5",
+            {"anti_windup": True, "projection": True},
+            (*_BASE, "gamma_beta", "epsilon", "dead_zone_width", "projection_width")),
     LawInfo("remark5-aw", "Remark 5 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
             "cannot produce the commanded force", "remark5", {"anti_windup": True},
             (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),

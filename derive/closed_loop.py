@@ -120,8 +120,8 @@ def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: C
           elements=[q.name for q in plant_b.parameters])
     M_inv = p.add("M_plant_inv", matrix_symbols("M_plant_inv", 6, 6), "1/kg, 1/(kg m), 1/(kg m^2)",
                   "inverse of the plant's (perturbed) inertia M, row by row", packing="matrix")
-    own, M0, K, Gamma, gains, kappa_g = law_parameters(p, model_b, law)
-    return M_inv, own, M0, K, Gamma, gains, kappa_g
+    own, binding, kappa_g = law_parameters(p, model_b, law)
+    return M_inv, own, binding, kappa_g
 
 
 def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
@@ -143,9 +143,9 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     -------
     own : dict
         The model's parameter symbols to their ``model.*`` block symbols.
-    M0, K, Gamma : Matrix
-    gains : dict
-        The law's gain signals to their ``gain.*`` symbols.
+    binding : dict
+        The law's gain symbols (K, M0, Gamma, the scalar gains, the projection box) to
+        the parameter blocks' symbols.
     kappa_g : Symbol
     """
     sig = law.sig
@@ -164,7 +164,15 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     for g in GAINS:
         gains[g.signal] = p.add(f"gain.{g.key}", sp.Matrix([_sym(f"gain.{g.key}")]), g.unit, g.description)[0]
     kappa_g = p.add("kappa_g", sp.Matrix([_sym("kappa_g")]), "-", "1: the model's g_eta is in H0; 0: in d")[0]
-    return own, M0, K, Gamma, gains, kappa_g
+    center = p.add("proj.center", _col("proj.center", sig.p), "SI of each parameter",
+                   "centre of the box the projection keeps Theta_hat in (laws with projection)")
+    radius = p.add("proj.radius", _col("proj.radius", sig.p), "SI of each parameter", "its half-widths (> 0)")
+    binding = {sig.K[i, j]: K[i, j] for i in range(sig.n) for j in range(sig.n)}
+    binding |= {sig.M0[i, j]: M0[i, j] for i in range(sig.n) for j in range(sig.n)}
+    binding |= {sig.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
+    binding |= {getattr(sig, name): value for name, value in gains.items()}
+    binding |= {sig.theta_c[i]: center[i] for i in range(sig.p)} | {sig.theta_r[i]: radius[i] for i in range(sig.p)}
+    return own, binding, kappa_g
 
 
 #: The guard limits, in the order of the ``guard`` block of p.
@@ -254,7 +262,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     sig = law.sig
     x, p, s, u, p_true = (LayoutBuilder(v) for v in ("x", "p", "s", "u", "p_true"))
     eta, nu, x_f, x_f_dot, x_f_ddot = _state(x, plant_b, law, reg)
-    M_inv, own, M0, K, Gamma, gains, kappa_g = _parameters(p, plant_b, model_b, law)
+    M_inv, own, binding, kappa_g = _parameters(p, plant_b, model_b, law)
     ref_p, dist_p, cur_p = _environment_parameters(p)
     guard = p.add("guard", sp.Matrix([_sym(f"guard.{g}") for g, _, _ in GUARDS]),
                   ", ".join(unit for _, unit, _ in GUARDS), "limits past which the state freezes",
@@ -279,10 +287,6 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
 
     # The law's symbols bound to the loop's: gains to parameter blocks, signals to lets.
     # (The declared law is an expression in sig0's symbols, whatever it makes of its gains.)
-    binding = {sig0.K[i, j]: K[i, j] for i in range(6) for j in range(6)}
-    binding |= {sig0.M0[i, j]: M0[i, j] for i in range(6) for j in range(6)}
-    binding |= {sig0.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
-    binding |= {getattr(sig0, name): value for name, value in gains.items()}
     binding[sig0.sat] = sat          # the allocation's saturation indicator (0 with ideal actuators)
     bind = lambda e: e.xreplace(binding)  # noqa: E731
 
@@ -442,6 +446,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
         "dead_zone_alpha": law.dead_zone_alpha is not None, "dead_zone_beta": law.dead_zone_beta is not None,
         "gains": list(info.gains), "adapted": [q.name for q in reg.adapted],
         "dae_parameter": ["p", "s"], "saturation_aware": law.saturation_aware,
+        "projection": law.projection is not None,
     }
     return Bundle(name=name, functions=functions,
                   layouts={k: getattr(parts, k).layout() for k in ("x", "p", "s", "u", "p_true")},

@@ -35,9 +35,11 @@ import sympy as sp
 
 from auvrac.laws import GAINS, law_info
 
+from .lemmas import ramp
 from .matrices import positive_definite_matrix
 
-__all__ = ["Signals", "ControllerLaw", "signals", "norm", "symbol_column", "smoothstep_dead_zone", "theorem1",
+__all__ = ["Signals", "ControllerLaw", "Projection", "with_projection", "signals", "norm", "symbol_column",
+           "smoothstep_dead_zone", "theorem1",
            "theorem2", "remark5", "ERRATA", "declare", "IMPLEMENTABLE"]
 
 #: The printed errata of the paper that ``errata`` can reproduce.
@@ -47,7 +49,7 @@ ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
 #: reference, estimates, model, gains, time). The plant's true values are not among them.
 IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "Theta_hat", "alpha_hat",
                  "beta_hat", "sat", "K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon",
-                 "width")
+                 "width", "theta_c", "theta_r", "proj_eps")
 
 
 def symbol_column(name: str, k: int) -> sp.Matrix:
@@ -97,10 +99,13 @@ class Signals:
         declared positive definite: it is the nominal model's M_eta).
     Gamma : Matrix (p, p)
         Adaptation gain, declared positive definite.
-    gamma_a, gamma_b, rho, delta, sigma, epsilon, width : Symbol
+    gamma_a, gamma_b, rho, delta, sigma, epsilon, width, proj_eps : Symbol
         Positive constants (adaptation gains, attenuation level, c(t) = delta
-        exp(-sigma t), dead-zone radius and transition width); see
-        :data:`auvrac.laws.GAINS`.
+        exp(-sigma t), dead-zone radius and transition width, projection
+        boundary layer); see :data:`auvrac.laws.GAINS`.
+    theta_c, theta_r : Matrix (p, 1)
+        Centre and half-widths (> 0) of the box the projection keeps Theta_hat in;
+        the plant's Theta_p is assumed inside it (laws with projection only).
     """
 
     n: int
@@ -126,6 +131,9 @@ class Signals:
     sigma: sp.Symbol
     epsilon: sp.Symbol
     width: sp.Symbol
+    proj_eps: sp.Symbol
+    theta_c: sp.Matrix
+    theta_r: sp.Matrix
 
     def gains(self) -> list[sp.Expr]:
         """The scalar gains, in the order of :data:`auvrac.laws.GAINS`."""
@@ -153,6 +161,7 @@ def signals(n: int = 6, p: int = 12) -> Signals:
         sat=sp.Symbol("sat", nonnegative=True), K=positive_definite_matrix("K", n),
         M0=positive_definite_matrix("M0", n),
         Gamma=positive_definite_matrix("Gamma", p),
+        theta_c=col("theta_c", p), theta_r=sp.Matrix([pos(f"theta_r{i}") for i in range(p)]) if p else sp.zeros(0, 1),
         **{g.signal: pos(g.signal) for g in GAINS},
     )
 
@@ -175,6 +184,56 @@ def smoothstep_dead_zone(r: sp.Expr, epsilon: sp.Expr, width: sp.Expr) -> sp.Exp
     """
     u = (r - epsilon) / width
     return sp.Piecewise((0, r <= epsilon), (1, r >= epsilon + width), (3 * u**2 - 2 * u**3, True))
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Theta_hat_dot = Gamma (z - m), m_i = chi_hi_i a_i - chi_lo_i b_i, z = zeta^T S.
+
+    Attributes
+    ----------
+    z : Matrix (p, 1)
+        The unprojected direction zeta^T S.
+    chi_hi, chi_lo : Matrix (p, 1)
+        Switches in [0, 1], zero while Theta_hat_i <= theta_c_i + theta_r_i (resp.
+        >= theta_c_i - theta_r_i), one past the boundary layer.
+    a, b : Matrix (p, 1)
+        max(z_i, 0) and max(-z_i, 0): the outward parts of z removed.
+    """
+
+    z: sp.Matrix
+    chi_hi: sp.Matrix
+    chi_lo: sp.Matrix
+    a: sp.Matrix
+    b: sp.Matrix
+
+    def m(self) -> sp.Matrix:
+        """The part of z the projection removes."""
+        return sp.Matrix([self.chi_hi[i] * self.a[i] - self.chi_lo[i] * self.b[i] for i in range(self.z.rows)])
+
+
+def with_projection(law: ControllerLaw) -> ControllerLaw:
+    """``law`` with Theta_hat kept in the box theta_c +- theta_r (a boundary layer proj_eps theta_r wide).
+
+    Componentwise projection (Ioannou and Sun 1996, sec. 8.5.1, smoothed): the
+    outward part of z_i = (zeta^T S)_i is removed once Theta_hat_i is past the
+    box, Theta_hat_dot = Gamma (z - m). In V_dot the term Theta_tilde^T m adds
+    sum_i (Theta_i - Theta_hat_i) m_i, <= 0 when Theta_p is in the box; with a
+    diagonal Gamma the estimate never leaves the box by more than the layer.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    """
+    sig = law.sig
+    z = sig.zeta.T * law.S
+    u = sp.Matrix([(sig.Theta_hat[i] - sig.theta_c[i]) / sig.theta_r[i] for i in range(sig.p)])
+    chi_hi = sp.Matrix([ramp((u[i] - 1) / sig.proj_eps) for i in range(sig.p)])
+    chi_lo = sp.Matrix([ramp((-u[i] - 1) / sig.proj_eps) for i in range(sig.p)])
+    parts = Projection(z, chi_hi, chi_lo, z.applyfunc(lambda v: sp.Max(v, 0)), z.applyfunc(lambda v: sp.Max(-v, 0)))
+    rate = sig.Gamma * (z - parts.m())
+    return dataclasses.replace(law, Theta_hat_dot=rate, projection=parts, name=law.name + "-proj",
+                               description=law.description + ", Theta_hat projected onto a box")
 
 
 @dataclass(frozen=True)
@@ -208,6 +267,9 @@ class ControllerLaw:
         saturates (sat = 0).
     errata : tuple of str
         Printed errata reproduced (empty for the corrected law).
+    projection : Projection, optional
+        The parts of a projected Theta_hat update (:func:`with_projection`); the
+        verifier recomputes its remainder from them and checks each part.
     claim_extra : callable, optional
         ``claim_extra(law, plant) -> (bound_terms, [LemmaInstance, ...])`` for a
         law of one's own whose bound differs from the theorem's: the terms are
@@ -233,6 +295,7 @@ class ControllerLaw:
     errata: tuple[str, ...] = field(default=())
     claim_extra: Callable | None = None
     saturation_aware: bool = False
+    projection: Projection | None = None
 
 
 def _common(sig: Signals, errata: tuple[str, ...]):
@@ -283,7 +346,7 @@ def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
 
 
 def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
-             anti_windup: bool = False) -> ControllerLaw:
+             anti_windup: bool = False, projection: bool = False) -> ControllerLaw:
     """Theorem 2: robust adaptive control for bounded perturbations (paper eq. 22, 23).
 
     tau_s = 0, tau_a = tau_a1 + beta_hat^2 S / (||S|| beta_hat + c(t)),
@@ -300,6 +363,8 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
     anti_windup : bool
         stop the alpha_hat and beta_hat updates while an actuator saturates:
         both rates times (1 - sat)
+    projection : bool
+        keep Theta_hat in a box (:func:`with_projection`)
     """
     if "tau_s_sign" in errata:
         raise ValueError("erratum 'tau_s_sign' concerns Theorem 1 only (Theorem 2 has tau_s = 0)")
@@ -312,16 +377,17 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
     if anti_windup:                                                 # conditional adaptation
         w_alpha = (1 - sig.sat) * (w_alpha if w_alpha is not None else 1)
         w_beta = 1 - sig.sat
-    return ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else "") + ("-aw" if anti_windup else ""),
-                         "Theorem 2, robust adaptive (bounded perturbations)", sig, S, S_r, c, tau_a,
-                         tau_s, tau_eta, Theta_hat_dot,
-                         alpha_rate * (w_alpha if w_alpha is not None else 1),
-                         sig.gamma_b * nS * (w_beta if w_beta is not None else 1), True, w_beta, w_alpha,
-                         tuple(errata), saturation_aware=anti_windup)  # eq. 23
+    law = ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else "") + ("-aw" if anti_windup else ""),
+                        "Theorem 2, robust adaptive (bounded perturbations)", sig, S, S_r, c, tau_a,
+                        tau_s, tau_eta, Theta_hat_dot,
+                        alpha_rate * (w_alpha if w_alpha is not None else 1),
+                        sig.gamma_b * nS * (w_beta if w_beta is not None else 1), True, w_beta, w_alpha,
+                        tuple(errata), saturation_aware=anti_windup)  # eq. 23
+    return with_projection(law) if projection else law
 
 
 def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
-            anti_windup: bool = False) -> ControllerLaw:
+            anti_windup: bool = False, projection: bool = False) -> ControllerLaw:
     """Remark 5: Theorem 2 with a dead zone on beta_hat (paper eq. 29).
 
     beta_hat_dot = gamma_b w(||e||) ||S||, w = 0 inside ||e|| <= epsilon.
@@ -336,8 +402,10 @@ def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = 
         also a dead zone on alpha_hat_dot
     anti_windup : bool
         stop the alpha_hat and beta_hat updates while an actuator saturates
+    projection : bool
+        keep Theta_hat in a box (:func:`with_projection`)
     """
-    base = theorem2(sig, errata, dead_zone_alpha, anti_windup)
+    base = theorem2(sig, errata, dead_zone_alpha, anti_windup, projection)
     w = smoothstep_dead_zone(norm(base.sig.e), base.sig.epsilon, base.sig.width)
     if anti_windup:
         w = w * (1 - base.sig.sat)

@@ -102,7 +102,11 @@ class Sampler:
                # the lemmas' remainders are smallest and a wrong claim shows first.
                "slack": np.where(rng.uniform(size=(N, 1)) < 0.33, 0.0, rng.uniform(0, 1, (N, 3))),
                "Delta": rng.standard_normal((N, n)),
-               "scalars": {}, "t": np.where(rng.uniform(size=N) < 0.1, 0.0, 10 ** rng.uniform(-3, 4, N))}
+               "scalars": {}, "t": np.where(rng.uniform(size=N) < 0.1, 0.0, 10 ** rng.uniform(-3, 4, N)),
+               # With a projection: Theta_p inside its box (the law's assumption), and for half the
+               # points Theta_hat near the box's faces, where the projection acts.
+               "box_u": rng.uniform(-1, 1, (N, self.law.sig.p)),
+               "box_v": np.where(rng.uniform(size=(N, 1)) < 0.5, rng.uniform(-1.6, 1.6, (N, self.law.sig.p)), np.nan)}
         for s in self.symbols:
             raw["scalars"][s] = self._scalar(s, rng, N)
         return raw
@@ -128,6 +132,7 @@ class Sampler:
         out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]), "near": raw["near"],
                "M_Delta_dot": jitter(raw["M_Delta_dot"]), "Delta": jitter(raw["Delta"]),
                "slack": np.clip(jitter(raw["slack"]), 0, 1),
+               "box_u": np.clip(jitter(raw["box_u"]), -1, 1), "box_v": jitter(raw["box_v"]),
                "t": _scaled(raw["t"], idx, np.exp(scale * rng.standard_normal(idx.size))),
                "scalars": {}}
         names = list(raw["scalars"])
@@ -186,6 +191,14 @@ class Sampler:
         for i in range(n):
             values[plant.Delta[i]] = D[:, i]
         values[sig.t] = raw["t"]
+        if self.law.projection is not None:         # Theta_p = theta_c + theta_r u, |u| <= 1
+            for i in range(sig.p):
+                c = values.get(sig.theta_c[i], np.zeros(N))
+                r = values.get(sig.theta_r[i], np.ones(N))
+                values[plant.Theta[i]] = c + r * raw["box_u"][:, i]
+                if sig.Theta_hat[i] in values:
+                    v = raw["box_v"][:, i]
+                    values[sig.Theta_hat[i]] = np.where(np.isnan(v), values[sig.Theta_hat[i]], c + r * v)
         for s in plant.eta_dd:
             values[s] = np.zeros(N)
         return values
@@ -213,6 +226,12 @@ class Sampler:
             return False, "alpha != max(alpha1, alpha2)"
         if plant.beta in values and np.linalg.norm([get(s) for s in plant.Delta]) > get(plant.beta) * (1 + 1e-12):
             return False, "||Delta|| > beta"
+        if self.law.projection is not None and plant.Theta[0] in values:
+            for i in range(sig.p):
+                c = get(sig.theta_c[i]) if sig.theta_c[i] in values else 0.0
+                r = get(sig.theta_r[i]) if sig.theta_r[i] in values else 1.0
+                if abs(get(plant.Theta[i]) - c) > r * (1 + 1e-12):
+                    return False, f"Theta_{i} is outside the projection box"
         for s in self.symbols:
             v = get(s)
             if self.kind[s] == "positive" and not v > 0:
@@ -297,7 +316,8 @@ def _take(raw: dict, idx: np.ndarray) -> dict:
     """The points ``idx`` of a batch of raw parameters."""
     return {"declared": [a[idx] for a in raw["declared"]], "M_eta": raw["M_eta"][idx], "near": raw["near"][idx],
             "M_Delta_dot": raw["M_Delta_dot"][idx], "Delta": raw["Delta"][idx], "slack": raw["slack"][idx],
-            "t": raw["t"][idx], "scalars": {s: a[idx] for s, a in raw["scalars"].items()}}
+            "t": raw["t"][idx], "box_u": raw["box_u"][idx], "box_v": raw["box_v"][idx],
+            "scalars": {s: a[idx] for s, a in raw["scalars"].items()}}
 
 
 def _scaled(a: np.ndarray, idx: np.ndarray, factor: np.ndarray) -> np.ndarray:
@@ -315,6 +335,7 @@ def _mix(a: dict, b: dict, take_b: np.ndarray) -> dict:
             "M_eta": pick(a["M_eta"], b["M_eta"]), "near": pick(a["near"], b["near"]),
             "M_Delta_dot": pick(a["M_Delta_dot"], b["M_Delta_dot"]),
             "Delta": pick(a["Delta"], b["Delta"]), "slack": pick(a["slack"], b["slack"]), "t": pick(a["t"], b["t"]),
+            "box_u": pick(a["box_u"], b["box_u"]), "box_v": pick(a["box_v"], b["box_v"]),
             "scalars": {s: pick(a["scalars"][s], b["scalars"][s]) for s in a["scalars"]}}
 
 

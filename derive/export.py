@@ -86,11 +86,7 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     law = declare(law_name, sig0)
     sig = law.sig
     p = LayoutBuilder("p")
-    own, M0, K, Gamma, gains, kappa_g = law_parameters(p, model_b, law)
-    binding = {sig0.K[i, j]: K[i, j] for i in range(6) for j in range(6)}
-    binding |= {sig0.M0[i, j]: M0[i, j] for i in range(6) for j in range(6)}
-    binding |= {sig0.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
-    binding |= {getattr(sig0, name): value for name, value in gains.items()}
+    own, binding, kappa_g = law_parameters(p, model_b, law)
     bind = lambda e: e.xreplace(binding)  # noqa: E731
 
     eta, nu = model_b.eta, model_b.nu

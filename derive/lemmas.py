@@ -19,6 +19,10 @@ fraction_bound       x^2/(x + c) = x - c + c^2/(x + c) >= x - c, x >= 0, c > 0
 completing_square    -scale ||v||^2 <= 0, scale >= 0
 quadratic_form       -scale v^T P v <= 0, P positive semi-definite, scale >= 0
 nonpositive          R itself decided <= 0 (SymPy or z3)
+projection           sum_i (Theta_i - Theta_hat_i) (chi_hi_i max(z_i, 0) - chi_lo_i max(-z_i, 0))
+                     <= 0: chi_hi_i > 0 only where Theta_hat_i > theta_c_i + theta_r_i >= Theta_i,
+                     chi_lo_i > 0 only where Theta_hat_i < theta_c_i - theta_r_i <= Theta_i,
+                     Theta_p in the box assumed, the switches the canonical C^1 ramps
 ===================  =========================================================
 """
 
@@ -32,7 +36,7 @@ from .definiteness import prove_definite
 from .signs import Decision, Facts, decide
 
 __all__ = ["LemmaInstance", "LemmaContext", "cauchy_schwarz", "rayleigh", "fraction_bound", "completing_square",
-           "quadratic_form", "nonpositive_factor", "KINDS"]
+           "quadratic_form", "nonpositive_factor", "projection", "ramp", "KINDS"]
 
 
 def _dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
@@ -54,6 +58,8 @@ class LemmaContext:
 
     bounds: tuple = ()
     facts: Facts = field(default_factory=Facts)
+    boxes: tuple = ()
+    """Declared boxes ``(Theta, theta_c, theta_r, text)``: |Theta_i - theta_c_i| <= theta_r_i."""
 
 
 @dataclass(frozen=True)
@@ -127,8 +133,14 @@ def _r_nonpositive(expr):
     return expr
 
 
+def _r_projection(Theta, Theta_hat, theta_c, theta_r, eps, z, chi_hi, chi_lo, a, b):
+    return sum(((Theta[i] - Theta_hat[i]) * (chi_hi[i] * a[i] - chi_lo[i] * b[i]) for i in range(Theta.rows)),
+               sp.S.Zero)
+
+
 _REMAINDERS = {"cauchy_schwarz": _r_cauchy, "rayleigh": _r_rayleigh, "fraction_bound": _r_fraction,
-               "completing_square": _r_square, "quadratic_form": _r_quadratic, "nonpositive": _r_nonpositive}
+               "completing_square": _r_square, "quadratic_form": _r_quadratic, "nonpositive": _r_nonpositive,
+               "projection": _r_projection}
 KINDS = tuple(_REMAINDERS)
 
 
@@ -229,8 +241,44 @@ def _c_nonpositive(context: LemmaContext, expr):
     return True, "decided <= 0", d.engine
 
 
+def ramp(x: sp.Expr) -> sp.Expr:
+    """The canonical C^1 ramp: 0 for x <= 0, 1 for x >= 1, 3 x^2 - 2 x^3 between (in [0, 1])."""
+    return sp.Piecewise((0, x <= 0), (1, x >= 1), (3 * x**2 - 2 * x**3, True))
+
+
+def _ramp_properties() -> tuple[bool, str, str]:
+    """ramp(x) = 0 for x <= 0 and 0 <= ramp(x) <= 1: the middle piece on 0 < x < 1, decided once."""
+    x = sp.Symbol("x", positive=True)
+    facts = Facts().with_unit_interval(x)
+    lo = decide(3 * x**2 - 2 * x**3, ">= 0", facts)
+    hi = decide(1 - (3 * x**2 - 2 * x**3), ">= 0", facts)
+    return lo.proved and hi.proved, lo.detail or hi.detail, lo.engine or hi.engine
+
+
+def _c_projection(context: LemmaContext, Theta, Theta_hat, theta_c, theta_r, eps, z, chi_hi, chi_lo, a, b):
+    declared = [text for T, c, r, text in context.boxes if T == Theta and c == theta_c and r == theta_r]
+    if not declared:
+        return False, "no declared assumption puts Theta_p in the box theta_c +- theta_r", ""
+    if not (decide(eps, "> 0", context.facts).proved
+            and all(decide(r, "> 0", context.facts).proved for r in theta_r)):
+        return False, "the boundary layer or a half-width is not shown > 0", ""
+    for i in range(Theta.rows):
+        if sp.simplify(a[i] - sp.Max(z[i], 0)) != 0 or sp.simplify(b[i] - sp.Max(-z[i], 0)) != 0:
+            return False, f"component {i}: the removed parts are not max(z_i, 0) and max(-z_i, 0)", ""
+        u = (Theta_hat[i] - theta_c[i]) / theta_r[i]
+        if chi_hi[i] != ramp((u - 1) / eps) or chi_lo[i] != ramp((-u - 1) / eps):
+            return False, f"component {i}: the switches are not the canonical ramps of Theta_hat_i past the " \
+                          "box (they could act inside it)", ""
+    ok, detail, engine = _ramp_properties()
+    if not ok:
+        return False, f"the ramp's range is not shown to be [0, 1] ({detail})", engine
+    return True, f"{declared[0]}; each switch vanishes inside the box and lies in [0, 1], so every term " \
+                 "is (Theta_i - Theta_hat_i) times a number of the opposite sign", engine or "structure"
+
+
 _CHECKS = {"cauchy_schwarz": _c_cauchy, "rayleigh": _c_rayleigh, "fraction_bound": _c_fraction,
-           "completing_square": _c_square, "quadratic_form": _c_quadratic, "nonpositive": _c_nonpositive}
+           "completing_square": _c_square, "quadratic_form": _c_quadratic, "nonpositive": _c_nonpositive,
+           "projection": _c_projection}
 
 
 # ----------------------------------------------------------------------------- constructors
@@ -327,6 +375,28 @@ def quadratic_form(v: sp.Matrix, P: sp.Matrix, scale: sp.Expr = sp.S.One,
     """
     return LemmaInstance("quadratic form of a positive semi-definite matrix", "v^T P v >= 0 for P >= 0",
                          "quadratic_form", (v, P, scale), assumption)
+
+
+def projection(Theta: sp.Matrix, Theta_hat: sp.Matrix, theta_c: sp.Matrix, theta_r: sp.Matrix, eps: sp.Expr,
+               z: sp.Matrix, chi_hi: sp.Matrix, chi_lo: sp.Matrix, a: sp.Matrix, b: sp.Matrix) -> LemmaInstance:
+    """The extra term of a projected update, sum (Theta_i - Theta_hat_i) m_i <= 0 (Ioannou and Sun, sec. 8.5).
+
+    Parameters
+    ----------
+    Theta, Theta_hat : Matrix (p, 1)
+        True parameters (assumed in the box) and estimates.
+    theta_c, theta_r : Matrix (p, 1)
+        Centre and half-widths of the box (checked > 0).
+    eps : Expr
+        Boundary layer, a fraction of the half-widths (checked > 0).
+    z : Matrix (p, 1)
+        The unprojected direction.
+    chi_hi, chi_lo, a, b : Matrix (p, 1)
+        The parts of m (checked to be the canonical ramps and max(+-z, 0)).
+    """
+    return LemmaInstance("projection onto a box", "(Theta - Theta_hat)^T m <= 0 when Theta is in the box",
+                         "projection", (Theta, Theta_hat, theta_c, theta_r, eps, z, chi_hi, chi_lo, a, b),
+                         "Theta_p in the projection box")
 
 
 def nonpositive_factor(expr: sp.Expr, why: str) -> LemmaInstance:

@@ -53,7 +53,7 @@ from .controllers import IMPLEMENTABLE, ControllerLaw, declare, norm, signals
 from .counterexamples import search
 from .definiteness import prove_definite
 from .identity import is_zero_by_evaluation, normal_form
-from .lemmas import LemmaContext, LemmaInstance, cauchy_schwarz, fraction_bound, rayleigh
+from .lemmas import LemmaContext, LemmaInstance, cauchy_schwarz, fraction_bound, projection, rayleigh
 from .signs import Facts, decide, z3_available
 from .slack import SlackTemplate, recognize_slack
 from .vdot import time_varying, vdot_chain_rule, vdot_matrix_form
@@ -445,13 +445,20 @@ def _standard_remainders(law: ControllerLaw, plant: PlantSymbols) -> list[LemmaI
     if law.uses_beta:
         out += [cauchy_schwarz(S, None, plant.Delta, plant.beta, nS, None, "||Delta|| <= beta"),
                 fraction_bound(sig.beta_hat * nS, law.c)]
+    if law.projection is not None:
+        pr = law.projection
+        out.append(projection(plant.Theta, sig.Theta_hat, sig.theta_c, sig.theta_r, sig.proj_eps, pr.z,
+                              pr.chi_hi, pr.chi_lo, pr.a, pr.b))
     return out
 
 
-def _context(plant: PlantSymbols, facts: Facts) -> LemmaContext:
+def _context(plant: PlantSymbols, facts: Facts, law: ControllerLaw | None = None) -> LemmaContext:
+    boxes = ()
+    if law is not None and law.projection is not None:    # the projection law's assumption on the plant
+        boxes = ((plant.Theta, law.sig.theta_c, law.sig.theta_r, "|Theta_i - theta_c_i| <= theta_r_i assumed"),)
     return LemmaContext(bounds=((plant.M_Delta, (plant.alpha1, plant.alpha), "||M_Delta|| <= alpha1 <= alpha"),
                                 (plant.M_Delta_dot, (plant.alpha2, plant.alpha), "||M_Delta_dot|| <= alpha2 <= alpha"),
-                                (plant.Delta, (plant.beta,), "||Delta|| <= beta")), facts=facts)
+                                (plant.Delta, (plant.beta,), "||Delta|| <= beta")), facts=facts, boxes=boxes)
 
 
 @dataclass
@@ -522,7 +529,7 @@ def _check_size(law: ControllerLaw, n: int, p: int) -> _Size:  # noqa: C901 - th
     size.remainders = remainders
     total = sum((r.remainder for r in remainders if isinstance(r, LemmaInstance)), sp.S.Zero)
     size.residual = matrix_form - claim.bound - total
-    context = _context(plant, facts)
+    context = _context(plant, facts, law)
     for r in remainders:
         if not isinstance(r, LemmaInstance):
             steps.append(StepResult("remainder <= 0", False, f"{type(r).__name__} is not a LemmaInstance",

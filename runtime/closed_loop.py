@@ -261,6 +261,9 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         "current.omega": dist.current_omega,
         "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
                   for e in loop.layout("p").block("guard").elements],
+        # The projection box (read by the laws with projection): nominal +- radius |nominal|.
+        "proj.center": np.array([nominal[a] for a in adapted]),
+        "proj.radius": ctl.projection_radius * np.maximum(np.abs([nominal[a] for a in adapted]), 1e-9),
     }
     allocator = None
     if scenario.actuated:
@@ -269,6 +272,14 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     p = loop.layout("p").pack(values)
     theta_true = np.array([plant_values[a] for a in adapted])
     theta_nominal = np.array([nominal[a] for a in adapted])
+    if loop.manifest["metadata"]["law"].get("projection"):
+        outside = np.abs(theta_true - values["proj.center"]) > values["proj.radius"]
+        if np.any(outside):
+            k = int(np.flatnonzero(outside)[0])
+            raise ScenarioError(scenario.path, "controller.projection_radius",
+                                f"the plant's {adapted[k]} = {theta_true[k]:.6g} lies outside the projection box "
+                                f"{values['proj.center'][k]:.6g} +- {values['proj.radius'][k]:.6g}: the law's proof "
+                                "assumes Theta_p inside it", "widen projection_radius (a fraction of |nominal|)")
     if ctl.theta_hat0 == "nominal":
         theta0 = theta_nominal
     else:

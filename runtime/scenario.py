@@ -45,8 +45,11 @@ class ControllerSettings:
         Symmetric positive definite.
     Gamma_diag : tuple of float
         Diagonal of Gamma (scalar repeated or one per adapted parameter).
-    gamma_alpha, gamma_beta, rho, delta, sigma, epsilon, dead_zone_width : float
+    gamma_alpha, gamma_beta, rho, delta, sigma, epsilon, dead_zone_width, projection_width : float
         The gains of :data:`auvrac.laws.GAINS`; those the law does not use are 1.
+    projection_radius : float
+        Half-widths of the projection box, as a fraction of each nominal |Theta_i|
+        (laws with projection; the box is centred on the nominal values).
     g_eta_in_H0 : bool
     theta_hat0 : str or tuple of float
         ``"nominal"`` (the controller model's values) or explicit values.
@@ -65,11 +68,13 @@ class ControllerSettings:
     sigma: float
     epsilon: float
     dead_zone_width: float
+    projection_width: float
     g_eta_in_H0: bool
     theta_hat0: str | tuple[float, ...]
     alpha_hat0: float
     beta_hat0: float
     M0_attitude: np.ndarray
+    projection_radius: float = 1.0
 
     def gains(self) -> dict[str, float]:
         """The scalar gains by their registry keys."""
@@ -368,6 +373,8 @@ def _read_controller(c: TableReader) -> ControllerSettings:
         beta_hat0=c.number("beta_hat0", "initial beta_hat", nonnegative=True, required=False) or 0.0,
         M0_attitude=np.deg2rad(c.vector("M0_attitude_deg", 3, "attitude of M0 = M_eta(eta), deg",
                                         required=False) or (0.0, 0.0, 0.0)),
+        projection_radius=c.number("projection_radius", "half-widths of the projection box over |nominal|",
+                                   positive=True, required=False) or 1.0,
     )
     if abs(settings.M0_attitude[1]) >= np.deg2rad(89.0):
         raise c.fail("M0_attitude_deg", "has a pitch at or near 90 deg, where M_eta is singular",

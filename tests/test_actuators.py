@@ -182,3 +182,33 @@ def test_shipped_limits_are_the_cited_ones():
     assert "T200" in act.source
     nps = load_vehicle("nps-auv2").actuators
     assert nps.kind == "axes" and "assumption" in nps.source
+
+
+@pytest.mark.slow
+def test_projection_keeps_theta_hat_in_its_box(ensured):
+    # Adaptation 100 times faster than case2's: the estimates wind far out of a box of +-35 % around
+    # the nominal values without projection; with it (remark5-awp) they stay within the box plus its
+    # boundary layer (5 % of each half-width), as the verified law promises for a diagonal Gamma.
+    base = load_scenario("case2-saturated")
+    reach = {}
+    for law in ("remark5-aw", "remark5-awp"):
+        ctl = dataclasses.replace(base.controller, law=law, projection_radius=0.35, projection_width=0.05,
+                                  Gamma_diag=(1e5,))
+        sc = ensured(dataclasses.replace(base, controller=ctl).replace_run(duration=60.0))
+        r = simulate(sc)
+        assert r.success, r.message
+        nominal = r["theta_nominal"][:, None]
+        reach[law] = (np.abs(r["theta_hat"] - nominal) / (0.35 * np.abs(nominal))).max(axis=1)
+    assert reach["remark5-aw"].max() > 5.0
+    assert reach["remark5-awp"].max() <= 1.05 + 1e-6
+    assert reach["remark5-awp"].max() > 1.0          # the projection acted
+
+
+def test_plant_outside_the_projection_box_is_refused(ensured):
+    from auvrac.errors import ScenarioError
+
+    base = load_scenario("case2-saturated")
+    ctl = dataclasses.replace(base.controller, law="remark5-awp", projection_radius=0.2, projection_width=0.05)
+    sc = ensured(dataclasses.replace(base, controller=ctl))
+    with pytest.raises(ScenarioError, match="outside the projection box"):
+        build_closed_loop(sc)

@@ -30,7 +30,8 @@ def declared(name, errata=(), points=POINTS, climb=CLIMB):
     return verify_declaration(lambda sig: declare(name, sig, errata), points=points, climb=climb)
 
 
-@pytest.mark.parametrize("name", ["theorem1", "theorem2", "remark5", "remark5-alpha-dz", "theorem2-aw", "remark5-aw"])
+@pytest.mark.parametrize("name", ["theorem1", "theorem2", "remark5", "remark5-alpha-dz", "theorem2-aw", "remark5-aw",
+                                  "theorem2-proj", "remark5-awp"])
 def test_corrected_laws_are_accepted(name):
     cert = declared(name)
     assert cert.passed, cert.failed_steps()
@@ -65,6 +66,17 @@ def test_printed_gamma_makes_V_indefinite():
     assert not gamma.passed and "negative definite" in gamma.detail
 
 
+def _inside_projection(proj):
+    from auvrac.derive.controllers import Projection
+    from auvrac.derive.lemmas import ramp
+
+    sig, pr = proj.sig, proj.projection
+    u = [(sig.Theta_hat[i] - sig.theta_c[i]) / sig.theta_r[i] for i in range(sig.p)]
+    chi_hi = sp.Matrix([ramp((u[i] - 0.5) / sig.proj_eps) for i in range(sig.p)])
+    wrong = Projection(pr.z, chi_hi, pr.chi_lo, pr.a, pr.b)
+    return dataclasses.replace(proj, projection=wrong, Theta_hat_dot=sig.Gamma * (pr.z - wrong.m()))
+
+
 def _mutants():
     t1, t2 = law("theorem1"), law("theorem2")
     s1, s2 = t1.sig, t2.sig
@@ -96,6 +108,8 @@ def _mutants():
         # anti-windup done wrong: the robust term switched off while saturated, or the switch inverted
         "robust term off while saturated": dataclasses.replace(
             taw, tau_eta=taw.tau_eta - saw.sat * saw.beta_hat**2 * taw.S / (norm(taw.S) * saw.beta_hat + c_aw)),
+        # projection done wrong: the switch acts inside the box (from half its width on)
+        "projection acting inside the box": _inside_projection(law("theorem2-proj")),
         "anti-windup switch inverted": dataclasses.replace(
             taw, beta_hat_dot=taw.beta_hat_dot / (1 - saw.sat) * saw.sat,
             dead_zone_beta=saw.sat),
