@@ -148,6 +148,12 @@ for _info in (
     LawInfo("remark5-awp", "Remark 5 with anti-windup and Theta_hat projected onto a box", "remark5",
             {"anti_windup": True, "projection": True},
             (*_BASE, "gamma_beta", "epsilon", "dead_zone_width", "projection_width")),
+    # Baselines (derive/baselines.py): no claim of their own; `auvrac verify` shows what they lack.
+    LawInfo("computed-torque", "Baseline: computed torque (feedback linearisation) with the nominal model",
+            "auvrac.derive.baselines:computed_torque", {}, ()),
+    LawInfo("slotine-li", "Baseline: Slotine-Li adaptive control", "auvrac.derive.baselines:slotine_li", {}, ()),
+    LawInfo("slotine-li-robust", "Baseline: Slotine-Li with the Theorem 2 robust term",
+            "auvrac.derive.baselines:slotine_li", {"robust": True}, ("gamma_beta", "delta", "sigma")),
     LawInfo("remark5-aw", "Remark 5 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
             "cannot produce the commanded force", "remark5", {"anti_windup": True},
             (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),

@@ -9,6 +9,7 @@ pipeline) and runtime.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -39,6 +40,9 @@ __all__ = ["CASES", "SATURATION_CASES", "SETTLE_TIME", "Reproduction", "reproduc
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
 #: Beyond the paper: Case II with the actuators' limits, without and with anti-windup.
 SATURATION_CASES = ("case2-saturated", "case2-saturated-aw")
+#: Baselines (derive/baselines.py) run on the cases of :data:`BASELINE_CASES`, against the paper's law.
+BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust")
+BASELINE_CASES = ("case1-rho0.3", "case2")
 #: Beyond the paper: the shipped campaigns (runtime/campaigns), with the ``campaign`` extra.
 CAMPAIGNS = ("case2-montecarlo", "rho-sweep")
 #: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
@@ -291,6 +295,19 @@ def _markdown(summary: dict) -> str:
         lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
                   "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
                   "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
+    if "baselines" in summary:
+        lines += ["## Beyond the paper: baselines (Fig. 9)", "",
+                  "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
+                  "sigma. The baselines carry no certificate (`auvrac verify --controller computed-torque` says "
+                  "which obligation fails).", "",
+                  "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
+                  "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
+        for b in summary["baselines"]:
+            rms = b["rms_error_after_settling"]
+            lines.append(f"| {b['case']} | {b['law']} | {rms['roll']:.3g} / {rms['pitch']:.3g} / {rms['yaw']:.3g} | "
+                         f"{b['max_abs_error_after_settling']['z']:.3g} | {b['peak_force_N']:.4g} | "
+                         f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
+        lines.append("")
     if "campaigns" in summary:
         lines += ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
         camps = summary["campaigns"]
@@ -428,9 +445,9 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     pending = start_certificates(law_jobs(None, False), VERIFIER_POINTS, 0, workers, cache) if verify else None
     out = None
     try:
-        ensure_all([(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated) for sc in scenarios.values()],
-                   cache=cache,
-                   log=log, workers=workers)
+        pairs = [(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated) for sc in scenarios.values()]
+        pairs += [(load_vehicle(scenarios[c].vehicle), b) for c in BASELINE_CASES for b in BASELINES]
+        ensure_all(pairs, cache=cache, log=log, workers=workers)
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
         os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
@@ -444,6 +461,36 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         raise
     rep.files = {k: final / Path(v).relative_to(out) for k, v in rep.files.items()}
     return rep
+
+
+def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
+    """``scenario`` under baseline ``law``: same vehicle, disturbances, gains K and Gamma; a robust
+    baseline takes Case II's gamma_beta, delta and sigma (the paper's law's)."""
+    case2 = load_scenario("case2").controller
+    ctl = dataclasses.replace(scenario.controller, law=law, gamma_beta=case2.gamma_beta, delta=case2.delta,
+                              sigma=case2.sigma)
+    return dataclasses.replace(scenario, controller=ctl)
+
+
+def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log) -> dict[str, Path]:
+    """The baselines on Case I and Case II, against the paper's law: a table and Fig. 9."""
+    rows = []
+    runs = {}
+    for case in BASELINE_CASES:
+        runs[(case, scenarios[case].controller.law)] = results[case]
+        for law in BASELINES:
+            runs[(case, law)] = simulate(baseline_scenario(scenarios[case], law), cache=cache)
+    for (case, law), r in runs.items():
+        m = _metrics(r, SETTLE_TIME)
+        rows.append({"case": case, "law": law, "status": r.message,
+                     "label": "paper's law" if law not in BASELINES else law,
+                     "rms_error_after_settling": m["rms_error_after_settling"],
+                     "max_abs_error_after_settling": m["max_abs_error_after_settling"],
+                     "peak_force_N": m["peak_force_N"], "peak_moment_Nm": m["peak_moment_Nm"],
+                     "control_energy_force_N2s": m["control_energy_force_N2s"]})
+    log(f"baselines: {len(runs) - len(BASELINE_CASES)} runs")
+    summary["baselines"] = rows
+    return {"fig9": plots.save_figure(plots.fig_baselines(rows), out / "figures" / "fig9.png")}
 
 
 def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[str, Path]:
@@ -522,6 +569,7 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         summary["verifier"] = _verifier_table(pending.result())
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
+    files.update(_baselines(summary, results, scenarios, out, cache, log))
     campaign_files = _campaigns(summary, out, cache, duration, log, workers)
     for key, path in campaign_files.items():
         files[key] = path

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
-           "fig_selected_estimates", "fig_saturation"]
+           "fig_selected_estimates", "fig_saturation", "fig_baselines"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -193,4 +193,37 @@ def fig_saturation(results: dict[str, Result], axis: int, title: str):
         a.grid(alpha=0.3)
         a.legend(fontsize=7, loc="upper right")
     fig.suptitle(title)
+    return fig
+
+
+def fig_baselines(rows: list[dict]):
+    """RMS attitude error after settling and peak force, per law and case (the reproduction's baselines).
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``case``, ``label`` (the law, or "paper's law"), ``rms_error_after_settling`` (deg by
+        axis), ``peak_force_N``.
+    """
+    cases = sorted({r["case"] for r in rows}, key=[r["case"] for r in rows].index)
+    laws = sorted({r["label"] for r in rows}, key=[r["label"] for r in rows].index)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
+    width = 0.8 / len(laws)
+    for j, law in enumerate(laws):
+        rms, peak = [], []
+        for case in cases:
+            row = next(r for r in rows if r["case"] == case and r["label"] == law)
+            e = row["rms_error_after_settling"]
+            rms.append(np.sqrt(np.mean([e["roll"] ** 2, e["pitch"] ** 2, e["yaw"] ** 2])))
+            peak.append(row["peak_force_N"] / 1e3)
+        x = np.arange(len(cases)) + (j - (len(laws) - 1) / 2) * width
+        ax[0].bar(x, rms, width, label=law)
+        ax[1].bar(x, peak, width, label=law)
+    for a, label in zip(ax, ("RMS attitude error after settling, deg", "peak force, kN"), strict=True):
+        a.set_xticks(np.arange(len(cases)), cases)
+        a.set_ylabel(label)
+        a.grid(alpha=0.3, axis="y")
+    ax[0].set_yscale("log")
+    ax[0].legend(fontsize=8)
+    fig.suptitle("Fig. 9 (not in the paper): the paper's laws against baselines")
     return fig

@@ -33,7 +33,7 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 9):
+    for k in range(1, 10):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
     for case in CASES + SATURATION_CASES:
         for ext in ("npz", "json", "csv"):
@@ -43,6 +43,17 @@ def test_every_promised_file_is_written(reproduction):
     assert set(summary["cases"]) == set(CASES + SATURATION_CASES)
     assert "Beyond the paper: actuator limits" in md and "Beyond the paper: campaigns" in md
     assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
+
+
+def test_baselines_are_compared(reproduction):
+    _, summary = reproduction
+    rows = {(b["case"], b["law"]): b for b in summary["baselines"]}
+    assert {law for _, law in rows} == {"theorem1", "remark5", "computed-torque", "slotine-li", "slotine-li-robust"}
+    # Case II's biased sine (3 kN peak in heave): without adaptation or robust term the depth error after
+    # settling is about peak / K_z = 3000 / 47000 = 6 cm; Remark 5's is bounded by its dead zone (2 cm).
+    ct, r5 = rows[("case2", "computed-torque")], rows[("case2", "remark5")]
+    assert ct["max_abs_error_after_settling"]["z"] > 2 * r5["max_abs_error_after_settling"]["z"]
+    assert 0.03 < ct["max_abs_error_after_settling"]["z"] < 0.1
 
 
 def test_campaigns_answer_with_numbers(reproduction):
