@@ -22,16 +22,12 @@ REFERENCES = Path(__file__).parent / "data" / "regression"
 pytestmark = pytest.mark.xdist_group("compiled-loops")
 
 
-# The runs with actuators are left out: their allocation switches between limits at 20 Hz, and
-# runs at two tolerances part after ~20 s (measured: 1e5 local tolerances by t = 30 s), so a
-# stored reference could not tell a change from noise. tests/test_actuators.py checks them.
-REPRODUCIBLE = [n for n in shipped_scenarios() if not load_scenario(n).actuated]
-
-
-@pytest.mark.parametrize("name", REPRODUCIBLE)
+@pytest.mark.parametrize("name", shipped_scenarios())
 def test_runs_agree_with_the_stored_references(ensured, name):
     ref = np.load(REFERENCES / f"{name}.npz")
     scenario = ensured(load_scenario(name))
+    # Runs with actuators are stored over their first seconds (tools/make_regression_reference.py)
+    scenario = scenario.replace_run(duration=float(ref["t"][-1]))
     result = simulate(scenario)
     assert result.success, result.message
     assert list(ref["state_names"]) == result.state_names

@@ -26,6 +26,9 @@ from auvrac.vehicle import load_vehicle
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "data" / "regression"
 TIGHT = 1e-8
+#: Runs with actuators are stored over their first seconds only: their allocation switches between
+#: limits at 20 Hz and runs at two tolerances part later (measured: 1e5 local tolerances by 30 s).
+ACTUATED_WINDOW = 20.0
 
 
 def main() -> None:
@@ -33,8 +36,8 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     for name in sys.argv[1:] or shipped_scenarios():
         scenario = load_scenario(name)
-        if scenario.actuated:       # not reproducible enough for a reference (tests/test_regression.py)
-            continue
+        if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
+            scenario = scenario.replace_run(duration=min(scenario.run.duration, ACTUATED_WINDOW))
         ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
         loop = build_closed_loop(scenario)
         run = simulate(scenario, closed_loop=loop)
