@@ -178,7 +178,7 @@ def _source(p: str, law_fn: dict, ref_fn: dict, sizes: dict) -> str:
     #define REF_W {max(sizes["ref_w"], 1)}
     #define REF_IW {max(sizes["ref_iw"], 1)}
 
-    static int finite(const double* v, int n) {{
+    static int all_finite(const double* v, int n) {{
         int i;
         for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
         return 1;
@@ -201,9 +201,10 @@ def _source(p: str, law_fn: dict, ref_fn: dict, sizes: dict) -> str:
         double* res[{sizes["law_res"]}];
         int i;
         if (!(dt > 0.0) || !isfinite(dt)) return {P}_BAD_DT;
-        if (!finite(m->eta, 6) || !finite(m->nu, 6) || !isfinite(m->saturated) || !finite(r->eta_des, 6)
-            || !finite(r->eta_des_dot, 6) || !finite(r->eta_des_ddot, 6) || !finite(state->theta_hat, {P}_N_THETA)
-            || !isfinite(state->alpha_hat) || !isfinite(state->beta_hat) || !isfinite(state->t))
+        if (!all_finite(m->eta, 6) || !all_finite(m->nu, 6) || !isfinite(m->saturated)
+            || !all_finite(r->eta_des, 6) || !all_finite(r->eta_des_dot, 6) || !all_finite(r->eta_des_ddot, 6)
+            || !all_finite(state->theta_hat, {P}_N_THETA) || !isfinite(state->alpha_hat)
+            || !isfinite(state->beta_hat) || !isfinite(state->t))
             return {P}_BAD_INPUT;
         /* inputs in the order of the generated function: {", ".join(law_fn["inputs"])} */
         arg[0] = &state->t; arg[1] = m->eta; arg[2] = m->nu; arg[3] = r->eta_des; arg[4] = r->eta_des_dot;
@@ -212,8 +213,8 @@ def _source(p: str, law_fn: dict, ref_fn: dict, sizes: dict) -> str:
         /* outputs: {", ".join(law_fn["outputs"])} */
         res[0] = tau; res[1] = tau_eta; res[2] = theta_dot; res[3] = &alpha_dot; res[4] = &beta_dot;
         if ({p}_law_eval(arg, res, iw, w, 0) != 0) return {P}_BAD_RESULT;
-        if (!finite(tau, 6) || !finite(tau_eta, 6) || !finite(theta_dot, {P}_N_THETA) || !isfinite(alpha_dot)
-            || !isfinite(beta_dot))
+        if (!all_finite(tau, 6) || !all_finite(tau_eta, 6) || !all_finite(theta_dot, {P}_N_THETA)
+            || !isfinite(alpha_dot) || !isfinite(beta_dot))
             return {P}_BAD_RESULT;
         memcpy(output->tau, tau, sizeof tau);
         memcpy(output->tau_eta, tau_eta, sizeof tau_eta);
@@ -245,7 +246,7 @@ def _source(p: str, law_fn: dict, ref_fn: dict, sizes: dict) -> str:
         double k1[18], k2[18], k3[18], k4[18], x[18];
         int i;
         if (!(dt > 0.0) || !isfinite(dt)) return {P}_BAD_DT;
-        if (!finite(f->x, 18) || !finite(f->setpoint, 6)) return {P}_BAD_INPUT;
+        if (!all_finite(f->x, 18) || !all_finite(f->setpoint, 6)) return {P}_BAD_INPUT;
         if (reference_eval(f, f->x, k1, out) != 0) return {P}_BAD_RESULT;
         for (i = 0; i < 18; ++i) x[i] = f->x[i] + 0.5 * dt * k1[i];
         reference_eval(f, x, k2, 0);

@@ -104,3 +104,34 @@ def test_slow_rate_warns_with_the_bandwidth(tmp_path, cache_dir, capsys):
                  "--cache", str(cache_dir)]) == 0
     err = capsys.readouterr().err
     assert "warning" in err and "rad/s" in err
+
+
+def test_package_builds_with_cmake_and_links_into_a_program_of_ones_own(package, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed (the Makefile build is tested above)")
+    build = tmp_path / "build"
+    for cmd in (["cmake", "-S", str(package), "-B", str(build), "-DCMAKE_C_FLAGS=-Wall -Wextra -Werror -pedantic"],
+                ["cmake", "--build", str(build)]):
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+    # A program of one's own against the library CMake built: the same first tau as the example.
+    own = tmp_path / "own.c"
+    own.write_text(
+        '#include <stdio.h>\n#include "nps_auv2_remark5.h"\n'
+        "int main(void) {\n"
+        "    nps_auv2_remark5_params p; nps_auv2_remark5_state s; nps_auv2_remark5_output o;\n"
+        "    nps_auv2_remark5_measurement m = {{0, 0, 7.0, 0, 0, 0.2}, {0}, 0.0};\n"
+        "    nps_auv2_remark5_reference r = {{0, 0, 8.0, 0, 0, 0.35}, {0}, {0}};\n"
+        "    nps_auv2_remark5_params_default(&p); nps_auv2_remark5_init(&s, &p);\n"
+        "    if (nps_auv2_remark5_step(&m, &r, &s, &p, 0.01, &o) != 0) return 1;\n"
+        '    printf("%.17g %.17g\\n", o.tau[2], o.tau[5]);\n'
+        "    return 0;\n}\n")
+    lib = next(build.glob("libnps_auv2_remark5.a"))
+    exe = tmp_path / "own"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{package}", str(own), str(lib),
+                    "-lm", "-o", str(exe)], check=True)
+    tau_z, tau_n = map(float, subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split())
+    ctl = Controller(package)
+    res = ctl.step([0, 0, 7.0, 0, 0, 0.2], np.zeros(6), [0, 0, 8.0, 0, 0, 0.35], np.zeros(6), np.zeros(6), 0.01)
+    assert res["status"] == 0
+    np.testing.assert_allclose([tau_z, tau_n], res["tau"][[2, 5]], rtol=1e-14)
