@@ -62,7 +62,7 @@ def main() -> None:
 
                 with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, Client(cluster) as client:
-                    run_campaign(_subset(name, 4), tmp / "warm", client=client, lyapunov=False)  # warm the workers
+                    run_campaign(_subset(name, 16), tmp / "warm", client=client, lyapunov=False)  # warm both workers
                     dask = _timed(run_campaign, c, tmp / f"{name}-dask", client=client, lyapunov=False)
                 print(f"  Dask LocalCluster, 2 workers: {c.size / dask:.1f} runs/s ({100 * (dask / two - 1):+.0f} % "
                       "against the local pool, whose time includes its start-up)")
