@@ -278,7 +278,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
 
     t_int = _sym("t_int")
     t_run = t_int + t_offset
-    J, J_inv = plant_b.J, plant_b.J_inv
+    J = plant_b.J
     ref = reference(sig.t, x_f, x_f_dot, x_f_ddot, setpoint, ref_p["omega"], ref_p["zeta"], ref_p["amplitude"],
                     ref_p["frequency"], ref_p["phase"])
     d = disturbance(sig.t, gate0 + gate_rate * t_int, dist_p["bias"], dist_p["amplitude"], dist_p["omega"],
@@ -324,14 +324,8 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
         x_f_dot, x_f_ddot, ref.x_f_dddot, *(() if actuators is None else (actuators.force_dot,)))
 
-    # Outputs: the true inertia in the earth frame and its rate, the lumped uncertainty of
-    # eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta.
-    M_eta_true = J_inv.T * M_plant * J_inv
-    J_inv_dot = sp.zeros(6, 6)
-    for k in (3, 4, 5):
-        J_inv_dot += J_inv.diff(eta[k]) * eta_dot_sym[k]
-    M_eta_dot_true = J_inv_dot.T * M_plant * J_inv + J_inv.T * M_plant * J_inv_dot
-    eta_dd = J * nu_dot_sym + plant.J_dot * nu
+    M_eta_true, M_eta_dot_true, eta_dd = _true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
+    # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
     outputs = (
         Port("tau", tau_plant, TAU_UNITS, "body-frame force on the plant (achieved by the actuators)"),
@@ -362,6 +356,29 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         Port("zeta", sig.zeta, "per unit of Theta_p", "regressor"),
     )
 
+    lyapunov, lyapunov_lets = _lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
+                                              Delta, alpha, beta)
+    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
+                   lyapunov_lets)
+    return parts, law, reg
+
+
+def _true_inertia(plant_b: BodyModel, plant, M_plant: sp.Matrix, eta_dot: sp.Matrix, nu_dot: sp.Matrix):
+    """The plant's M_eta = J^-T M J^-1 in the earth frame, its rate along the motion, and eta_dd."""
+    J_inv, eta, nu = plant_b.J_inv, plant_b.eta, plant_b.nu
+    M_eta_true = J_inv.T * M_plant * J_inv
+    J_inv_dot = sp.zeros(6, 6)
+    for k in (3, 4, 5):
+        J_inv_dot += J_inv.diff(eta[k]) * eta_dot[k]
+    M_eta_dot_true = J_inv_dot.T * M_plant * J_inv + J_inv.T * M_plant * J_inv_dot
+    return M_eta_true, M_eta_dot_true, plant_b.J * nu_dot + plant.J_dot * nu
+
+
+def _lyapunov_ports(law: ControllerLaw, lets: tuple, bind, theta_true: sp.Matrix, eta_dd: sp.Matrix,
+                    M_eta_true: sp.Matrix, M_eta_dot_true: sp.Matrix, Delta: sp.Matrix, alpha: sp.Symbol,
+                    beta: sp.Symbol) -> tuple[tuple, tuple]:
+    """V, the claimed bound and its terms, over the run's truths (the ports of ``{bundle}_lyapunov``)."""
+    sig = law.sig
     # Lyapunov function and claimed bound: the claim's plant symbols are the run's truths.
     M_Delta_sym = matrix_symbols("M_Delta", 6, 6)
     M_Delta_dot_sym = matrix_symbols("M_Delta_dot", 6, 6)
@@ -387,9 +404,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     lyapunov_lets = tuple(Let(let.symbols, value=let.value.applyfunc(bind)) if let.value is not None else
                           Let(let.symbols, solve=tuple(m.applyfunc(bind) for m in let.solve))
                           for let in lyapunov_lets)
-    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
-                   lyapunov_lets)
-    return parts, law, reg
+    return lyapunov, lyapunov_lets
 
 
 def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) -> Bundle:
