@@ -1,14 +1,16 @@
 """Campaign machinery: overhead per run, speed-up with workers, Dask LocalCluster against the pool.
 
-    .venv/bin/python tests/benchmarks/bench_campaign.py
+    .venv/bin/python tests/benchmarks/bench_campaign.py [N_CASE2 [N_CASE1]]
 
-Case II (60 runs of case2-montecarlo) and Case I (12 runs of rho-sweep), without the
+Case II (N_CASE2 = 60 runs of case2-montecarlo by default) and Case I (N_CASE1 = 12 runs
+of rho-sweep), without the
 Lyapunov margin (a bare simulate() has none) and, for Case II, with it.
 """
 
 from __future__ import annotations
 
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -43,7 +45,8 @@ def _bare(scenarios) -> None:
 def main() -> None:
     tmp = Path(tempfile.mkdtemp())
     try:
-        for name, n in (("case2-montecarlo", 60), ("rho-sweep", 12)):
+        sizes = [int(a) for a in sys.argv[1:3]] + [60, 12][len(sys.argv[1:3]):]
+        for name, n in (("case2-montecarlo", sizes[0]), ("rho-sweep", sizes[1])):
             c = _subset(name, n)
             ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law)
             loop = build_closed_loop(c.base)
