@@ -121,10 +121,25 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
     values = {"p": p, "p_ref": p_ref, "theta_hat0": x_layout.get(loop.x0, "theta_hat"),
               "alpha_hat0": float(x_layout.get(loop.x0, "alpha_hat")),
               "beta_hat0": float(x_layout.get(loop.x0, "beta_hat")), "eta0": sc.eta0, "setpoint": setpoint,
-              "rate": float(rate), "scenario": sc.name, "vehicle": v.name}
+              "rate": float(rate), "scenario": sc.name, "vehicle": v.name, "allocation": _allocation(v)}
     provenance = {"vehicle_file": str(v.path), "vehicle_file_sha256": _file_sha(v.path),
                   "bandwidth_rad_s": bandwidth}
     return write_package(out, prefix, code, values, provenance)
+
+
+def _allocation(vehicle: Vehicle) -> dict:
+    """The exported allocation: P = W B^T (B W B^T)^-1, W = diag(fmax^2), and the limits.
+
+    Without an ``[actuators]`` block: one unlimited actuator per axis (thrust = tau).
+    """
+    act = vehicle.actuators
+    if act is None:
+        return {"P": np.eye(6), "forward": np.full(6, 1e300), "reverse": np.full(6, 1e300),
+                "names": ["X", "Y", "Z", "K", "M", "N"], "kind": "axes, unlimited (no [actuators] block)"}
+    B = vehicle.thrusters.allocation() if act.kind == "thrusters" else np.eye(6)
+    W = np.diag(np.maximum(act.forward, act.reverse) ** 2)
+    P = W @ B.T @ np.linalg.inv(B @ W @ B.T)                       # Fossen 2021 eq. 11.13, weighted
+    return {"P": P, "forward": act.forward, "reverse": act.reverse, "names": list(act.names), "kind": act.kind}
 
 
 def _file_sha(path) -> str:

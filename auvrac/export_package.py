@@ -62,7 +62,7 @@ def _unindent(text: str) -> str:
     return "\n".join(line[4:] if line.startswith("    ") else line for line in text.splitlines()) + "\n"
 
 
-def _header(p: str, n: int, n_p: int, n_ref: int, manifest: dict, law: dict, sizes: dict) -> str:
+def _header(p: str, n: int, n_p: int, n_ref: int, manifest: dict, law: dict, sizes: dict, act: dict) -> str:
     guard = p.upper() + "_H"
     return _unindent(f"""\
     /* {p}.h: {law['description']}, exported by auvrac {__version__}.
@@ -84,6 +84,7 @@ def _header(p: str, n: int, n_p: int, n_ref: int, manifest: dict, law: dict, siz
     #define {p.upper()}_N_THETA {n}      /* adapted parameters: {", ".join(law["adapted"])} */
     #define {p.upper()}_N_P {n_p}        /* law parameters (layout below) */
     #define {p.upper()}_N_P_REF {n_ref}   /* reference filter parameters */
+    #define {p.upper()}_N_ACT {len(act["names"])}     /* actuators: {", ".join(act["names"])} ({act["kind"]}) */
     #define {p.upper()}_OK 0
     #define {p.upper()}_BAD_INPUT (-1)   /* a non-finite measurement, reference or state: nothing changed */
     #define {p.upper()}_BAD_DT (-2)      /* dt <= 0 or not finite: nothing changed */
@@ -121,11 +122,19 @@ def _header(p: str, n: int, n_p: int, n_ref: int, manifest: dict, law: dict, siz
         double theta_hat0[{p.upper()}_N_THETA];
         double alpha_hat0;
         double beta_hat0;
+        /* Allocation, thrust = clip(P tau): P = W B^T (B W B^T)^-1 (row by row, N_ACT x 6), the
+           weighted pseudo-inverse with W = diag(fmax^2) (exact B thrust = tau while no limit acts;
+           no redistribution: the simulation's allocation redistributes, runtime/allocation.py). */
+        double allocation[{p.upper()}_N_ACT * 6];
+        double forward[{p.upper()}_N_ACT];   /* largest forward force of each actuator, N (N m) */
+        double reverse[{p.upper()}_N_ACT];   /* largest reverse force (magnitude), N (N m) */
     }} {p}_params;
 
     typedef struct {{
         double tau[6];      /* body-frame force and moment to command, N, N m */
         double tau_eta[6];  /* the same in the earth frame (paper eq. 6) */
+        double thrust[{p.upper()}_N_ACT];  /* actuator forces for tau, within their limits, N (N m) */
+        int saturated;      /* 1 if a force was clipped (feed it back as measurement.saturated) */
     }} {p}_output;
 
     /* Reference filter (Fossen 2021 eq. 12.12), state x = [x_f; x_f_dot; x_f_ddot].
@@ -218,6 +227,15 @@ def _source(p: str, law_fn: dict, ref_fn: dict, sizes: dict) -> str:
             return {P}_BAD_RESULT;
         memcpy(output->tau, tau, sizeof tau);
         memcpy(output->tau_eta, tau_eta, sizeof tau_eta);
+        output->saturated = 0;
+        for (i = 0; i < {P}_N_ACT; ++i) {{
+            int k;
+            double f = 0.0;
+            for (k = 0; k < 6; ++k) f += params->allocation[6 * i + k] * tau[k];
+            if (f > params->forward[i]) {{ f = params->forward[i]; output->saturated = 1; }}
+            if (f < -params->reverse[i]) {{ f = -params->reverse[i]; output->saturated = 1; }}
+            output->thrust[i] = f;
+        }}
         for (i = 0; i < {P}_N_THETA; ++i) state->theta_hat[i] += dt * theta_dot[i];
         state->alpha_hat = fmax(0.0, state->alpha_hat + dt * alpha_dot);
         state->beta_hat = fmax(0.0, state->beta_hat + dt * beta_dot);
@@ -274,6 +292,16 @@ def _params_source(p: str, values: dict) -> str:
         for (i = 0; i < {p.upper()}_N_THETA; ++i) params->theta_hat0[i] = theta0[i];
         params->alpha_hat0 = {float(values['alpha_hat0'])!r};
         params->beta_hat0 = {float(values['beta_hat0'])!r};
+        {{
+            static const double P[{p.upper()}_N_ACT * 6] = {{{_array(values['allocation']['P'])}}};
+            static const double forward[{p.upper()}_N_ACT] = {{{_array(values['allocation']['forward'])}}};
+            static const double reverse[{p.upper()}_N_ACT] = {{{_array(values['allocation']['reverse'])}}};
+            for (i = 0; i < {p.upper()}_N_ACT * 6; ++i) params->allocation[i] = P[i];
+            for (i = 0; i < {p.upper()}_N_ACT; ++i) {{
+                params->forward[i] = forward[i];
+                params->reverse[i] = reverse[i];
+            }}
+        }}
     }}
 
     void {p}_reference_params_default({p}_reference_filter* filter) {{
@@ -389,7 +417,8 @@ def write_package(out: str | os.PathLike, prefix: str, code, values: dict, prove
         Of :func:`auvrac.derive.export.law_bundle`.
     values : dict
         ``p``, ``p_ref``, ``theta_hat0``, ``alpha_hat0``, ``beta_hat0``, ``eta0``,
-        ``setpoint``, ``rate`` (Hz), ``scenario``, ``vehicle``.
+        ``setpoint``, ``rate`` (Hz), ``scenario``, ``vehicle``, and ``allocation`` (``P``,
+        ``forward``, ``reverse``, ``names``, ``kind``).
     provenance : dict
         Recorded in ``manifest.json`` (vehicle file hash, law, ...).
 
@@ -420,10 +449,11 @@ def write_package(out: str | os.PathLike, prefix: str, code, values: dict, prove
         "code_sha256": man["hash"], "casadi_c_sha256": hashlib.sha256(casadi_c.encode()).hexdigest(),
         "layouts": man["layouts"], "rate_hz": values["rate"], "scenario": values["scenario"],
         "vehicle": values["vehicle"], "sizes": sizes, **provenance,
+        "actuators": {"names": list(values["allocation"]["names"]), "kind": values["allocation"]["kind"]},
         "discretisation": "forward Euler on the estimates, alpha_hat and beta_hat kept >= 0; RK4 for the filter",
     }
     texts = {
-        f"{prefix}.h": _header(prefix, n, n_p, n_ref, man, man["metadata"]["law"], sizes),
+        f"{prefix}.h": _header(prefix, n, n_p, n_ref, man, man["metadata"]["law"], sizes, values["allocation"]),
         f"{prefix}.c": _source(prefix, law_doc, None, sizes),
         f"{prefix}_casadi.c": casadi_c,
         f"{prefix}_params.c": _params_source(prefix, values),

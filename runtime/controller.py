@@ -58,11 +58,15 @@ class Controller:
                             "-lm"], check=True, capture_output=True)
         self._lib = ctypes.CDLL(str(library))
         n, n_p = self.n_theta, self._size("p")
+        self.actuator_names = list(self.manifest.get("actuators", {}).get("names", ["X", "Y", "Z", "K", "M", "N"]))
+        m = len(self.actuator_names)
         self._n_p = n_p
 
         class Params(ctypes.Structure):
             _fields_ = [("p", ctypes.c_double * n_p), ("theta_hat0", ctypes.c_double * n),
-                        ("alpha_hat0", ctypes.c_double), ("beta_hat0", ctypes.c_double)]
+                        ("alpha_hat0", ctypes.c_double), ("beta_hat0", ctypes.c_double),
+                        ("allocation", ctypes.c_double * (6 * m)), ("forward", ctypes.c_double * m),
+                        ("reverse", ctypes.c_double * m)]
 
         class State(ctypes.Structure):
             _fields_ = [("t", ctypes.c_double), ("theta_hat", ctypes.c_double * n), ("alpha_hat", ctypes.c_double),
@@ -76,7 +80,8 @@ class Controller:
                         ("eta_des_ddot", ctypes.c_double * 6)]
 
         class Output(ctypes.Structure):
-            _fields_ = [("tau", ctypes.c_double * 6), ("tau_eta", ctypes.c_double * 6)]
+            _fields_ = [("tau", ctypes.c_double * 6), ("tau_eta", ctypes.c_double * 6),
+                        ("thrust", ctypes.c_double * m), ("saturated", ctypes.c_int)]
 
         self._types = (Params, State, Measurement, Reference, Output)
         self.params = Params()
@@ -112,7 +117,8 @@ class Controller:
         Returns
         -------
         dict
-            ``status`` (0 ok, see :data:`STATUS`), ``tau`` and ``tau_eta`` (N, N m).
+            ``status`` (0 ok, see :data:`STATUS`), ``tau`` and ``tau_eta`` (N, N m), ``thrust`` (the
+            actuator forces, clipped to their limits) and ``saturated``.
         """
         _, _, Measurement, Reference, Output = self._types
         m = Measurement((ctypes.c_double * 6)(*eta), (ctypes.c_double * 6)(*nu), saturated)
@@ -122,7 +128,8 @@ class Controller:
         status = getattr(self._lib, f"{self.prefix}_step")(ctypes.byref(m), ctypes.byref(r), ctypes.byref(self.state),
                                                             ctypes.byref(self.params), ctypes.c_double(dt),
                                                             ctypes.byref(out))
-        return {"status": int(status), "tau": np.array(out.tau[:]), "tau_eta": np.array(out.tau_eta[:])}
+        return {"status": int(status), "tau": np.array(out.tau[:]), "tau_eta": np.array(out.tau_eta[:]),
+                "thrust": np.array(out.thrust[:]), "saturated": bool(out.saturated)}
 
     @property
     def theta_hat(self) -> np.ndarray:

@@ -135,3 +135,24 @@ def test_package_builds_with_cmake_and_links_into_a_program_of_ones_own(package,
     res = ctl.step([0, 0, 7.0, 0, 0, 0.2], np.zeros(6), [0, 0, 8.0, 0, 0, 0.35], np.zeros(6), np.zeros(6), 0.01)
     assert res["status"] == 0
     np.testing.assert_allclose([tau_z, tau_n], res["tau"][[2, 5]], rtol=1e-14)
+
+
+def test_step_returns_the_thruster_forces(tmp_path, cache_dir):
+    # bluerov2-heavy: thrust = clip(P tau), P the weighted pseudo-inverse; B thrust = tau while no
+    # limit acts, and a clipped force is flagged.
+    from auvrac.vehicle import load_vehicle as vehicle_of
+
+    assert main(["export", "bluerov2-heavy", "--law", "theorem2", "--out", str(tmp_path / "pkg"),
+                 "--cache", str(cache_dir)]) == 0
+    ctl = Controller(tmp_path / "pkg")
+    v = vehicle_of("bluerov2-heavy")
+    B = v.thrusters.allocation()
+    assert ctl.actuator_names == list(v.thrusters.names)
+    small = ctl.step([0, 0, 0.9, 0, 0, 0.1], np.zeros(6), [0, 0, 1.0, 0, 0, 0.2], np.zeros(6), np.zeros(6), 0.01)
+    assert small["status"] == 0 and not small["saturated"]
+    np.testing.assert_allclose(B @ small["thrust"], small["tau"], atol=1e-9 * np.abs(small["tau"]).max())
+    ctl.reset()
+    big = ctl.step([0, 0, -20.0, 0, 0, 0], np.zeros(6), [30.0, 0, 20.0, 0, 0, 0], np.zeros(6), np.zeros(6), 0.01)
+    assert big["saturated"]
+    assert np.all(big["thrust"] <= v.actuators.forward + 1e-12)
+    assert np.all(big["thrust"] >= -v.actuators.reverse - 1e-12)
