@@ -70,7 +70,7 @@ SYMBOLIC_UP_TO = 1
 #: Sizes up to which V_dot is also derived by the generic chain rule and compared with the matrix form.
 CHAIN_RULE_UP_TO = 2
 #: Bumped when the verifier's verdicts may change; part of a certificate's cache key.
-VERIFIER_VERSION = "3"
+VERIFIER_VERSION = "4"
 
 
 @dataclass
@@ -541,7 +541,10 @@ def _check_size(law: ControllerLaw, n: int, p: int) -> _Size:  # noqa: C901 - th
     return size
 
 
-def _identity_step(size: _Size, slack: SlackTemplate | None, seed: int) -> StepResult:
+def _identity_step(size: _Size, slack: SlackTemplate | None, seed: int, known: tuple | None = None,
+                   describe: bool = True) -> StepResult:
+    """The identity at one size; ``known`` is its normal form if already computed (no slack), and
+    ``describe`` whether to spell out a non-zero residual (the smallest failing size's is enough)."""
     law = size.law
     residual = size.residual
     extra_text = ""
@@ -554,10 +557,11 @@ def _identity_step(size: _Size, slack: SlackTemplate | None, seed: int) -> StepR
         extra_text = f" + slack {slack.text()} (<= 0: declared positive (semi-)definite matrices, coefficients " \
                      f">= 0)"
     if law.sig.n <= SYMBOLIC_UP_TO:
-        zero, rest = normal_form(residual)
+        zero, rest = known if (known is not None and slack is None) else normal_form(residual)
         detail = "V_dot - bound - sum(remainders)" + (" - slack" if slack else "") + " = 0: normal form, exact"
         if not zero:
-            detail = _residual_text(rest, law)
+            detail = _residual_text(rest, law) if describe else (
+                "V_dot - bound - sum(remainders) is not 0 (its leading terms: see the smallest size)")
         return StepResult("decomposition V_dot = bound + remainders" + extra_text, zero, detail,
                           "exact identity (normal form)", "sympy", _size(law))
     zero, detail = is_zero_by_evaluation(residual, points=3, seed=seed)
@@ -633,11 +637,14 @@ def _verify_sizes(laws: list[ControllerLaw], points: int, seed: int, climb: int)
     slack: SlackTemplate | None = None
     if usable:
         small = usable[0]
-        zero, _ = normal_form(small.residual) if small.law.sig.n <= SYMBOLIC_UP_TO else (True, 0)
-        if not zero:
+        known = normal_form(small.residual) if small.law.sig.n <= SYMBOLIC_UP_TO else (True, 0)
+        if not known[0]:
             slack, _ = recognize_slack(small.residual, small.law, small.plant, small.facts)
+        described = False
         for size in usable:
-            size.steps.append(_identity_step(size, slack, seed))
+            step = _identity_step(size, slack, seed, known if size is small else None, describe=not described)
+            described = described or not step.passed
+            size.steps.append(step)
     main = sizes[-1]
     cert_steps = []
     if main.residual is not None and all(s.passed for s in main.steps[:3]):
