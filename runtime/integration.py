@@ -171,13 +171,11 @@ class Integration:
         self.U = noise_inputs(loop.scenario.disturbance, self.grid)
         self.X = np.full((loop.x0.size, self.grid.size), np.nan)
         self.X[:, 0] = loop.x0
-        self.allocations: list = []
         if loop.allocator is not None:
             u = loop.loop.layout("u")
             noise, self.U = self.U, np.zeros((u.size, self.grid.size))
             self.U[u.slice("noise")] = noise
             m = loop.allocator.B.shape[1]
-            self.commanded = np.full((6, self.grid.size), np.nan)
             self.saturated = np.zeros((m, self.grid.size), bool)
             self.attainable = np.ones(self.grid.size, bool)
         self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
@@ -191,11 +189,15 @@ class Integration:
         self.choices: list[dict] = [] if self.method is None else [
             {"t": 0.0, "method": self.method, "reason": "set in the scenario"}]
 
-    def parameters(self, seg: Segment, k0: int) -> np.ndarray:
+    def _segment(self, seg: Segment, k0: int) -> np.ndarray:
+        """The segment parameters s for integrating from output k0 (time offset t_k0, gate there)."""
         t0 = self.grid[k0]
-        s = self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
-                                     seg.setpoint)
-        return np.concatenate([self.loop.p, s])
+        return self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
+                                        seg.setpoint)
+
+    def parameters(self, seg: Segment, k0: int) -> np.ndarray:
+        """The integrator's parameter [p; s] from output k0."""
+        return np.concatenate([self.loop.p, self._segment(seg, k0)])
 
     def _attempt(self, seg: Segment, k0: int, k1: int, method: str) -> tuple[np.ndarray, int, dict, Exception | None]:
         """Integrate outputs k0 -> k1 with ``method``: (rows, rows completed, stats, error)."""
@@ -277,14 +279,15 @@ class Integration:
     def allocate(self, seg: Segment, k: int) -> None:
         """Allocate the law's command at output k; hold the result over (t_k, t_k+1]."""
         loop = self.loop
-        s = loop.segment_vector(self.grid[k], seg.gate + seg.gate_rate * (self.grid[k] - self.grid[seg.k0]),
-                                seg.gate_rate, seg.setpoint)
-        if "command" not in loop.functions:
-            loop.functions["command"] = loop.loop.function("command")
-        # (u is an input of the function for the shared definitions; the command does not depend on it)
-        tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, s, self.U[:, k])).ravel()
-        # a commander (software in the loop, runtime/sil.py) replaces the law's command by its own
-        a = loop.allocator(tau_cmd) if loop.commander is None else loop.commander(float(self.grid[k]), self.X[:, k])
+        if loop.commander is not None:   # software in the loop (runtime/sil.py): commands from elsewhere
+            a = loop.commander(float(self.grid[k]), self.X[:, k])
+        else:
+            if "command" not in loop.functions:
+                loop.functions["command"] = loop.loop.function("command")
+            # (u is an input of the function for the shared definitions; the command does not depend on it)
+            tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, self._segment(seg, k),
+                                                           self.U[:, k])).ravel()
+            a = loop.allocator(tau_cmd)
         u, x = loop.loop.layout("u"), loop.loop.layout("x")
         cols = ([0] if k == 0 else []) + ([k + 1] if k + 1 < self.grid.size else [])
         for c in cols:
@@ -292,7 +295,6 @@ class Integration:
             self.U[u.slice("saturation"), c] = 0.0 if a.attainable else 1.0
         if k == 0:                      # the actuators start at the first command (no start-up transient)
             self.X[x.slice("thrust_lag"), 0] = a.force
-        self.commanded[:, k] = tau_cmd
         self.saturated[:, k] = a.saturated
         self.attainable[k] = a.attainable
 
