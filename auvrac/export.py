@@ -136,7 +136,7 @@ def _allocation(vehicle: Vehicle) -> dict:
     if act is None:
         return {"P": np.eye(6), "forward": np.full(6, 1e300), "reverse": np.full(6, 1e300),
                 "names": ["X", "Y", "Z", "K", "M", "N"], "kind": "axes, unlimited (no [actuators] block)"}
-    B = vehicle.thrusters.allocation() if act.kind == "thrusters" else np.eye(6)
+    B = vehicle.actuator_matrix()
     W = np.diag(np.maximum(act.forward, act.reverse) ** 2)
     P = W @ B.T @ np.linalg.inv(B @ W @ B.T)                       # Fossen 2021 eq. 11.13, weighted
     return {"P": P, "forward": act.forward, "reverse": act.reverse, "names": list(act.names), "kind": act.kind}

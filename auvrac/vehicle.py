@@ -206,6 +206,19 @@ class Vehicle:
     unchecked: tuple[str, ...] = field(default=())
     actuators: Actuators | None = None
 
+    def actuator_matrix(self) -> np.ndarray:
+        """B of the ``[actuators]`` (6 x m): the thrusters' [e_i; r_i x e_i], or I for per-axis actuators.
+
+        Raises
+        ------
+        VehicleFileError
+            If the vehicle has no ``[actuators]`` block.
+        """
+        if self.actuators is None:
+            raise VehicleFileError(self.path, "actuators", "the vehicle file has no [actuators] block",
+                                   "add one (docs/formats.md, \"[actuators]\")")
+        return self.thrusters.allocation() if self.actuators.kind == "thrusters" else np.eye(6)
+
     def inertia_tensor(self) -> np.ndarray:
         """I_b about the body origin, kg m^2 (Fossen 2021 eq. 3.34 convention)."""
         i = self.inertia

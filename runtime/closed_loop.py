@@ -327,5 +327,4 @@ def allocator_for(vehicle: Vehicle) -> Allocator:
         If the vehicle has no ``[actuators]`` block.
     """
     act = _require_actuators(vehicle)
-    B = vehicle.thrusters.allocation() if act.kind == "thrusters" else np.eye(6)
-    return Allocator(B, act.forward, act.reverse, act.deadband)
+    return Allocator(vehicle.actuator_matrix(), act.forward, act.reverse, act.deadband)

@@ -81,7 +81,7 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
         if out["status"] != 0:
             raise RuntimeError(f"the exported controller returned {out['status']} at t = {t:g} s")
         estimates.append(controller.theta_hat)
-        f = out["tau"] if B.shape[1] == 6 and np.allclose(B, np.eye(6)) else B_pinv @ out["tau"]
+        f = B_pinv @ out["tau"]                 # B f = tau exactly (B has full rank 6)
         return Allocation(f, B @ f, np.zeros(f.size, bool), True)
 
     loop.commander = commander
