@@ -142,8 +142,16 @@ def load_campaign(name_or_path: str | os.PathLike) -> Campaign:
     return parse_campaign(doc, str(path))
 
 
-def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int, where: str) -> np.ndarray | None:
-    """Values of a grid or list factor, or independent random draws (None for lhs/sobol)."""
+def _bounds(f: TableReader) -> tuple[float, float]:
+    """``low`` < ``high`` of a random factor."""
+    low, high = f.number("low", "lowest value"), f.number("high", "highest value")
+    if not high > low:
+        raise f.fail("high", f"must exceed low ({low:g})", "give low < high")
+    return low, high
+
+
+def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int) -> np.ndarray:
+    """Values of a grid or list factor, or independent random draws (not lhs/sobol: drawn jointly)."""
     if design == "list":
         f.read_elsewhere("values")
         values = f.table.get("values")
@@ -161,16 +169,12 @@ def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int, wh
     if design == "normal":
         mean, std = f.number("mean", "mean"), f.number("std", "standard deviation", positive=True)
         return rng.normal(mean, std, n_random)
-    low, high = f.number("low", "lowest value"), f.number("high", "highest value")
-    if not high > low:
-        raise f.fail("high", f"must exceed low ({low:g})", "give low < high")
+    low, high = _bounds(f)
     if design == "uniform":
         return rng.uniform(low, high, n_random)
-    if design == "loguniform":
-        if low <= 0:
-            raise f.fail("low", "must be > 0 for a log-uniform design", "give positive bounds")
-        return np.exp(rng.uniform(np.log(low), np.log(high), n_random))
-    return None                                     # lhs / sobol: drawn jointly below
+    if low <= 0:                                    # loguniform
+        raise f.fail("low", "must be > 0 for a log-uniform design", "give positive bounds")
+    return np.exp(rng.uniform(np.log(low), np.log(high), n_random))
 
 
 def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
@@ -208,15 +212,12 @@ def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
         design = f.string("design", "one of " + ", ".join(DESIGNS))
         if design not in DESIGNS:
             raise f.fail("design", f"unknown design {design!r}", "use one of " + ", ".join(DESIGNS))
-        values = _design_values(f, design, runs, seed * 1000 + k, path)
         if design in ("lhs", "sobol"):
-            joint[key] = (design, f.number("low", "lowest value"), f.number("high", "highest value"))
-            if not joint[key][2] > joint[key][1]:
-                raise f.fail("high", "must exceed low", "give low < high")
+            joint[key] = (design, *_bounds(f))
         elif design in ("grid", "list"):
-            grid_values[key] = values
+            grid_values[key] = _design_values(f, design, runs, seed * 1000 + k)
         else:
-            random_values[key] = values
+            random_values[key] = _design_values(f, design, runs, seed * 1000 + k)
         f.finish()
         factors.append(Factor(key, design, dict(table)))
     top.read_elsewhere("factors")                   # read above, table by table
