@@ -64,7 +64,7 @@ from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
 from .regressor import Regressor, regressor
 
-__all__ = ["closed_loop_bundle", "law_parameters", "GUARDS"]
+__all__ = ["closed_loop_bundle", "law_parameters", "law_lets", "GUARDS"]
 
 RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
 ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
@@ -173,6 +173,52 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     binding |= {getattr(sig, name): value for name, value in gains.items()}
     binding |= {sig.theta_c[i]: center[i] for i in range(sig.p)} | {sig.theta_r[i]: radius[i] for i in range(sig.p)}
     return own, binding, kappa_g
+
+
+def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, kappa_g: sp.Symbol, eta: sp.Matrix,
+             eta_dot: sp.Matrix, eta_des: sp.Matrix, eta_des_dot: sp.Matrix, eta_des_ddot: sp.Matrix,
+             tau_eta: sp.Matrix, bind) -> tuple[tuple, sp.Matrix]:
+    """The signals the law reads, as lets over the vehicle's model, and tau_eta (paper eq. 6).
+
+    Shared by the closed loop and the exported law, so both evaluate the law on the same signals.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    reg : Regressor
+        The controller model's H0 and zeta.
+    g_eta : Matrix (6, 1)
+        The controller model's restoring forces, in H0 when kappa_g = 1.
+    own : dict
+        Model parameter symbols to their ``model.*`` blocks (:func:`law_parameters`).
+    kappa_g : Symbol
+    eta, eta_dot : Matrix (6, 1)
+        Measured position and attitude (m, rad), and their rate.
+    eta_des, eta_des_dot, eta_des_ddot : Matrix (6, 1)
+        The reference and its derivatives.
+    tau_eta : Matrix (6, 1)
+        The symbols tau_eta is bound to.
+    bind : callable
+        Replaces the law's gain symbols by the parameter blocks' (:func:`law_parameters`).
+
+    Returns
+    -------
+    lets : tuple of Let
+    H0 : Matrix (6, 1)
+        H0 over the model's parameter blocks.
+    """
+    sig = law.sig
+    H0 = (reg.H0 + kappa_g * g_eta).xreplace(own)
+    lets = (
+        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
+        Let(sig.H0, value=H0),
+        Let(sig.e, value=eta_des - eta),
+        Let(sig.e_dot, value=eta_des_dot - eta_dot),
+        Let(sig.eta_des_dot, value=eta_des_dot),
+        Let(sig.eta_des_ddot, value=eta_des_ddot),
+        Let(tau_eta, value=law.tau_eta.applyfunc(bind)),                 # paper eq. 6
+    )
+    return lets, H0
 
 
 #: The guard limits, in the order of the ``guard`` block of p.
@@ -294,7 +340,8 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     nu_r_sym = _col("nu_r", 6)
     d_sym = _col("d_eta", 6)
     tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
-    H0_total = (reg.H0 + kappa_g * model.g_eta).xreplace(own)
+    law_signals, H0_total = law_lets(law, reg, model.g_eta, own, kappa_g, eta, eta_dot_sym, ref.eta_des,
+                                     ref.eta_des_dot, ref.eta_des_ddot, tau_eta_sym, bind)
     to_rel = dict(zip(nu, nu_r_sym, strict=True))
     hydro = plant_b.C_A.xreplace(to_rel) * nu_r_sym + plant_b.D.xreplace(to_rel) * nu_r_sym
     w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
@@ -304,13 +351,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         Let(eta_dot_sym, value=J * nu),
         Let(nu_r_sym, value=nu - cur.nu_c),
         Let(d_sym, value=d.d_eta),
-        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
-        Let(sig.H0, value=H0_total),
-        Let(sig.e, value=ref.eta_des - eta),
-        Let(sig.e_dot, value=ref.eta_des_dot - eta_dot_sym),
-        Let(sig.eta_des_dot, value=ref.eta_des_dot),
-        Let(sig.eta_des_ddot, value=ref.eta_des_ddot),
-        Let(tau_eta_sym, value=law.tau_eta.applyfunc(bind)),            # paper eq. 6
+        *law_signals,
         Let(tau_sym, value=J.T * tau_eta_sym),                           # tau = J^T tau_eta
     )
     # The force on the plant: the command itself, or what the actuators make of it.

@@ -28,9 +28,9 @@ from auvrac.bundles import c_name
 from auvrac.laws import law_info
 from auvrac.vehicle import Vehicle
 
-from .closed_loop import law_parameters
+from .closed_loop import law_lets, law_parameters
 from .controllers import declare, signals
-from .functions import Bundle, FunctionSpec, Let, Port
+from .functions import Bundle, FunctionSpec, Port
 from .layouts import LayoutBuilder
 from .model import body_model, earth_model
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
@@ -92,15 +92,8 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     eta, nu = model_b.eta, model_b.nu
     eta_des, eta_des_dot, eta_des_ddot = _col("eta_des", 6), _col("eta_des_dot", 6), _col("eta_des_ddot", 6)
     tau_eta = _col("tau_eta", 6)
-    lets = (
-        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
-        Let(sig.H0, value=(reg.H0 + kappa_g * model.g_eta).xreplace(own)),
-        Let(sig.e, value=eta_des - eta),
-        Let(sig.e_dot, value=eta_des_dot - model_b.J * nu),
-        Let(sig.eta_des_dot, value=eta_des_dot),
-        Let(sig.eta_des_ddot, value=eta_des_ddot),
-        Let(tau_eta, value=law.tau_eta.applyfunc(bind)),                  # paper eq. 6
-    )
+    lets, _ = law_lets(law, reg, model.g_eta, own, kappa_g, eta, model_b.J * nu, eta_des, eta_des_dot, eta_des_ddot,
+                       tau_eta, bind)
     inputs = (
         Port("t", sp.Matrix([sig.t]), "s", "time since the controller started (c(t) = delta exp(-sigma t))"),
         Port("eta", eta, ETA_UNITS, "position (NED) and Euler angles (zyx), from the navigation filter"),
