@@ -225,7 +225,7 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None
             _dask(tasks, client, on_row)
         else:
             _local(tasks, max(1, workers or os.cpu_count() or 1), on_row)
-    ds = to_dataset(campaign, load_runs(runs_dir), adapted)
+    ds = to_dataset(campaign, done, adapted)      # the rows read at the start and those written since
     _write_netcdf(ds, out / f"{campaign.name}.nc")
     return ds
 
