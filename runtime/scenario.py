@@ -340,6 +340,9 @@ def _read_gamma(c: TableReader) -> tuple[float, ...]:
     raw = c.table.get("Gamma")
     if isinstance(raw, int | float) and not isinstance(raw, bool):
         return (c.number("Gamma", "adaptation gain (scalar times identity)", positive=True),)
+    if raw == []:
+        raise c.fail("Gamma", "is an empty list", "give one positive number (Gamma = g I) or one per adapted "
+                     "parameter")
     values = c.vector("Gamma", len(raw) if isinstance(raw, list) else 1,
                       "adaptation gain diagonal, one per adapted parameter")
     if any(g <= 0 for g in values):

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import functools
+import os
 
 import pytest
+from hypothesis import settings
 
 from auvrac.derive.checks import NumericModel
 from auvrac.derive.model import body_model, earth_model
@@ -12,6 +14,13 @@ from auvrac.derive.regressor import regressor
 from auvrac.vehicle import load_vehicle, shipped_vehicles
 
 VEHICLES = shipped_vehicles()
+
+# Hypothesis example counts: "ci" keeps the suite inside its time budget; "thorough"
+# (HYPOTHESIS_PROFILE=thorough) searches ten times as long. Seeded (derandomize) in CI so a
+# failure reproduces; the thorough profile explores new examples on every run.
+settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True)
+settings.register_profile("thorough", max_examples=400, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @functools.cache
