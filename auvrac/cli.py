@@ -82,7 +82,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 def _cmd_generate(args: argparse.Namespace) -> int:
     from auvrac.laws import law_info
     from auvrac.paths import check_output_folder
-    from auvrac.pipeline import ensure_closed_loop, ensure_model
+    from auvrac.pipeline import ensure_closed_loop, ensure_model, shipped_closed_loops
     from auvrac.vehicle import load_vehicle, shipped_vehicles
 
     names = shipped_vehicles() if args.all else args.vehicle
@@ -93,10 +93,14 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     if args.out:
         check_output_folder(args.out, "folder for the sources")
     vehicles = [load_vehicle(name) for name in names]
+    # --all: every shipped bundle, the committed closed loops included
+    shipped = shipped_closed_loops() if args.all else []
     for vehicle in vehicles:
         reports = [ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)]
+        loops = [(law, args.actuated) for law in args.controller]
+        loops += [(law, act) for name, law, act in shipped if name == vehicle.name and (law, act) not in loops]
         reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force,
-                                       actuated=args.actuated) for law in args.controller]
+                                       actuated=actuated) for law, actuated in loops]
         for report in reports:
             timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
             if report.status.startswith("up to date"):
@@ -300,7 +304,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     gen = sub.add_parser("generate", help="generate and compile a vehicle's C code (idempotent)")
     gen.add_argument("vehicle", nargs="*", help="shipped vehicle names or .toml paths")
-    gen.add_argument("--all", action="store_true", help="every shipped vehicle")
+    gen.add_argument("--all", action="store_true",
+                     help="every shipped vehicle, with the closed loops shipped in generated/")
     gen.add_argument("--out", help="folder for the sources (default: <cache>/sources; "
                      "'generated' in a checkout refreshes the committed files)")
     gen.add_argument("--cache", help="cache folder for compiled libraries (default $AUVRAC_CACHE "

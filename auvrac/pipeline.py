@@ -20,7 +20,8 @@ from auvrac.runtime.cache import sources_dir
 from auvrac.runtime.loader import find_manifest, warn_slow_fallback
 from auvrac.vehicle import Vehicle
 
-__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_all"]
+__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_all",
+           "shipped_closed_loops"]
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,26 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
             log(f"{report.bundle}: {report.status} "
                 f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})")
     return reports
+
+
+def shipped_closed_loops() -> list[tuple[str, str, bool]]:
+    """The closed loops shipped in the package's ``generated/`` folder: (vehicle, law, actuated).
+
+    Read from their manifests, so that ``auvrac generate --all`` refreshes every
+    committed bundle and the staleness tests check every one.
+    """
+    import json
+
+    from auvrac.runtime.cache import package_generated_dir
+
+    out = []
+    for folder in sorted(package_generated_dir().iterdir()):
+        manifest = folder / "manifest.json"
+        if manifest.is_file():
+            structure = json.loads(manifest.read_text())["structure"]
+            if structure["kind"] == "closed_loop":
+                out.append((structure["vehicle"]["vehicle"], structure["law"], "actuators" in structure))
+    return out
 
 
 def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str], None] | None = None,

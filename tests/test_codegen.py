@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from auvrac.derive.generate import generate
+from auvrac.pipeline import shipped_closed_loops
 from auvrac.runtime.cache import package_generated_dir
 from auvrac.vehicle import load_vehicle
 
@@ -96,19 +97,8 @@ def test_committed_sources_are_fresh(name):
     assert (folder / manifest["c_source"]).read_text() == code.c_source
 
 
-def committed_closed_loops():
-    out = []
-    for folder in sorted(package_generated_dir().iterdir()):
-        manifest = folder / "manifest.json"
-        if manifest.is_file():
-            structure = json.loads(manifest.read_text())["structure"]
-            if structure["kind"] == "closed_loop":
-                out.append((structure["vehicle"]["vehicle"], structure["law"], "actuators" in structure))
-    return out
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle_name, law, actuated", committed_closed_loops())
+@pytest.mark.parametrize("vehicle_name, law, actuated", shipped_closed_loops())
 def test_committed_closed_loops_are_fresh(vehicle_name, law, actuated):
     from auvrac.derive.closed_loop import closed_loop_bundle
 
@@ -151,3 +141,31 @@ def test_parameter_names_must_be_unique():
     broken = dataclasses.replace(bundle, parameter_vectors={"p": table + [table[0]]})
     with pytest.raises(ValueError, match="twice"):
         generate(broken)
+
+
+def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
+    # The hash names the files and keys the compiled library: whatever changes the library
+    # or what the runtime assumes about it must change the hash, and nothing else may.
+    import dataclasses
+
+    import auvrac.derive.generate as gen
+
+    spec = model_spec("remus100")
+    one = spec.functions[:1]
+    base = dataclasses.replace(spec, functions=one)
+    reference = gen.generate(base).hash
+    assert gen.generate(base).hash == reference                      # deterministic
+    changed = {
+        "structure": dataclasses.replace(base, structure={**base.structure, "extra": 1}),
+        "metadata": dataclasses.replace(base, metadata={**base.metadata, "extra": 1}),
+        "functions": dataclasses.replace(base, functions=spec.functions[:2]),
+    }
+    for what, bundle in changed.items():
+        assert gen.generate(bundle).hash != reference, what
+    for attribute, value in (("COMPILER_FLAGS", ("-O2", "-fPIC", "-shared")), ("GENERATOR_VERSION", "test")):
+        with monkeypatch.context() as m:
+            m.setattr(gen, attribute, value)
+            assert gen.generate(base).hash != reference, attribute
+    with monkeypatch.context() as m:
+        m.setattr(gen.ca, "__version__", "0.0.0")
+        assert gen.generate(base).hash != reference, "casadi version"

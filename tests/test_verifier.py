@@ -193,3 +193,52 @@ def test_verify_file_errors(tmp_path, capsys):
         assert main(["verify", "--file", str(path)]) == 2, name
         err = capsys.readouterr().err
         assert words in err and str(path) in err and "Traceback" not in err, err
+
+
+def test_each_lemma_check_refuses_a_broken_hypothesis_by_itself():
+    # The checks alone, without the random search behind them: every hypothesis a lemma
+    # states is decided, and an instance that breaks one is refused with the reason.
+    import sympy as sp
+
+    from auvrac.derive.lemmas import (
+        LemmaContext,
+        cauchy_schwarz,
+        completing_square,
+        fraction_bound,
+        nonpositive_factor,
+        quadratic_form,
+        rayleigh,
+    )
+
+    x, y = sp.symbols("x y", real=True)
+    c = sp.Symbol("c", positive=True)
+    v = sp.Matrix([x, y])
+    X = sp.Matrix(2, 2, sp.symbols("X0:4", real=True))
+    Xs = sp.Matrix([[X[0], X[1]], [X[1], X[3]]])
+    bound = sp.Symbol("b_X", positive=True)
+    context = LemmaContext(bounds=((X, (bound,), "||X|| <= b_X"), (Xs, (bound,), "||Xs|| <= b_X")))
+    norm_v = sp.sqrt(x**2 + y**2)
+    good = [nonpositive_factor(-x**2 - c, "square"), completing_square(v, c, "c > 0"),
+            fraction_bound(x**2, c), quadratic_form(v, sp.eye(2), c),
+            rayleigh(v, Xs, bound, norm_v, c, "bound"), cauchy_schwarz(v, X, v, bound, norm_v, norm_v, "bound")]
+    for instance in good:
+        ok, why = instance.check(context)
+        assert ok, (instance.lemma, why)
+    broken = {
+        "sign of the expression": nonpositive_factor(x**2 + c, "wrong"),
+        "sign of the scale (square)": completing_square(v, -c, "wrong"),
+        "x >= 0": fraction_bound(x, c),
+        "c > 0": fraction_bound(x**2, x),
+        "P >= 0": quadratic_form(v, -sp.eye(2), c),
+        "sign of the scale (quadratic)": quadratic_form(v, sp.eye(2), -c),
+        "sign of the scale (Rayleigh)": rayleigh(v, Xs, bound, norm_v, -c, "wrong"),
+        "the norm (Rayleigh)": rayleigh(v, Xs, bound, x, c, "wrong"),
+        "X symmetric": rayleigh(v, X, bound, norm_v, c, "wrong"),
+        "the norm (Cauchy-Schwarz)": cauchy_schwarz(v, X, v, bound, norm_v, x + y, "wrong"),
+        "an assumed bound": cauchy_schwarz(v, X, v, c, norm_v, norm_v, "wrong"),
+        "a bound on an undeclared matrix": cauchy_schwarz(v, 2 * X, v, bound, norm_v, norm_v, "wrong"),
+    }
+    for what, instance in broken.items():
+        ok, why = instance.check(context)
+        assert not ok, f"{what}: accepted ({why})"
+        assert why, what

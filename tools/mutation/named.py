@@ -9,9 +9,10 @@ Usage (from the project's root, in the project's venv)::
 For each mutant the harness
 
 1. replaces ``old`` by ``new`` in ``file`` (``old`` must occur exactly once);
-2. when ``regenerate`` is set, regenerates the committed sources
-   (``auvrac generate --all --out generated --force``), so that the staleness
-   tests cannot be what kills a derive mutant;
+2. when ``regenerate`` is set, regenerates every committed bundle
+   (``regenerate.py``: what ``auvrac generate --all --out generated --force``
+   does, without compiling), so that the staleness tests cannot be what kills
+   a derive mutant;
 3. runs pytest on the mutant's ``killed_by`` tests (``--full``: the whole suite);
 4. restores the file and ``generated/`` from git, whatever happened.
 
@@ -126,8 +127,8 @@ def run(mutants: list[Mutant], full: bool, timeout_s: float, cache: Path) -> lis
         try:
             path.write_text(path.read_text().replace(m.old, m.new, 1))
             if m.regenerate:
-                gen = subprocess.run([sys.executable, "-m", "auvrac", "generate", "--all", "--out", "generated",
-                                      "--force"], cwd=ROOT, env=env, capture_output=True, text=True)
+                gen = subprocess.run([sys.executable, str(Path(__file__).with_name("regenerate.py"))],
+                                     cwd=ROOT, env=env, capture_output=True, text=True)
                 if gen.returncode != 0:
                     outcomes.append(Outcome(m, True, time.perf_counter() - start,
                                             "regeneration failed: " + (gen.stderr.strip().splitlines() or [""])[-1]))

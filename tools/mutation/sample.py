@@ -198,7 +198,7 @@ def _test(args) -> int:
 
     env = {**os.environ, "AUVRAC_CACHE": str(Path(args.cache) / "auvrac")}
     if args.regenerate:
-        gen = subprocess.run([sys.executable, "-m", "auvrac", "generate", "--all", "--out", "generated", "--force"],
+        gen = subprocess.run([sys.executable, str(Path(__file__).with_name("regenerate.py"))],
                              cwd=ROOT, env=env, capture_output=True, text=True)
         if gen.returncode != 0:
             print(gen.stderr[-2000:])
