@@ -17,9 +17,11 @@ minutes). For each sampled mutant:
    from git after;
 3. only the tests that execute the mutated lines run (a coverage map with
    per-test contexts, made once by ``pytest --cov-context=test``), fastest
-   first, stopping at the first failure.
+   first, up to ``--budget`` seconds of their measured time, stopping at the
+   first failure.
 
-A mutant no test executes survives. The report lists the survivors with
+A mutant no test executes, or none within the budget kills, counts as
+surviving: the estimate errs low. The report lists the survivors with
 their diffs; docs/mutation.md gives the reading of each (a missing test, or
 why the mutant is equivalent).
 """
@@ -70,7 +72,8 @@ def init_session(cache: Path) -> Path:
         "[cosmic-ray.distributor]\nname = \"local\"\n")
     session = cache / "session.sqlite"
     session.unlink(missing_ok=True)
-    subprocess.run(["cosmic-ray", "init", str(config), str(session)], cwd=ROOT, check=True)
+    subprocess.run([str(Path(sys.executable).with_name("cosmic-ray")), "init", str(config), str(session)], cwd=ROOT,
+                   check=True)
     return session
 
 
@@ -130,7 +133,13 @@ def run_sample(args) -> dict:
         covered = set()
         for line in range(m.start_pos[0], m.end_pos[0] + 1):
             covered |= lines.get(module, {}).get(line, set())
-        tests = sorted(covered, key=lambda t: durations.get(t, 1.0))
+        covering = sorted(covered, key=lambda t: durations.get(t, 1.0))
+        tests, spent = [], 0.0        # fastest first, up to the budget of test time (at least one)
+        for test in covering:
+            if tests and spent + durations.get(test, 1.0) > args.budget:
+                break
+            tests.append(test)
+            spent += durations.get(test, 1.0)
         start = time.perf_counter()
         if not tests:
             outcome, diff, output = "survived", "", "no test executes this line"
@@ -150,10 +159,10 @@ def run_sample(args) -> dict:
             outcome = "killed" if result.is_killed else "survived"
             diff, output = result.diff or "", (result.output or "")[-400:]
         rows.append({"module": module, "operator": m.operator_name, "occurrence": m.occurrence,
-                     "line": m.start_pos[0], "tests": len(tests), "outcome": outcome,
+                     "line": m.start_pos[0], "tests": len(tests), "covering": len(covering), "outcome": outcome,
                      "seconds": round(time.perf_counter() - start, 1), "diff": diff, "output": output})
         print(f"[{k + 1}/{len(sample)}] {outcome:8s} {module}:{m.start_pos[0]} {m.operator_name} "
-              f"({len(tests)} tests, {rows[-1]['seconds']} s)", flush=True)
+              f"({len(tests)} of {len(covering)} covering tests, {rows[-1]['seconds']} s)", flush=True)
     return {"population": len(population), "seed": args.seed, "rows": rows,
             "modules": sorted({str(Path(w.mutations[0].module_path)) for w in population})}
 
@@ -187,7 +196,8 @@ def markdown(data: dict) -> str:
     out.append("\n## Survivors\n")
     for r in rows:
         if r["outcome"] != "killed":
-            out.append(f"### {r['module']}:{r['line']} ({r['operator']}, {r['tests']} tests run)\n")
+            out.append(f"### {r['module']}:{r['line']} ({r['operator']}, {r['tests']} of the {r['covering']} "
+                       "covering tests run)\n")
             out.append("```diff\n" + (r["diff"].strip() or r["output"]) + "\n```\n")
     return "\n".join(out) + "\n"
 
@@ -218,6 +228,9 @@ def main() -> int:
     t.add_argument("--cache", default=str(ROOT / ".mutation-cache"))
     parser.add_argument("--sample", type=int, default=120, help="mutants to run (default 120)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
+    parser.add_argument("--budget", type=float, default=120.0,
+                        help="seconds of (measured) test time per mutant, fastest tests first (default 120); "
+                             "a mutant no test in the budget kills counts as surviving")
     parser.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant (default 1200)")
     parser.add_argument("--cache", default=str(ROOT / ".mutation-cache"), help="work directory")
     parser.add_argument("--remap", action="store_true", help="rebuild the coverage map")
