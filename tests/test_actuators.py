@@ -74,6 +74,23 @@ def test_per_axis_allocation_is_the_clip():
     assert not a.attainable
 
 
+def test_forward_and_reverse_limits_bound_their_own_directions():
+    # An independent box, not the allocator's own lo/hi: forward 10 N, reverse 4 N.
+    al = Allocator(np.eye(6), np.full(6, 10.0), np.full(6, 4.0))
+    tau = np.array([8.0, -3.0, 0.0, 9.9, -3.9, 1.0])       # inside: attainable, exact
+    a = al(tau)
+    assert a.attainable and not a.saturated.any()
+    np.testing.assert_allclose(a.force, tau, atol=1e-9)
+    a = al(np.array([12.0, -5.0, 0.0, 0.0, 0.0, 0.0]))     # each past its own limit
+    np.testing.assert_allclose(a.force, [10.0, -4.0, 0.0, 0.0, 0.0, 0.0], atol=1e-9)
+    assert list(a.saturated) == [True, True, False, False, False, False]
+    # the shipped T200 figures: 45 N forward is within reach of one thruster, 45 N reverse is not
+    v = load_vehicle("bluerov2-heavy")
+    al = allocator_for(v)
+    f = al(v.thrusters.allocation()[:, 0] * 45.0).force
+    assert f.max() <= 51.5 + 1e-9 and f.min() >= -40.2 - 1e-9
+
+
 def test_deadband_zeroes_small_commands():
     B = np.eye(6)
     al = Allocator(B, np.full(6, 10.0), np.full(6, 10.0), deadband=np.full(6, 0.5))

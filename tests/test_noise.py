@@ -83,3 +83,22 @@ def test_a_small_rho_attenuates_by_the_predicted_factor(ensured):
         measured = rms_small[i] / rms_1[i]
         assert measured == pytest.approx(predicted, rel=0.05), (i, measured, predicted)
         assert predicted < 0.97  # the effect is real, not round-off
+
+
+def test_the_noise_seed_selects_the_realisation():
+    # Same seed, same samples (a run is reproducible from its file); another seed, another
+    # realisation with the same statistics: mean ~ 0 and variance q / dt per axis.
+    from auvrac.runtime.inputs import noise_inputs
+
+    dist = load_scenario("case1-rho1").disturbance
+    grid = np.arange(0.0, 200.0 + 1e-9, 0.05)
+    a = noise_inputs(dist, grid)
+    np.testing.assert_array_equal(a, noise_inputs(dist, grid))
+    other = noise_inputs(dataclasses.replace(dist, noise_seed=dist.noise_seed + 1), grid)
+    live = dist.noise_intensity > 0
+    assert np.all(np.abs(a - other)[live, 1:].max(axis=1) > 0)
+    on = grid[1:] > dist.noise_onset
+    for x in (a, other):
+        z = x[live, 1:][:, on] / np.sqrt(dist.noise_intensity[live, None] / 0.05)
+        assert np.all(np.abs(z.mean(axis=1)) < 5 / np.sqrt(z.shape[1]))          # 5 standard errors
+        assert np.all(np.abs(z.var(axis=1) - 1) < 5 * np.sqrt(2 / z.shape[1]))
