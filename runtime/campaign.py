@@ -11,7 +11,8 @@ campaign loses only the runs in flight, and ``resume`` skips the ones done.
 A run that raises is a row with status :data:`ERROR` and the message; a run
 whose worker died is retried once, then recorded with :data:`LOST`. On Dask,
 runs travel in chunks of up to :data:`CHUNK` (the scheduler's latency per task
-is comparable with a run of Case II), retried as a chunk. The
+is comparable with a run of Case II) that shrink towards the end
+(:func:`guided_chunks`), each retried as a chunk. The
 dataset (``DIR/NAME.nc``) has a ``run`` dimension with the factor values as
 coordinates (named by their keys in the ``key`` attribute).
 """
@@ -143,12 +144,35 @@ def run_chunk(tasks: list[dict]) -> list[dict]:
     return [run_one(t) for t in tasks]
 
 
+def guided_chunks(tasks: list, workers: int, largest: int = CHUNK) -> list[list]:
+    """Chunks that shrink as the campaign proceeds (guided self-scheduling).
+
+    Each chunk takes 1/(2 workers) of the runs still unassigned, at most
+    ``largest`` and at least one, so the first chunks amortise the scheduler's
+    latency and the last are single runs: no worker idles while another
+    finishes a long chunk at the tail.
+
+    Parameters
+    ----------
+    tasks : list
+    workers : int
+        Workers of the cluster (>= 1).
+    largest : int
+        Runs per chunk at most.
+    """
+    out, i = [], 0
+    while i < len(tasks):
+        size = max(1, min(largest, (len(tasks) - i) // (2 * max(workers, 1))))
+        out.append(tasks[i:i + size])
+        i += size
+    return out
+
+
 def _dask(tasks: list[dict], client, on_row: Callable[[dict], None]) -> None:
     from distributed import as_completed
 
     workers = max(1, len(client.scheduler_info().get("workers", {})))
-    size = max(1, min(CHUNK, len(tasks) // (4 * workers)))       # >= 4 chunks per worker for balance
-    chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
+    chunks = guided_chunks(tasks, workers)
     futures = client.map(run_chunk, chunks, pure=False, retries=1,
                          key=[f"auvrac-runs-{c[0]['index']}-{c[-1]['index']}-{id(c)}" for c in chunks])
     index = {f.key: c for f, c in zip(futures, chunks, strict=True)}

@@ -198,3 +198,15 @@ def test_summary_table_and_figures(local_result, capsys):
     text = capsys.readouterr().out
     assert "8 runs" in text and "| peak force, kN |" in text
     assert (out / "figures" / "ecdf.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("n, workers", [(0, 2), (1, 2), (7, 1), (60, 2), (200, 2), (201, 8)])
+def test_guided_chunks_cover_every_run_once_and_end_in_single_runs(n, workers):
+    from auvrac.runtime.campaign import CHUNK, guided_chunks
+
+    chunks = guided_chunks(list(range(n)), workers)
+    assert [t for c in chunks for t in c] == list(range(n))            # each run once, in order
+    assert all(1 <= len(c) <= CHUNK for c in chunks)
+    assert [len(c) for c in chunks] == sorted((len(c) for c in chunks), reverse=True)
+    if n >= 2 * workers:
+        assert all(len(c) == 1 for c in chunks[-workers:])              # the tail: single runs
