@@ -154,6 +154,10 @@ for _info in (
     LawInfo("slotine-li", "Baseline: Slotine-Li adaptive control", "auvrac.derive.baselines:slotine_li", {}, ()),
     LawInfo("slotine-li-robust", "Baseline: Slotine-Li with the Theorem 2 robust term",
             "auvrac.derive.baselines:slotine_li", {"robust": True}, ("gamma_beta", "delta", "sigma")),
+    LawInfo("pd-gravity", "Baseline: PD in the earth frame with gravity compensation, tau_eta = K (e + e_dot) "
+            "+ g_eta", "auvrac.derive.baselines:pd_gravity", {}, ()),
+    LawInfo("lqr", "Baseline: LQR on the model linearised at the set-point, with gravity compensation "
+            "(scenario keys lqr_Q, lqr_R)", "auvrac.derive.baselines:lqr", {}, ()),
     LawInfo("remark5-aw", "Remark 5 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
             "cannot produce the commanded force", "remark5", {"anti_windup": True},
             (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),

@@ -41,7 +41,7 @@ CASES = ("case1-rho1", "case1-rho0.3", "case2")
 #: Beyond the paper: Case II with the actuators' limits, without and with anti-windup.
 SATURATION_CASES = ("case2-saturated", "case2-saturated-aw")
 #: Baselines (derive/baselines.py) run on the cases of :data:`BASELINE_CASES`, against the paper's law.
-BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust")
+BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust", "pd-gravity", "lqr")
 BASELINE_CASES = ("case1-rho0.3", "case2")
 #: Beyond the paper: the shipped campaigns (runtime/campaigns), with the ``campaign`` extra.
 CAMPAIGNS = ("case2-montecarlo", "rho-sweep")
@@ -465,10 +465,16 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
 
 def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
     """``scenario`` under baseline ``law``: same vehicle, disturbances, gains K and Gamma; a robust
-    baseline takes Case II's gamma_beta, delta and sigma (the paper's law's)."""
+    baseline takes Case II's gamma_beta, delta and sigma (the paper's law's); the LQR is weighted
+    to the same position stiffness K."""
     case2 = load_scenario("case2").controller
     ctl = dataclasses.replace(scenario.controller, law=law, gamma_beta=case2.gamma_beta, delta=case2.delta,
                               sigma=case2.sigma)
+    if law == "lqr":
+        # weights that give the LQR the paper's position stiffness K at low frequency (k_p = sqrt(q / r)):
+        # Q = diag(K_ii^2) on positions and on velocities, R = I
+        k2 = tuple(float(k) ** 2 for k in np.diag(scenario.controller.K))
+        ctl = dataclasses.replace(ctl, lqr_Q=k2 + k2, lqr_R=(1.0,) * 6)
     return dataclasses.replace(scenario, controller=ctl)
 
 

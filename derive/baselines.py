@@ -11,7 +11,13 @@ S = e_dot + e and S_r = eta_des_ddot + e_dot:
   the same tau_eta with Theta_hat_dot = Gamma zeta^T S (paper eq. 9) and no
   alpha_hat, beta_hat terms;
 - ``slotine_li`` with ``robust=True``: plus the Theorem 2 robust term
-  beta_hat^2 S / (||S|| beta_hat + c(t)), beta_hat_dot = gamma_b ||S||.
+  beta_hat^2 S / (||S|| beta_hat + c(t)), beta_hat_dot = gamma_b ||S||;
+- ``pd_gravity``: PD in the earth frame with gravity compensation,
+  tau_eta = K (e + e_dot) + g_eta(eta) with the nominal model's restoring
+  forces (Fossen 2021, sec. 12.2.5), the same K as the paper's laws;
+- ``lqr``: tau_eta = K_lin [e; e_dot] + g_eta(eta), K_lin the LQR gain of the
+  gravity-compensated model linearised at the set-point (computed at run time,
+  :mod:`auvrac.runtime.linearize`).
 
 They carry no claim of their own: ``auvrac verify`` checks them against the
 Theorem 1 or Theorem 2 bound, which they do not meet (no term for M_Delta);
@@ -25,7 +31,7 @@ import sympy as sp
 
 from .controllers import ControllerLaw, Signals, norm
 
-__all__ = ["computed_torque", "slotine_li"]
+__all__ = ["computed_torque", "slotine_li", "pd_gravity", "lqr"]
 
 
 def _base(sig: Signals):
@@ -76,3 +82,40 @@ def slotine_li(sig: Signals, errata: tuple[str, ...] = (), robust: bool = False)
     return ControllerLaw("slotine-li-robust", "Slotine-Li adaptive control with the Theorem 2 robust term", sig, S,
                          S_r, c, tau_a + robust_term, sp.zeros(sig.n, 1), tau_eta + robust_term, Theta_hat_dot,
                          sp.S.Zero, sig.gamma_b * nS, True)
+
+
+def _fixed(name: str, description: str, sig: Signals, tau_eta: sp.Matrix) -> ControllerLaw:
+    """A law without adaptation (Theta_hat held at its initial value, no alpha_hat, beta_hat)."""
+    S = sig.e_dot + sig.e
+    return ControllerLaw(name, description, sig, S, sig.eta_des_ddot + sig.e_dot, sp.S.Zero, sp.zeros(sig.n, 1),
+                         sp.zeros(sig.n, 1), tau_eta, sp.zeros(sig.p, 1), sp.S.Zero, sp.S.Zero, False)
+
+
+def pd_gravity(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
+    """PD with gravity compensation in the earth frame: tau_eta = K (e + e_dot) + g_eta(eta).
+
+    Parameters
+    ----------
+    sig : Signals
+    errata : tuple of str
+        Must be empty.
+    """
+    if errata:
+        raise ValueError("the baselines have no printed errata")
+    return _fixed("pd-gravity", "PD with gravity compensation (earth frame)", sig,
+                  sig.K * (sig.e + sig.e_dot) + sig.g_eta)
+
+
+def lqr(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
+    """LQR state feedback with gravity compensation: tau_eta = K_lin [e; e_dot] + g_eta(eta).
+
+    Parameters
+    ----------
+    sig : Signals
+    errata : tuple of str
+        Must be empty.
+    """
+    if errata:
+        raise ValueError("the baselines have no printed errata")
+    return _fixed("lqr", "LQR on the linearised model, with gravity compensation", sig,
+                  sig.K_lin * sp.Matrix.vstack(sig.e, sig.e_dot) + sig.g_eta)

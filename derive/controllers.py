@@ -47,9 +47,9 @@ ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
 
 #: Fields of :class:`Signals` a law may read: what a vehicle's computer has (measurements,
 #: reference, estimates, model, gains, time). The plant's true values are not among them.
-IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "Theta_hat", "alpha_hat",
-                 "beta_hat", "sat", "K", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon",
-                 "width", "theta_c", "theta_r", "proj_eps")
+IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "g_eta", "Theta_hat",
+                 "alpha_hat", "beta_hat", "sat", "K", "K_lin", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta",
+                 "sigma", "epsilon", "width", "theta_c", "theta_r", "proj_eps")
 
 
 def symbol_column(name: str, k: int) -> sp.Matrix:
@@ -88,6 +88,9 @@ class Signals:
         Regressor.
     H0 : Matrix (n, 1)
         Known part of H (optionally with g_eta).
+    g_eta : Matrix (n, 1)
+        The nominal model's restoring forces in the earth frame (Fossen eq. 7.190),
+        N and N m: for laws with gravity compensation (the PD and LQR baselines).
     Theta_hat : Matrix (p, 1)
     alpha_hat, beta_hat : Symbol
         Real: their signs are derived by the verifier from the update laws.
@@ -97,6 +100,9 @@ class Signals:
     K, M0 : Matrix (n, n)
         Gain (declared positive definite) and nominal inertia (symmetric,
         declared positive definite: it is the nominal model's M_eta).
+    K_lin : Matrix (n, 2 n)
+        A constant state-feedback gain on [e; e_dot] (the LQR baseline's, computed
+        at run time from the model linearised at the set-point).
     Gamma : Matrix (p, p)
         Adaptation gain, declared positive definite.
     gamma_a, gamma_b, rho, delta, sigma, epsilon, width, proj_eps : Symbol
@@ -117,11 +123,13 @@ class Signals:
     eta_des_ddot: sp.Matrix
     zeta: sp.Matrix
     H0: sp.Matrix
+    g_eta: sp.Matrix
     Theta_hat: sp.Matrix
     alpha_hat: sp.Symbol
     beta_hat: sp.Symbol
     sat: sp.Symbol
     K: sp.Matrix
+    K_lin: sp.Matrix
     M0: sp.Matrix
     Gamma: sp.Matrix
     gamma_a: sp.Symbol
@@ -156,9 +164,10 @@ def signals(n: int = 6, p: int = 12) -> Signals:
         n=n, p=p, t=sp.Symbol("t", nonnegative=True), e=col("e", n), e_dot=col("e_dot", n),
         eta_des_dot=col("eta_des_dot", n), eta_des_ddot=col("eta_des_ddot", n),
         zeta=sp.Matrix(n, p, lambda i, j: sp.Symbol(f"zeta_{i}_{j}", real=True)),
-        H0=col("H0_", n), Theta_hat=col("Theta_hat", p),
+        H0=col("H0_", n), g_eta=col("g_eta_", n), Theta_hat=col("Theta_hat", p),
         alpha_hat=sp.Symbol("alpha_hat", real=True), beta_hat=sp.Symbol("beta_hat", real=True),
         sat=sp.Symbol("sat", nonnegative=True), K=positive_definite_matrix("K", n),
+        K_lin=sp.Matrix(n, 2 * n, lambda i, j: sp.Symbol(f"K_lin_{i}_{j}", real=True)),
         M0=positive_definite_matrix("M0", n),
         Gamma=positive_definite_matrix("Gamma", p),
         theta_c=col("theta_c", p), theta_r=sp.Matrix([pos(f"theta_r{i}") for i in range(p)]) if p else sp.zeros(0, 1),

@@ -45,7 +45,7 @@ def time_varying(law: ControllerLaw, plant: PlantSymbols) -> set:
     """Every symbol that changes along a run (signals, estimates, time, the plant's signals)."""
     sig = law.sig
     out = {sig.t, sig.alpha_hat, sig.beta_hat, sig.sat}
-    for m in (sig.e, sig.e_dot, sig.eta_des_dot, sig.eta_des_ddot, sig.zeta, sig.H0, sig.Theta_hat,
+    for m in (sig.e, sig.e_dot, sig.eta_des_dot, sig.eta_des_ddot, sig.zeta, sig.H0, sig.g_eta, sig.Theta_hat,
               plant.M_Delta, plant.M_Delta_dot, plant.d, plant.Delta, plant.eta_dd):
         out |= set(m)
     return out

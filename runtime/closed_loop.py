@@ -21,6 +21,7 @@ from auvrac.laws import GAINS
 from auvrac.vehicle import Vehicle, load_vehicle
 
 from .allocation import Allocator
+from .linearize import lqr_feedback
 from .loader import LoadedBundle, load_bundle, load_model
 from .scenario import Scenario
 
@@ -265,6 +266,10 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         "proj.center": np.array([nominal[a] for a in adapted]),
         "proj.radius": ctl.projection_radius * np.maximum(np.abs([nominal[a] for a in adapted]), 1e-9),
     }
+    if "K_lin" in loop.layout("p"):
+        # the LQR baseline: its gain from the nominal model linearised at the first set-point
+        values["K_lin"] = lqr_feedback(model, model.parameter_vector("p", nominal), ref.setpoints[0],
+                                       np.array(ctl.lqr_Q), np.array(ctl.lqr_R))
     allocator = None
     if scenario.actuated:
         values.update(_actuator_values(vehicle))

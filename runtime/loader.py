@@ -70,6 +70,7 @@ class LoadedBundle:
     compiled: bool
     library: Path | None
     _layouts: dict = field(default_factory=dict, repr=False)
+    _symbolic: dict = field(default_factory=dict, repr=False)
 
     def __getitem__(self, name: str) -> ca.Function:
         try:
@@ -86,6 +87,23 @@ class LoadedBundle:
     def function(self, quantity: str) -> ca.Function:
         """The function ``{prefix}_{quantity}`` (the prefix is the manifest's: vehicle or bundle)."""
         return self[f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}"]
+
+    def symbolic(self, quantity: str) -> ca.Function:
+        """``{prefix}_{quantity}`` as its serialised CasADi expression graph (not the compiled C).
+
+        Slower to evaluate, but differentiable to any order (the compiled
+        functions carry only the derivatives generated with them): for
+        linearisation (:mod:`auvrac.runtime.linearize`). The serialised file is
+        checked against the manifest's hash first.
+        """
+        name = f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}"
+        if name not in self._symbolic:
+            verify_file(self.folder, self.manifest["serialized"], self.manifest["serialized_sha256"])
+            table = json.loads((self.folder / self.manifest["serialized"]).read_text())
+            if name not in table:
+                raise KeyError(f"bundle {self.name} has no function {name!r}")
+            self._symbolic[name] = ca.Function.deserialize(table[name])
+        return self._symbolic[name]
 
     def layout(self, vector: str) -> Layout:
         """The named layout of vector ``vector`` (from the manifest)."""

@@ -56,6 +56,10 @@ class ControllerSettings:
     alpha_hat0, beta_hat0 : float
     M0_attitude : ndarray (3,)
         Attitude (rad) at which M0 = M_eta of the nominal model.
+    lqr_Q, lqr_R : tuple of float or None
+        LQR weights (the ``lqr`` baseline only): diagonal of Q on [eta - eta_sp; nu]
+        (1/m^2, 1/rad^2, s^2/m^2, s^2/rad^2) and of R on the earth-frame force
+        (1/N^2, 1/(N m)^2).
     """
 
     law: str
@@ -75,6 +79,8 @@ class ControllerSettings:
     beta_hat0: float
     M0_attitude: np.ndarray
     projection_radius: float = 1.0
+    lqr_Q: tuple[float, ...] | None = None
+    lqr_R: tuple[float, ...] | None = None
 
     def gains(self) -> dict[str, float]:
         """The scalar gains by their registry keys."""
@@ -378,12 +384,26 @@ def _read_controller(c: TableReader) -> ControllerSettings:
                                         required=False) or (0.0, 0.0, 0.0)),
         projection_radius=c.number("projection_radius", "half-widths of the projection box over |nominal|",
                                    positive=True, required=False) or 1.0,
+        lqr_Q=_weights(c, "lqr_Q", 12, "LQR state weights on [eta - eta_sp; nu]", law == "lqr"),
+        lqr_R=_weights(c, "lqr_R", 6, "LQR weights on the earth-frame force", law == "lqr"),
     )
     if abs(settings.M0_attitude[1]) >= np.deg2rad(89.0):
         raise c.fail("M0_attitude_deg", "has a pitch at or near 90 deg, where M_eta is singular",
                      "use the attitude the vehicle holds, e.g. [0, 0, 0]")
     c.finish()
     return settings
+
+
+def _weights(c: TableReader, key: str, n: int, what: str, required: bool) -> tuple[float, ...] | None:
+    values = c.vector(key, n, what, required=False)
+    if values is None:
+        if required:
+            raise c.fail(key, f"is missing: the lqr law needs {n} weights ({what})",
+                         f"add `{key} = [...]` ({n} positive numbers, e.g. 1 / (largest acceptable value)^2)")
+        return None
+    if any(v <= 0 for v in values):
+        raise c.fail(key, "must be positive", "give positive weights (the diagonal of a positive definite matrix)")
+    return tuple(values)
 
 
 def _read_uncertainty(u: TableReader | None) -> Uncertainty:

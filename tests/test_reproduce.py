@@ -48,12 +48,17 @@ def test_every_promised_file_is_written(reproduction):
 def test_baselines_are_compared(reproduction):
     _, summary = reproduction
     rows = {(b["case"], b["law"]): b for b in summary["baselines"]}
-    assert {law for _, law in rows} == {"theorem1", "remark5", "computed-torque", "slotine-li", "slotine-li-robust"}
+    assert {law for _, law in rows} == {"theorem1", "remark5", "computed-torque", "slotine-li", "slotine-li-robust",
+                                        "pd-gravity", "lqr"}
     # Case II's biased sine (3 kN peak in heave): without adaptation or robust term the depth error after
     # settling is about peak / K_z = 3000 / 47000 = 6 cm; Remark 5's is bounded by its dead zone (2 cm).
     ct, r5 = rows[("case2", "computed-torque")], rows[("case2", "remark5")]
     assert ct["max_abs_error_after_settling"]["z"] > 2 * r5["max_abs_error_after_settling"]["z"]
     assert 0.03 < ct["max_abs_error_after_settling"]["z"] < 0.1
+    # PD and LQR (same stiffness K) have no model feedforward: the same order of depth error as computed torque
+    for law in ("pd-gravity", "lqr"):
+        z = rows[("case2", law)]["max_abs_error_after_settling"]["z"]
+        assert 0.5 * ct["max_abs_error_after_settling"]["z"] < z < 2 * ct["max_abs_error_after_settling"]["z"], law
 
 
 def test_campaigns_answer_with_numbers(reproduction):
