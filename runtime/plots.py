@@ -224,6 +224,6 @@ def fig_baselines(rows: list[dict]):
         a.set_ylabel(label)
         a.grid(alpha=0.3, axis="y")
     ax[0].set_yscale("log")
-    ax[0].legend(fontsize=8)
+    fig.legend(*ax[0].get_legend_handles_labels(), loc="outside lower center", ncol=len(laws), fontsize=8)
     fig.suptitle("Fig. 9 (not in the paper): the paper's laws against baselines")
     return fig
