@@ -298,8 +298,9 @@ def _markdown(summary: dict) -> str:
     if "baselines" in summary:
         lines += ["## Beyond the paper: baselines (Fig. 9)", "",
                   "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
-                  "sigma. The baselines carry no certificate (`auvrac verify --controller computed-torque` says "
-                  "which obligation fails).", "",
+                  "sigma; the LQR weighted to the same position stiffness (Q = diag(K_ii^2) on positions and "
+                  "velocities, R = I). The baselines carry no certificate (`auvrac verify --controller "
+                  "computed-torque` says which obligation fails).", "",
                   "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
                   "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
         for b in summary["baselines"]:
