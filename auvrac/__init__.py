@@ -18,8 +18,8 @@ light (no SymPy, no CasADi).
 
 __version__ = "0.2.0"
 
-_FACADE = ("load_vehicle", "load_scenario", "derive_model", "generate", "simulate", "verify", "reproduce",
-           "run_campaign", "export")
+_FACADE = ("load_vehicle", "load_scenario", "derive_model", "generate", "simulate", "linearize", "verify",
+           "reproduce", "run_campaign", "export")
 __all__ = ["__version__", *_FACADE]
 
 

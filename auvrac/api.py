@@ -13,8 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["load_vehicle", "load_scenario", "derive_model", "DerivedModel", "generate", "simulate", "verify",
-           "reproduce"]
+__all__ = ["load_vehicle", "load_scenario", "derive_model", "DerivedModel", "generate", "simulate", "linearize",
+           "verify", "reproduce"]
 
 
 def load_vehicle(name_or_path: str | os.PathLike):
@@ -189,6 +189,54 @@ def simulate(scenario, cache: str | os.PathLike | None = None,
         scenario = scenario.replace_run(duration=duration)
     ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated)
     return _simulate(scenario, cache=cache, progress=progress)
+
+
+def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False,
+              cache: str | os.PathLike | None = None):
+    """The vehicle's nominal model linearised at a trim point: (A, B, C, D), x = [eta; nu], u = tau.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A loaded vehicle, a shipped name or a path.
+    eta : array (6,)
+        Trim position and attitude, m and rad.
+    nu : array (6,), optional
+        Trim body velocities, m/s and rad/s (default 0).
+    tau : array (6,), optional
+        Trim body force, N and N m (default: the restoring forces, hovering).
+    gravity_compensated : bool
+        The input is an earth-frame force v with tau = J^T (g_eta + v).
+    cache : path, optional
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        (12, 12), (12, 6), (12, 12), (12, 6); ``auvrac.runtime.linearize.as_statespace``
+        makes a ``control.StateSpace`` of them when python-control is installed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from auvrac import linearize
+    >>> A, B, C, D = linearize("nps-auv2", np.zeros(6))
+    >>> A.shape, B.shape
+    ((12, 12), (12, 6))
+    >>> bool(np.linalg.eigvals(A).real.max() <= 1e-9)       # at rest: damped and neutrally stable
+    True
+    """
+    import numpy as np
+
+    from auvrac.pipeline import ensure_model
+    from auvrac.runtime.linearize import linearize as _linearize
+    from auvrac.runtime.loader import load_model
+
+    if isinstance(vehicle, str | os.PathLike):
+        vehicle = load_vehicle(vehicle)
+    ensure_model(vehicle, cache=cache)
+    model = load_model(vehicle, cache)
+    p = model.parameter_vector("p", vehicle.nominal_values())
+    return _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated)
 
 
 def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed: int = 0):
