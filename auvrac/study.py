@@ -227,106 +227,144 @@ def _saturation(r: Result) -> dict:
 
 
 def _markdown(summary: dict) -> str:
+    """summary.md: the header, a section per case and per part of the study present, the comparison."""
     lines = ["# Reproduction of Koofigar (2014), section IV", "",
              f"Errors after settling count from t = {summary['settle_time_s']:.0f} s. Angles in deg, "
              "positions in m. Produced by `auvrac reproduce`.", ""]
     for name, m in summary["cases"].items():
-        lines += [f"## {name}", "", f"{m['status']} Wall time {m['wall_time_s'] * 1e3:.0f} ms; "
-                  f"{m['solver']['nsteps']} steps, {m['solver']['nfevals']} RHS, {m['solver']['njevals']} "
-                  "Jacobian evaluations.", "",
-                  "| axis | final error | RMS after settling | max after settling |"
-                  + (" predicted noise RMS |" if "noise_rms_prediction" in m else ""),
-                  "|---|---|---|---|" + ("---|" if "noise_rms_prediction" in m else "")]
-        for a in AXES:
-            row = (f"| {a} | {m['final_error'][a]:.4g} | {m['rms_error_after_settling'][a]:.4g} | "
-                   f"{m['max_abs_error_after_settling'][a]:.4g} |")
-            if "noise_rms_prediction" in m:
-                row += f" {m['noise_rms_prediction'][a]:.4g} |"
-            lines.append(row)
-        lines += ["", f"Peak control force {m['peak_force_N']:.0f} N, moment {m['peak_moment_Nm']:.0f} N m; "
-                  f"control energy {m['control_energy_force_N2s']:.4g} N^2 s (forces), "
-                  f"{m['control_energy_moment_N2m2s']:.4g} N^2 m^2 s (moments).",
-                  f"alpha (true, measured over the run) {m['alpha_true']['alpha']:.4g}, alpha_hat final "
-                  f"{m['alpha_hat_final']:.4g}; beta (true) {m['beta_true']:.4g}, beta_hat final "
-                  f"{m['beta_hat_final']:.4g}.", "",
-                  "| parameter | nominal | plant (true) | final estimate | relative error | converged |",
-                  "|---|---|---|---|---|---|"]
-        for p, est in m["estimates"].items():
-            lines.append(f"| {p} | {est['nominal']:.5g} | {est['true']:.5g} | {est['final']:.5g} | "
-                         f"{est['relative_error']:.3f} | "
-                         f"{'started there' if est['started_at_true'] else 'yes' if est['converged'] else 'no'} |")
-        ex = m["excitation"]
-        lines += ["", "Converged: within 5 % of the plant's value at the end, having started elsewhere "
-                  "(parameters that started at the plant's value are marked 'started there').",
-                  "", f"Persistence of excitation: eigenvalues of the integral of (zeta D)^T (zeta D), "
-                  f"D = diag|Theta_p|: lambda_min {ex['lambda_min_N2s']:.3g} N^2 s, lambda_max "
-                  f"{ex['lambda_max_N2s']:.3g} N^2 s, ratio {ex['ratio']:.2e}"
-                  + (" (rank deficient: some directions of Theta_p are not excited at all)."
-                     if ex["ratio"] < 1e-12 else "."), ""]
-    if "verifier" in summary:
-        lines += ["## Lyapunov bounds (auvrac verify)", ""]
-        for name, v in summary["verifier"].items():
-            lines.append(f"- {name}: {'accepted' if v['passed'] else 'REJECTED'} ({v['claim']}); "
-                         f"largest (V_dot - bound)/scale found: {v['margin']:.2e}; {v['seconds']:.1f} s")
-        lines.append("- As printed, each of the paper's four errata is rejected: run `auvrac verify --as-printed`.")
-        lines.append("")
-    if "along_runs" in summary:
-        mm = summary["along_runs"]["inertia_mismatch"]
-        lines += ["## Along the runs", "",
-                  f"nps-auv2 over |phi|, |theta| <= {mm['envelope_deg']:.0f} deg and any yaw: max ||M_eta - M0|| = "
-                  f"{mm['alpha1']:.4g}, max ||dM_eta/dt|| = {mm['alpha2_per_rad_s']:.4g} per rad/s of attitude "
-                  "rate.", ""]
-        for name, r in summary["along_runs"]["runs"].items():
-            lines.append(f"- {name}: integrated inequality {'holds' if r['holds'] else 'VIOLATED'} at every output "
-                         f"time, smallest margin {r['smallest']:.4g} at t = {r['at_t']:.1f} s (relative "
-                         f"{r['relative']:.1e}), true alpha {r['alpha']:.4g}, beta {r['beta']:.4g}")
-        lines.append("")
-    if "saturation" in summary:
-        lines += ["## Beyond the paper: actuator limits (Fig. 7)", "",
-                  "Case II with nps-auv2's [actuators] (per-axis limits, 5 kN in heave, 0.2 s lag, allocation "
-                  "at the 20 Hz output rate).", "",
-                  "| run | command unattainable | peak heave commanded | peak heave achieved | max beta_hat | "
-                  "max depth error after settling | status |", "|---|---|---|---|---|---|---|"]
-        for name, s in summary["saturation"].items():
-            lines.append(f"| {name} | {s['unattainable_fraction']:.1%} of outputs | "
-                         f"{s['peak_commanded_heave_N']:.4g} N | {s['peak_achieved_heave_N']:.4g} N | "
-                         f"{s['beta_hat_max']:.4g} N | "
-                         f"{s['max_abs_depth_error_after_settling_m']:.3g} m | {s['status']} |")
-        lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
-                  "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
-                  "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
-    if "baselines" in summary:
-        lines += ["## Beyond the paper: baselines (Fig. 9)", "",
-                  "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
-                  "sigma; the LQR weighted to the same position stiffness (Q = diag(K_ii^2) on positions and "
-                  "velocities, R = I). The baselines carry no certificate (`auvrac verify --controller "
-                  "computed-torque` says which obligation fails).", "",
-                  "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
-                  "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
-        for b in summary["baselines"]:
-            rms = b["rms_error_after_settling"]
-            lines.append(f"| {b['case']} | {b['law']} | {rms['roll']:.3g} / {rms['pitch']:.3g} / {rms['yaw']:.3g} | "
-                         f"{b['max_abs_error_after_settling']['z']:.3g} | {b['peak_force_N']:.4g} | "
-                         f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
-        lines.append("")
-    if "campaigns" in summary:
-        lines += ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
-        camps = summary["campaigns"]
-        if "skipped" in camps:
-            lines += [f"Skipped: {camps['skipped']}.", ""]
-        for name, c in camps.items():
-            if name == "skipped":
-                continue
-            lines += [f"### {name}: {c['runs']} runs, {c['failed']} failed, {c['seconds']:.1f} s", "", c["table"]]
-            if "rho" in c:
-                lines += ["RMS attitude error after settling against rho (Fig. 8), mean over the noise seeds:", "",
-                          "| rho | roll, deg | pitch, deg | yaw, deg |", "|---|---|---|---|"]
-                lines += [f"| {r['rho']:.3g} | {r['roll']:.4g} | {r['pitch']:.4g} | {r['yaw']:.4g} |"
-                          for r in c["rho"]]
-                lines.append("")
+        lines += _case_lines(name, m)
+    sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
+                "baselines": _baselines_lines, "campaigns": _campaigns_lines}
+    for key, section in sections.items():
+        if key in summary:
+            lines += section(summary[key])
     lines += ["## Where the result differs from the paper's claims", ""]
     lines += [f"- {c}" for c in summary["comparison_with_paper"]]
     return "\n".join(lines) + "\n"
+
+
+def _case_lines(name: str, m: dict) -> list[str]:
+    """One case: errors per axis, forces, alpha and beta, the estimates, the excitation."""
+    lines: list[str] = []
+    lines += [f"## {name}", "", f"{m['status']} Wall time {m['wall_time_s'] * 1e3:.0f} ms; "
+              f"{m['solver']['nsteps']} steps, {m['solver']['nfevals']} RHS, {m['solver']['njevals']} "
+              "Jacobian evaluations.", "",
+              "| axis | final error | RMS after settling | max after settling |"
+              + (" predicted noise RMS |" if "noise_rms_prediction" in m else ""),
+              "|---|---|---|---|" + ("---|" if "noise_rms_prediction" in m else "")]
+    for a in AXES:
+        row = (f"| {a} | {m['final_error'][a]:.4g} | {m['rms_error_after_settling'][a]:.4g} | "
+               f"{m['max_abs_error_after_settling'][a]:.4g} |")
+        if "noise_rms_prediction" in m:
+            row += f" {m['noise_rms_prediction'][a]:.4g} |"
+        lines.append(row)
+    lines += ["", f"Peak control force {m['peak_force_N']:.0f} N, moment {m['peak_moment_Nm']:.0f} N m; "
+              f"control energy {m['control_energy_force_N2s']:.4g} N^2 s (forces), "
+              f"{m['control_energy_moment_N2m2s']:.4g} N^2 m^2 s (moments).",
+              f"alpha (true, measured over the run) {m['alpha_true']['alpha']:.4g}, alpha_hat final "
+              f"{m['alpha_hat_final']:.4g}; beta (true) {m['beta_true']:.4g}, beta_hat final "
+              f"{m['beta_hat_final']:.4g}.", "",
+              "| parameter | nominal | plant (true) | final estimate | relative error | converged |",
+              "|---|---|---|---|---|---|"]
+    for p, est in m["estimates"].items():
+        lines.append(f"| {p} | {est['nominal']:.5g} | {est['true']:.5g} | {est['final']:.5g} | "
+                     f"{est['relative_error']:.3f} | "
+                     f"{'started there' if est['started_at_true'] else 'yes' if est['converged'] else 'no'} |")
+    ex = m["excitation"]
+    lines += ["", "Converged: within 5 % of the plant's value at the end, having started elsewhere "
+              "(parameters that started at the plant's value are marked 'started there').",
+              "", f"Persistence of excitation: eigenvalues of the integral of (zeta D)^T (zeta D), "
+              f"D = diag|Theta_p|: lambda_min {ex['lambda_min_N2s']:.3g} N^2 s, lambda_max "
+              f"{ex['lambda_max_N2s']:.3g} N^2 s, ratio {ex['ratio']:.2e}"
+              + (" (rank deficient: some directions of Theta_p are not excited at all)."
+                 if ex["ratio"] < 1e-12 else "."), ""]
+    return lines
+
+
+def _verifier_lines(data: dict) -> list[str]:
+    """The verifier's verdict per law."""
+    lines: list[str] = []
+    lines += ["## Lyapunov bounds (auvrac verify)", ""]
+    for name, v in data.items():
+        lines.append(f"- {name}: {'accepted' if v['passed'] else 'REJECTED'} ({v['claim']}); "
+                     f"largest (V_dot - bound)/scale found: {v['margin']:.2e}; {v['seconds']:.1f} s")
+    lines.append("- As printed, each of the paper's four errata is rejected: run `auvrac verify --as-printed`.")
+    lines.append("")
+    return lines
+
+
+def _along_runs_lines(data: dict) -> list[str]:
+    """The integrated inequalities along the shipped runs, and alpha's size."""
+    lines: list[str] = []
+    mm = data["inertia_mismatch"]
+    lines += ["## Along the runs", "",
+              f"nps-auv2 over |phi|, |theta| <= {mm['envelope_deg']:.0f} deg and any yaw: max ||M_eta - M0|| = "
+              f"{mm['alpha1']:.4g}, max ||dM_eta/dt|| = {mm['alpha2_per_rad_s']:.4g} per rad/s of attitude "
+              "rate.", ""]
+    for name, r in data["runs"].items():
+        lines.append(f"- {name}: integrated inequality {'holds' if r['holds'] else 'VIOLATED'} at every output "
+                     f"time, smallest margin {r['smallest']:.4g} at t = {r['at_t']:.1f} s (relative "
+                     f"{r['relative']:.1e}), true alpha {r['alpha']:.4g}, beta {r['beta']:.4g}")
+    lines.append("")
+    return lines
+
+
+def _saturation_lines(data: dict) -> list[str]:
+    """Case II with the actuators' limits, without and with anti-windup (Fig. 7)."""
+    lines: list[str] = []
+    lines += ["## Beyond the paper: actuator limits (Fig. 7)", "",
+              "Case II with nps-auv2's [actuators] (per-axis limits, 5 kN in heave, 0.2 s lag, allocation "
+              "at the 20 Hz output rate).", "",
+              "| run | command unattainable | peak heave commanded | peak heave achieved | max beta_hat | "
+              "max depth error after settling | status |", "|---|---|---|---|---|---|---|"]
+    for name, s in data.items():
+        lines.append(f"| {name} | {s['unattainable_fraction']:.1%} of outputs | "
+                     f"{s['peak_commanded_heave_N']:.4g} N | {s['peak_achieved_heave_N']:.4g} N | "
+                     f"{s['beta_hat_max']:.4g} N | "
+                     f"{s['max_abs_depth_error_after_settling_m']:.3g} m | {s['status']} |")
+    lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
+              "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
+              "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
+    return lines
+
+
+def _baselines_lines(data: list) -> list[str]:
+    """The baselines against the paper's laws (Fig. 9)."""
+    lines: list[str] = []
+    lines += ["## Beyond the paper: baselines (Fig. 9)", "",
+              "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
+              "sigma; the LQR weighted to the same position stiffness (Q = diag(K_ii^2) on positions and "
+              "velocities, R = I). The baselines carry no certificate (`auvrac verify --controller "
+              "computed-torque` says which obligation fails).", "",
+              "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
+              "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
+    for b in data:
+        rms = b["rms_error_after_settling"]
+        lines.append(f"| {b['case']} | {b['law']} | {rms['roll']:.3g} / {rms['pitch']:.3g} / {rms['yaw']:.3g} | "
+                     f"{b['max_abs_error_after_settling']['z']:.3g} | {b['peak_force_N']:.4g} | "
+                     f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
+    lines.append("")
+    return lines
+
+
+def _campaigns_lines(data: dict) -> list[str]:
+    """The shipped campaigns (Fig. 8)."""
+    lines: list[str] = []
+    lines += ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
+    camps = data
+    if "skipped" in camps:
+        lines += [f"Skipped: {camps['skipped']}.", ""]
+    for name, c in camps.items():
+        if name == "skipped":
+            continue
+        lines += [f"### {name}: {c['runs']} runs, {c['failed']} failed, {c['seconds']:.1f} s", "", c["table"]]
+        if "rho" in c:
+            lines += ["RMS attitude error after settling against rho (Fig. 8), mean over the noise seeds:", "",
+                      "| rho | roll, deg | pitch, deg | yaw, deg |", "|---|---|---|---|"]
+            lines += [f"| {r['rho']:.3g} | {r['roll']:.4g} | {r['pitch']:.4g} | {r['yaw']:.4g} |"
+                      for r in c["rho"]]
+            lines.append("")
+    return lines
 
 
 def along_runs(cases, cache=None, results: dict | None = None) -> dict:
