@@ -359,8 +359,29 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     rho = env.number("rho", "water density, kg/m^3", positive=True)
     gravity = env.number("g", "acceleration of gravity, m/s^2", positive=True)
     env.finish()
+    body = _read_rigid_body(top.table_of("rigid_body", "mass, weight, buoyancy, centres, inertia"), path, gravity)
+    added_mass, damping, cross_flow = _read_hydrodynamics(top.table_of("hydrodynamics", "added mass, damping, "
+                                                                       "units"), rho)
+    controller = _read_controller(top.table_of("controller", "nominal model and adapted set"),
+                                  added_mass, damping, cross_flow)
+    thr_table = top.table_of("thrusters", "thruster positions and directions", required=False)
+    thrusters = None if thr_table is None else _read_thrusters(thr_table)
+    act_table = top.table_of("actuators", "actuator limits and dynamics", required=False)
+    actuators = None if act_table is None else _read_actuators(act_table, thrusters)
+    top.finish()
+    if unchecked_table is not None:
+        _check_unchecked(unchecked_table, unchecked, set(added_mass) | set(damping))
 
-    body = top.table_of("rigid_body", "mass, weight, buoyancy, centres, inertia")
+    vehicle = Vehicle(name=name, description=description, source=source, path=path, rho=rho,
+                      gravity=gravity, **body, added_mass=added_mass, damping=damping, cross_flow=cross_flow,
+                      controller=controller, thrusters=thrusters, unchecked=unchecked, actuators=actuators)
+    _check_magnitudes(vehicle, path)
+    _check_definite(vehicle, path)
+    return vehicle
+
+
+def _read_rigid_body(body: TableReader, path: str, gravity: float) -> dict:
+    """[rigid_body]: mass, weight, buoyancy (checked for balance and W = m g), centres, inertia (SI)."""
     mass = body.number("mass", "rigid-body mass, kg", positive=True)
     weight = body.number("weight", "weight W, N", positive=True)
     buoyancy = body.number("buoyancy", "buoyancy B, N", positive=True)
@@ -388,8 +409,11 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     if abs(mass * gravity - weight) > WEIGHT_TOLERANCE * weight:
         raise body.fail("weight", f"is {weight} N but mass * g = {mass * gravity:.6g} N",
                         "make weight = mass * environment.g (within 1 %)")
+    return {"mass": mass, "weight": weight, "buoyancy": buoyancy, "r_g": r_g, "r_b": r_b, "inertia": inertia}
 
-    hydro = top.table_of("hydrodynamics", "added mass, damping, units")
+
+def _read_hydrodynamics(hydro: TableReader, rho: float) -> tuple[dict, dict, CrossFlow | None]:
+    """[hydrodynamics]: added mass and damping made dimensional (primed: Fossen 2021, sec. 8.1), cross-flow."""
     units = hydro.string("units", "how the derivatives are given", choices=("dimensional", "primed"))
     length = hydro.number("length", "reference length L of the primed system, m",
                           required=units == "primed", positive=True)
@@ -401,31 +425,19 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     cf_table = hydro.table_of("cross_flow", "strip-theory cross-flow drag", required=False)
     cross_flow = None if cf_table is None else _read_cross_flow(cf_table)
     hydro.finish()
+    return added_mass, damping, cross_flow
 
-    controller = _read_controller(top.table_of("controller", "nominal model and adapted set"),
-                                  added_mass, damping, cross_flow)
-    thr_table = top.table_of("thrusters", "thruster positions and directions", required=False)
-    thrusters = None if thr_table is None else _read_thrusters(thr_table)
-    act_table = top.table_of("actuators", "actuator limits and dynamics", required=False)
-    actuators = None if act_table is None else _read_actuators(act_table, thrusters)
-    top.finish()
 
-    known = set(added_mass) | set(damping) | {"thrusters", "cross_flow", "rigid_body", "environment", "actuators"}
+def _check_unchecked(table: TableReader, keys: tuple[str, ...], coefficients: set[str]) -> None:
+    """Every key [unchecked] lists exists in the file."""
+    known = coefficients | {"thrusters", "cross_flow", "rigid_body", "environment", "actuators"}
     known |= {f"actuators.{k}" for k in ("forward", "reverse", "axis_limits", "time_constant", "deadband")}
     known |= {f"rigid_body.{k}" for k in ("mass", "weight", "buoyancy", "r_g", "r_b")}
     known |= {f"rigid_body.inertia.{k}" for k in ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz")}
-    for key in unchecked:
+    for key in keys:
         if key not in known:
-            raise unchecked_table.fail("keys", f"names {key!r}, which this file does not define",
-                                       "list coefficient names or dotted keys that exist in the file")
-
-    vehicle = Vehicle(name=name, description=description, source=source, path=path, rho=rho,
-                      gravity=gravity, mass=mass, weight=weight, buoyancy=buoyancy, r_g=r_g, r_b=r_b,
-                      inertia=inertia, added_mass=added_mass, damping=damping, cross_flow=cross_flow,
-                      controller=controller, thrusters=thrusters, unchecked=unchecked, actuators=actuators)
-    _check_magnitudes(vehicle, path)
-    _check_definite(vehicle, path)
-    return vehicle
+            raise table.fail("keys", f"names {key!r}, which this file does not define",
+                             "list coefficient names or dotted keys that exist in the file")
 
 
 def _check_magnitudes(vehicle: Vehicle, path: str) -> None:
