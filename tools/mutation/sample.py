@@ -18,7 +18,9 @@ minutes). For each sampled mutant:
 3. only the tests that execute the mutated lines run (a coverage map with
    per-test contexts, made once by ``pytest --cov-context=test``), fastest
    first, up to ``--budget`` seconds of their measured time, stopping at the
-   first failure.
+   first failure; for a mutant outside runtime/, the end-to-end tests of
+   :data:`END_TO_END` too (they run its generated code without executing its
+   lines).
 
 A mutant no test executes, or none within the budget kills, counts as
 surviving: the estimate errs low. The report lists the survivors with
@@ -46,6 +48,12 @@ PACKAGES = ("derive", "runtime", "auvrac")
 #: raise at once, and number replacements inside docstrings cannot happen).
 EXCLUDED_OPERATORS = (r"core/ReplaceBinaryOperator_.*_(RShift|LShift|BitOr|BitAnd|BitXor)",
                       r"core/ReplaceBinaryOperator_(RShift|LShift|BitOr|BitAnd|BitXor)_.*")
+
+
+#: Tests that run the regenerated closed loops against independent references: added to the
+#: selection of every mutant outside runtime/, whose generated code they run without
+#: executing its lines (so the coverage map cannot know them).
+END_TO_END = ("tests/test_reference_loop.py", "tests/test_regression.py")
 
 
 def _cache(args) -> Path:
@@ -134,8 +142,14 @@ def run_sample(args) -> dict:
         for line in range(m.start_pos[0], m.end_pos[0] + 1):
             covered |= lines.get(module, {}).get(line, set())
         covering = sorted(covered, key=lambda t: durations.get(t, 1.0))
+        if not module.startswith("runtime/"):
+            # the code it generates is run by tests that never execute its lines: the physics end to end
+            covering = [t for t in END_TO_END if t not in covering] + covering
         tests, spent = [], 0.0        # fastest first, up to the budget of test time (at least one)
         for test in covering:
+            if test in END_TO_END:
+                tests.append(test)
+                continue
             if tests and spent + durations.get(test, 1.0) > args.budget:
                 break
             tests.append(test)
