@@ -210,3 +210,19 @@ def test_guided_chunks_cover_every_run_once_and_end_in_single_runs(n, workers):
     assert [len(c) for c in chunks] == sorted((len(c) for c in chunks), reverse=True)
     if n >= 2 * workers:
         assert all(len(c) == 1 for c in chunks[-workers:])              # the tail: single runs
+
+
+def test_a_vehicle_key_is_varied_through_a_written_vehicle_file(tmp_path):
+    # Primed value in the file: the written copy carries the new primed number, and the scenario
+    # runs that copy; without a workdir the value is validated and the shipped vehicle kept.
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.vehicle import load_vehicle
+
+    base = load_scenario("case2")
+    key = "vehicle.hydrodynamics.damping.X_u|u|"
+    varied = apply_overrides(base, {key: -7.7e-3}, workdir=tmp_path)
+    assert Path(varied.vehicle).parent == tmp_path
+    shipped, written = load_vehicle(base.vehicle), load_vehicle(varied.vehicle)
+    np.testing.assert_allclose(written.damping["X_u|u|"], 2 * shipped.damping["X_u|u|"], rtol=1e-12)
+    kept = apply_overrides(base, {key: -7.7e-3})
+    assert kept.vehicle == base.vehicle

@@ -26,6 +26,9 @@ def test_shipped_scenarios_load():
     ("duration = 100.0", "duration = 100.01", "simulation.output_step", "does not divide"),
     ("gamma_beta = 10000.0", "gamma_beta = -1.0", "controller.gamma_beta", "must be > 0"),
     ("K = [12000.0,", "K = [-12000.0,", "controller.K", "positive definite"),
+    ("Gamma = 1000.0", "Gamma = [1000.0, 1000.0, 0.0]", "controller.Gamma", "must be positive"),
+    ("Gamma = 1000.0", "Gamma = [1000.0, -1.0]", "controller.Gamma", "must be positive"),
+    ("Gamma = 1000.0", "Gamma = []", "controller.Gamma", "empty list"),
 ])
 def test_bad_scenarios_name_the_key(tmp_path, old, new, key, words):
     assert old in BASE

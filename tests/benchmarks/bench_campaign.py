@@ -2,7 +2,7 @@
 
     .venv/bin/python tests/benchmarks/bench_campaign.py [N_CASE2 [N_CASE1]]
 
-Case II (N_CASE2 = 60 runs of case2-montecarlo by default) and Case I (N_CASE1 = 12 runs
+Case II (N_CASE2 = 200 runs: the whole of case2-montecarlo, by default) and Case I (N_CASE1 = 12 runs
 of rho-sweep), without the
 Lyapunov margin (a bare simulate() has none) and, for Case II, with it.
 """
@@ -45,7 +45,7 @@ def _bare(scenarios) -> None:
 def main() -> None:
     tmp = Path(tempfile.mkdtemp())
     try:
-        sizes = [int(a) for a in sys.argv[1:3]] + [60, 12][len(sys.argv[1:3]):]
+        sizes = [int(a) for a in sys.argv[1:3]] + [200, 12][len(sys.argv[1:3]):]
         for name, n in (("case2-montecarlo", sizes[0]), ("rho-sweep", sizes[1])):
             c = _subset(name, n)
             ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law)
