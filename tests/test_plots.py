@@ -1,0 +1,70 @@
+"""The figures show the quantities their captions name, in the units on their axes.
+
+Each figure's line data is compared with the same quantity computed here from
+the Result (deg for angles, kN for forces, |Theta| / rho for the estimates),
+so a wrong unit, a wrong sign or a wrong formula in a figure fails a test.
+"""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from auvrac.runtime import plots  # noqa: E402
+from auvrac.runtime.scenario import load_scenario  # noqa: E402
+from auvrac.runtime.simulate import simulate  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def run(ensured_module):
+    return simulate(ensured_module(load_scenario("case1-rho1")).replace_run(duration=4.0))
+
+
+def _lines(ax):
+    return [line.get_ydata() for line in ax.get_lines()]
+
+
+def test_noise_figure_is_d_in_kN(run):
+    fig = plots.fig_noise(run, "t")
+    top, bottom = fig.axes[:2]
+    for i, y in enumerate(_lines(top)):
+        np.testing.assert_allclose(y, run["d"][i] / 1e3)
+    for i, y in enumerate(_lines(bottom)):
+        np.testing.assert_allclose(y, run["d"][3 + i] / 1e3)
+    plt.close(fig)
+
+
+def test_attitude_figure_is_roll_and_the_pitch_and_yaw_errors_in_degrees(run):
+    fig = plots.fig_attitude_errors({"a": run}, "t")
+    roll, pitch, yaw = (_lines(a)[0] for a in fig.axes[:3])
+    np.testing.assert_allclose(roll, run["eta"][3] * 180 / np.pi)
+    np.testing.assert_allclose(pitch, run["e"][4] * 180 / np.pi)
+    np.testing.assert_allclose(yaw, run["e"][5] * 180 / np.pi)
+    plt.close(fig)
+
+
+def test_estimate_figures_are_magnitudes_over_rho(run):
+    rho = 1025.0
+    fig = plots.fig_added_mass(run, rho, "t")
+    adapted = run.metadata["adapted"]
+    for a, name in zip(fig.axes, ["X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"], strict=True):
+        j = adapted.index(name)
+        estimate, true, nominal = _lines(a)
+        np.testing.assert_allclose(estimate, np.abs(run["theta_hat"][j]) / rho)
+        np.testing.assert_allclose(true, abs(run["theta_true"][j]) / rho)
+        np.testing.assert_allclose(nominal, abs(run["theta_nominal"][j]) / rho)
+    plt.close(fig)
+
+
+def test_estimation_error_figure_is_the_absolute_and_relative_norm(run):
+    fig = plots.fig_estimation_error(run, "t")
+    err = run["theta_true"][:, None] - run["theta_hat"]
+    absolute = np.sqrt(np.sum(err**2, axis=0))
+    relative = np.sqrt(np.sum((err / np.abs(run["theta_true"])[:, None]) ** 2, axis=0))
+    np.testing.assert_allclose(_lines(fig.axes[0])[0], absolute)
+    np.testing.assert_allclose(_lines(fig.axes[1])[0], relative)
+    assert relative.max() > 0.01                      # the run starts away from the plant's values
+    plt.close(fig)
