@@ -108,3 +108,17 @@ def test_lqr_scenario_without_weights_names_the_key(tmp_path):
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert info.value.key == "controller.lqr_Q"
+
+
+def test_as_statespace_wraps_or_says_how_to_install():
+    import importlib.util
+
+    from auvrac.runtime.linearize import as_statespace
+
+    A, B, C, D = np.diag([-1.0, -2.0]), np.ones((2, 1)), np.eye(2), np.zeros((2, 1))
+    if importlib.util.find_spec("control") is None:
+        with pytest.raises(ImportError, match="pip install control"):
+            as_statespace(A, B, C, D)
+    else:
+        ss = as_statespace(A, B, C, D)
+        np.testing.assert_array_equal(ss.A, A)
