@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import os
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
@@ -50,6 +51,12 @@ def cache_dir(tmp_path_factory):
     import os
 
     path = tmp_path_factory.mktemp("auvrac-cache")
+    shared = os.environ.get("AUVRAC_TEST_CACHE")
+    if shared:
+        # Compiled libraries shared between sessions (named by their C source's hash, so reuse is
+        # safe; sources stay per session): the mutation harnesses compile unchanged code once.
+        (Path(shared) / "lib").mkdir(parents=True, exist_ok=True)
+        (path / "lib").symlink_to(Path(shared) / "lib", target_is_directory=True)
     old = os.environ.get("AUVRAC_CACHE")
     os.environ["AUVRAC_CACHE"] = str(path)
     yield path
@@ -82,7 +89,7 @@ def loaded_model(cache_dir):
     return lambda name: _loaded_model(name, str(cache_dir))
 
 
-DATA = __import__("pathlib").Path(__file__).parent / "data"
+DATA = Path(__file__).parent / "data"
 
 
 @functools.cache

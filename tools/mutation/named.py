@@ -110,7 +110,8 @@ def _pytest(tests: tuple[str, ...], env: dict[str, str], timeout_s: float) -> tu
 
 def run(mutants: list[Mutant], full: bool, timeout_s: float, cache: Path) -> list[Outcome]:
     """Apply, test and restore each mutant; the unmutated baseline first."""
-    env = {**os.environ, "AUVRAC_CACHE": str(cache), "PYTHONHASHSEED": "0"}
+    env = {**os.environ, "AUVRAC_CACHE": str(cache), "AUVRAC_TEST_CACHE": str(cache / "tests"),
+           "PYTHONHASHSEED": "0"}
     files = sorted({m.file for m in mutants})
     dirty = _git("status", "--porcelain", "--", *files, "generated").strip()
     if dirty:

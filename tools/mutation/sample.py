@@ -220,7 +220,8 @@ def _test(args) -> int:
     """The test command of one mutant: regenerate when asked, then the selected tests."""
     import os
 
-    env = {**os.environ, "AUVRAC_CACHE": str(Path(args.cache) / "auvrac")}
+    env = {**os.environ, "AUVRAC_CACHE": str(Path(args.cache) / "auvrac"),
+           "AUVRAC_TEST_CACHE": str(Path(args.cache) / "auvrac-tests")}
     if args.regenerate:
         gen = subprocess.run([sys.executable, str(Path(__file__).with_name("regenerate.py"))],
                              cwd=ROOT, env=env, capture_output=True, text=True)
