@@ -156,3 +156,14 @@ def test_step_returns_the_thruster_forces(tmp_path, cache_dir):
     assert big["saturated"]
     assert np.all(big["thrust"] <= v.actuators.forward + 1e-12)
     assert np.all(big["thrust"] >= -v.actuators.reverse - 1e-12)
+
+
+def test_set_parameters_replaces_the_whole_vector_and_refuses_a_wrong_size(package):
+    ctl = Controller(package)
+    p0 = np.array(ctl.params.p[:])
+    ctl.set_parameters(p0 * 1.5)
+    np.testing.assert_array_equal(np.array(ctl.params.p[:]), p0 * 1.5)
+    for size in (p0.size - 1, p0.size + 1):
+        with pytest.raises(ValueError, match=f"p has {size} entries"):
+            ctl.set_parameters(np.ones(size))
+    np.testing.assert_array_equal(np.array(ctl.params.p[:]), p0 * 1.5)      # untouched by the refusals
