@@ -45,13 +45,14 @@ def _segment_matrix(loop: ClosedLoop, grid: np.ndarray, keep: int) -> np.ndarray
     """
     segs = segments(loop.scenario, grid)
     S = np.empty((loop.loop.layout("s").size, keep))
-    gate_row = loop.loop.layout("s").slice("gate").start
     for seg in segs:
         hi = min(seg.k1 + (1 if seg is segs[-1] else 0), keep)
         if hi <= seg.k0:
             continue
-        S[:, seg.k0:hi] = loop.segment_vector(0.0, seg.gate, seg.gate_rate, seg.setpoint)[:, None]
-        S[gate_row, seg.k0:hi] += seg.gate_rate * (grid[seg.k0:hi] - grid[seg.k0])
+        # The generated gate is gate0 + gate_rate * t_int, and here t_int is the run's time t (offset
+        # 0): gate0 = gate(t_k0) - gate_rate * t_k0 makes it gate(t_k0) + gate_rate (t - t_k0).
+        S[:, seg.k0:hi] = loop.segment_vector(0.0, seg.gate - seg.gate_rate * grid[seg.k0], seg.gate_rate,
+                                              seg.setpoint)[:, None]
     return S
 
 

@@ -82,3 +82,24 @@ def test_set_points_switch_at_their_times(runs):
         assert int(np.argmax(window)) + i - 5 == i - 1
         omega = scenario.reference.omega[axis]
         assert window.max() == pytest.approx(omega**3 * abs(step[axis]), rel=0.15)
+
+
+def test_a_ramped_onset_matches_the_hand_written_loop(ensured_module, tmp_path_factory):
+    # The disturbance ramps in linearly over 0.5 s: states and the recorded d (outputs at
+    # the output times, in the middle of the ramp too) against the NumPy loop.
+    path = tmp_path_factory.mktemp("ramp") / "ramp.toml"
+    path.write_text((DATA / "current-schedule.toml").read_text().replace("onset = 0.3", "onset = 0.3\nramp = 0.5"))
+    scenario = ensured_module(load_scenario(path))
+    result = simulate(scenario)
+    ref = ReferenceClosedLoop(path)
+    reference = ref.simulate(result.t, rtol=1e-9, atol=1e-9)
+    expected = np.column_stack([ref.d_eta(t + 1e-12) for t in result.t])
+    # 1e-6 N: the 1e-12 s shift that takes the right-hand value, times a ramp of ~1e4 N/s, is 1e-8 N
+    np.testing.assert_allclose(result["d"], expected, rtol=1e-10, atol=1e-6)
+    ramp = (result.t > 0.3) & (result.t < 0.8)
+    assert np.all(np.abs(result["d"][:, ramp]).max(axis=1)[[0, 2]] > 0)          # acting, partly
+    layout = result_layout(result)
+    for block in ("eta", "nu"):
+        got, want = result.y[layout[block]], reference[layout[block]]
+        scale = np.abs(want).max(axis=-1, keepdims=True) + 1e-12
+        assert (np.abs(got - want) / scale).max() < TOLERANCE, block

@@ -134,6 +134,7 @@ class ReferenceClosedLoop:
         self.amp = np.asarray(sn.get("amplitude", np.zeros(6)), float)
         self.omega_d = sn.get("omega", 0.0)
         self.onset = sn.get("onset", 0.0)
+        self.ramp = sn.get("ramp", 0.0)          # a linear onset over this many seconds (0: a step)
         self.v_c = np.asarray(d.get("current", {}).get("velocity", np.zeros(3)), float)
         # White noise: a (6, N) array of samples, column k acting on (t_{k-1}, t_k] (the runtime's
         # convention); the loop is then integrated interval by interval.
@@ -169,7 +170,8 @@ class ReferenceClosedLoop:
             d = d + self.noise[:, min(int(np.ceil(t / self.output_step - 1e-9)), self.noise.shape[1] - 1)]
         if t < self.onset or not (np.any(self.bias) or np.any(self.amp)):
             return d
-        return d + self.bias + self.amp * np.sin(self.omega_d * t)
+        gate = 1.0 if self.ramp == 0 else min((t - self.onset) / self.ramp, 1.0)
+        return d + gate * (self.bias + self.amp * np.sin(self.omega_d * t))
 
     def setpoint(self, t):
         """The set-point in force on (t_k, t_k+1]: the last switch strictly before t (t_0 = 0 at t = 0)."""
