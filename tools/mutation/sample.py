@@ -141,6 +141,11 @@ def run_sample(args) -> dict:
         covered = set()
         for line in range(m.start_pos[0], m.end_pos[0] + 1):
             covered |= lines.get(module, {}).get(line, set())
+        covered.discard("")
+        if not covered and any("" in lines.get(module, {}).get(k, ()) for k in range(m.start_pos[0],
+                                                                                   m.end_pos[0] + 1)):
+            # run at import only (a decorator, a constant, a class body): every test of the module
+            covered = set().union(*lines.get(module, {}).values()) - {""}
         covering = sorted(covered, key=lambda t: durations.get(t, 1.0))
         if not module.startswith("runtime/"):
             # the code it generates is run by tests that never execute its lines: the physics end to end
