@@ -99,7 +99,8 @@ def coverage_map(cache: Path, remap: bool) -> tuple[dict[str, dict[int, set[str]
     lines: dict[str, dict[int, set[str]]] = {}
     for name, entry in files.items():
         rel = str(Path(name).resolve().relative_to(ROOT)) if Path(name).is_absolute() else name
-        lines[rel] = {int(k): {c.split("|")[0] for c in v if c} for k, v in entry.get("contexts", {}).items()}
+        # "" is the empty context: the line ran at import time, outside any test
+        lines[rel] = {int(k): {c.split("|")[0] for c in v} for k, v in entry.get("contexts", {}).items()}
     durations: dict[str, float] = {}
     for case in ET.parse(junit).getroot().iter("testcase"):
         path = case.get("classname", "").replace(".", "/")
@@ -141,9 +142,9 @@ def run_sample(args) -> dict:
         covered = set()
         for line in range(m.start_pos[0], m.end_pos[0] + 1):
             covered |= lines.get(module, {}).get(line, set())
+        imported = "" in covered
         covered.discard("")
-        if not covered and any("" in lines.get(module, {}).get(k, ()) for k in range(m.start_pos[0],
-                                                                                   m.end_pos[0] + 1)):
+        if not covered and imported:
             # run at import only (a decorator, a constant, a class body): every test of the module
             covered = set().union(*lines.get(module, {}).values()) - {""}
         covering = sorted(covered, key=lambda t: durations.get(t, 1.0))
