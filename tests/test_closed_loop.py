@@ -228,3 +228,15 @@ def test_closed_loop_plant_is_the_model_plant(ensured):
         force = result["tau"][:, k] + np.array(J(eta)).T @ result["d"][:, k]
         expected = np.array(fd(eta, nu, force, p_plant)[1]).ravel()
         np.testing.assert_allclose(result["nu_dot"][:, k], expected, rtol=1e-10, atol=1e-12)
+
+
+def test_a_scale_factor_for_a_coefficient_the_plant_lacks_names_it(ensured):
+    from auvrac.errors import ScenarioError
+
+    scenario = ensured(load_scenario("case2"))
+    bad = dataclasses.replace(scenario, uncertainty=dataclasses.replace(
+        scenario.uncertainty, scale={**scenario.uncertainty.scale, "N_pdot": 1.1}))
+    with pytest.raises(ScenarioError) as info:
+        build_closed_loop(bad)
+    assert info.value.key == "uncertainty.scale.N_pdot"
+    assert "X_udot" in str(info.value)                       # the fix lists the plant's coefficients

@@ -72,3 +72,18 @@ def test_singular_initial_attitude_is_refused(tmp_path):
     with pytest.raises(ScenarioError, match="singular") as info:
         load_scenario(path)
     assert info.value.key == "initial.attitude_deg"
+
+
+def test_a_scenario_and_its_parts_are_immutable_values():
+    # Campaigns derive runs from one base scenario and the loop cache keys on it: no run may
+    # change the base in place.
+    import dataclasses
+
+    scenario = load_scenario("case2")
+    parts = [scenario] + [getattr(scenario, f.name) for f in dataclasses.fields(scenario)
+                          if dataclasses.is_dataclass(getattr(scenario, f.name))]
+    assert len(parts) >= 5
+    for part in parts:
+        name = dataclasses.fields(part)[0].name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(part, name, getattr(part, name))
