@@ -68,3 +68,21 @@ def test_estimation_error_figure_is_the_absolute_and_relative_norm(run):
     np.testing.assert_allclose(_lines(fig.axes[1])[0], relative)
     assert relative.max() > 0.01                      # the run starts away from the plant's values
     plt.close(fig)
+
+
+def test_rho_sweep_figure_is_the_mean_rms_attitude_error_per_rho_in_degrees():
+    import xarray as xr
+
+    from auvrac.runtime.campaign_summary import fig_rho_sweep
+
+    rng = np.random.default_rng(1)
+    rho = np.repeat([1e-3, 1e-1, 10.0], 4)
+    rms = rng.uniform(1e-4, 1e-2, (rho.size, 6))
+    ds = xr.Dataset({"factor_controller_rho": ("run", rho), "rms_error_after_settling": (("run", "axis"), rms)})
+    fig = fig_rho_sweep(ds)
+    lines = {line.get_label(): line for line in fig.axes[0].get_lines()}
+    for k, axis in ((3, "roll"), (4, "pitch"), (5, "yaw")):
+        np.testing.assert_allclose(lines[axis].get_xdata(), [1e-3, 1e-1, 10.0])
+        expected = [np.rad2deg(rms[rho == r, k]).mean() for r in (1e-3, 1e-1, 10.0)]
+        np.testing.assert_allclose(lines[axis].get_ydata(), expected)
+    plt.close(fig)
