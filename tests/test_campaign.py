@@ -226,3 +226,23 @@ def test_a_vehicle_key_is_varied_through_a_written_vehicle_file(tmp_path):
     np.testing.assert_allclose(written.damping["X_u|u|"], 2 * shipped.damping["X_u|u|"], rtol=1e-12)
     kept = apply_overrides(base, {key: -7.7e-3})
     assert kept.vehicle == base.vehicle
+
+
+def test_a_run_that_raises_is_a_row_with_its_message_and_time(cache_dir, ensured):
+    # An override the plant rejects only when its loop is built (a scale factor for a coefficient
+    # nps-auv2 lacks): the worker returns an ERROR row, never the exception.
+    import time as _time
+
+    from auvrac.runtime.campaign import ERROR, run_one
+    from auvrac.runtime.scenario import load_scenario
+
+    base = ensured(load_scenario("case2"))
+    task = {"index": 7, "base": base, "overrides": {"uncertainty.scale.N_pdot": 1.1}, "cache": cache_dir,
+            "settle_time": 20.0, "lyapunov": False, "n_parameters": 12, "keep_every": 0}
+    started = _time.perf_counter()
+    row = run_one(task)
+    elapsed = _time.perf_counter() - started
+    assert row["index"] == 7 and row["status"] == ERROR
+    assert row["message"].startswith("ScenarioError") and "N_pdot" in row["message"]
+    # the row's time is the run's own: all of run_one but the call (a few ms of overhead)
+    assert 0 <= row["wall_time"] <= elapsed and elapsed - row["wall_time"] < 0.05 + 0.05 * elapsed
