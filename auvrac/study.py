@@ -245,8 +245,7 @@ def _markdown(summary: dict) -> str:
 
 def _case_lines(name: str, m: dict) -> list[str]:
     """One case: errors per axis, forces, alpha and beta, the estimates, the excitation."""
-    lines: list[str] = []
-    lines += [f"## {name}", "", f"{m['status']} Wall time {m['wall_time_s'] * 1e3:.0f} ms; "
+    lines = [f"## {name}", "", f"{m['status']} Wall time {m['wall_time_s'] * 1e3:.0f} ms; "
               f"{m['solver']['nsteps']} steps, {m['solver']['nfevals']} RHS, {m['solver']['njevals']} "
               "Jacobian evaluations.", "",
               "| axis | final error | RMS after settling | max after settling |"
@@ -283,8 +282,7 @@ def _case_lines(name: str, m: dict) -> list[str]:
 
 def _verifier_lines(data: dict) -> list[str]:
     """The verifier's verdict per law."""
-    lines: list[str] = []
-    lines += ["## Lyapunov bounds (auvrac verify)", ""]
+    lines = ["## Lyapunov bounds (auvrac verify)", ""]
     for name, v in data.items():
         lines.append(f"- {name}: {'accepted' if v['passed'] else 'REJECTED'} ({v['claim']}); "
                      f"largest (V_dot - bound)/scale found: {v['margin']:.2e}; {v['seconds']:.1f} s")
@@ -311,8 +309,7 @@ def _along_runs_lines(data: dict) -> list[str]:
 
 def _saturation_lines(data: dict) -> list[str]:
     """Case II with the actuators' limits, without and with anti-windup (Fig. 7)."""
-    lines: list[str] = []
-    lines += ["## Beyond the paper: actuator limits (Fig. 7)", "",
+    lines = ["## Beyond the paper: actuator limits (Fig. 7)", "",
               "Case II with nps-auv2's [actuators] (per-axis limits, 5 kN in heave, 0.2 s lag, allocation "
               "at the 20 Hz output rate).", "",
               "| run | command unattainable | peak heave commanded | peak heave achieved | max beta_hat | "
@@ -330,8 +327,7 @@ def _saturation_lines(data: dict) -> list[str]:
 
 def _baselines_lines(data: list) -> list[str]:
     """The baselines against the paper's laws (Fig. 9)."""
-    lines: list[str] = []
-    lines += ["## Beyond the paper: baselines (Fig. 9)", "",
+    lines = ["## Beyond the paper: baselines (Fig. 9)", "",
               "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
               "sigma; the LQR weighted to the same position stiffness (Q = diag(K_ii^2) on positions and "
               "velocities, R = I). The baselines carry no certificate (`auvrac verify --controller "
@@ -349,8 +345,7 @@ def _baselines_lines(data: list) -> list[str]:
 
 def _campaigns_lines(data: dict) -> list[str]:
     """The shipped campaigns (Fig. 8)."""
-    lines: list[str] = []
-    lines += ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
+    lines = ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
     camps = data
     if "skipped" in camps:
         lines += [f"Skipped: {camps['skipped']}.", ""]

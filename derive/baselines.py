@@ -84,8 +84,10 @@ def slotine_li(sig: Signals, errata: tuple[str, ...] = (), robust: bool = False)
                          sp.S.Zero, sig.gamma_b * nS, True)
 
 
-def _fixed(name: str, description: str, sig: Signals, tau_eta: sp.Matrix) -> ControllerLaw:
+def _fixed(name: str, description: str, sig: Signals, tau_eta: sp.Matrix, errata: tuple[str, ...]) -> ControllerLaw:
     """A law without adaptation (Theta_hat held at its initial value, no alpha_hat, beta_hat)."""
+    if errata:
+        raise ValueError("the baselines have no printed errata")
     S = sig.e_dot + sig.e
     return ControllerLaw(name, description, sig, S, sig.eta_des_ddot + sig.e_dot, sp.S.Zero, sp.zeros(sig.n, 1),
                          sp.zeros(sig.n, 1), tau_eta, sp.zeros(sig.p, 1), sp.S.Zero, sp.S.Zero, False)
@@ -100,10 +102,8 @@ def pd_gravity(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
     errata : tuple of str
         Must be empty.
     """
-    if errata:
-        raise ValueError("the baselines have no printed errata")
     return _fixed("pd-gravity", "PD with gravity compensation (earth frame)", sig,
-                  sig.K * (sig.e + sig.e_dot) + sig.g_eta)
+                  sig.K * (sig.e + sig.e_dot) + sig.g_eta, errata)
 
 
 def lqr(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
@@ -111,11 +111,7 @@ def lqr(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
 
     Parameters
     ----------
-    sig : Signals
-    errata : tuple of str
-        Must be empty.
+    sig, errata : as for :func:`pd_gravity`
     """
-    if errata:
-        raise ValueError("the baselines have no printed errata")
     return _fixed("lqr", "LQR on the linearised model, with gravity compensation", sig,
-                  sig.K_lin * sp.Matrix.vstack(sig.e, sig.e_dot) + sig.g_eta)
+                  sig.K_lin * sp.Matrix.vstack(sig.e, sig.e_dot) + sig.g_eta, errata)
