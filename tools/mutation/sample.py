@@ -183,8 +183,20 @@ def run_sample(args) -> dict:
                      "seconds": round(time.perf_counter() - start, 1), "diff": diff, "output": output})
         print(f"[{k + 1}/{len(sample)}] {outcome:8s} {module}:{m.start_pos[0]} {m.operator_name} "
               f"({len(tests)} of {len(covering)} covering tests, {rows[-1]['seconds']} s)", flush=True)
-    return {"population": len(population), "seed": args.seed, "rows": rows,
+        if args.json:                     # after every mutant: an interrupted sample keeps what it measured
+            _write_json(args.json, _data(population, args.seed, rows))
+    return _data(population, args.seed, rows)
+
+
+def _data(population: list, seed: int, rows: list[dict]) -> dict:
+    return {"population": len(population), "seed": seed, "rows": rows,
             "modules": sorted({str(Path(w.mutations[0].module_path)) for w in population})}
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    tmp.replace(path)
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -262,7 +274,7 @@ def main() -> int:
         return _test(args)
     data = run_sample(args)
     if args.json:
-        args.json.write_text(json.dumps(data, indent=1) + "\n")
+        _write_json(args.json, data)
     text = markdown(data)
     if args.report:
         args.report.write_text(text)
