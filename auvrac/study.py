@@ -293,9 +293,8 @@ def _verifier_lines(data: dict) -> list[str]:
 
 def _along_runs_lines(data: dict) -> list[str]:
     """The integrated inequalities along the shipped runs, and alpha's size."""
-    lines: list[str] = []
     mm = data["inertia_mismatch"]
-    lines += ["## Along the runs", "",
+    lines = ["## Along the runs", "",
               f"nps-auv2 over |phi|, |theta| <= {mm['envelope_deg']:.0f} deg and any yaw: max ||M_eta - M0|| = "
               f"{mm['alpha1']:.4g}, max ||dM_eta/dt|| = {mm['alpha2_per_rad_s']:.4g} per rad/s of attitude "
               "rate.", ""]
@@ -346,10 +345,9 @@ def _baselines_lines(data: list) -> list[str]:
 def _campaigns_lines(data: dict) -> list[str]:
     """The shipped campaigns (Fig. 8)."""
     lines = ["## Beyond the paper: campaigns (`auvrac campaign`)", ""]
-    camps = data
-    if "skipped" in camps:
-        lines += [f"Skipped: {camps['skipped']}.", ""]
-    for name, c in camps.items():
+    if "skipped" in data:
+        lines += [f"Skipped: {data['skipped']}.", ""]
+    for name, c in data.items():
         if name == "skipped":
             continue
         lines += [f"### {name}: {c['runs']} runs, {c['failed']} failed, {c['seconds']:.1f} s", "", c["table"]]

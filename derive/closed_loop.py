@@ -168,7 +168,7 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
                    "centre of the box the projection keeps Theta_hat in (laws with projection)")
     radius = p.add("proj.radius", _col("proj.radius", sig.p), "SI of each parameter", "its half-widths (> 0)")
     binding = {sig.K[i, j]: K[i, j] for i in range(sig.n) for j in range(sig.n)}
-    if _reads(law, sig.K_lin):          # only the laws that read it have the block
+    if law.reads(sig.K_lin):          # only the laws that read it have the block
         K_lin = matrix_symbols("K_lin", sig.n, 2 * sig.n)
         p.add("K_lin", K_lin, "N/m, N m/rad; N s/m, N m s/rad", "state feedback gain on [e; e_dot] (LQR)",
               packing="matrix")
@@ -178,13 +178,6 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     binding |= {getattr(sig, name): value for name, value in gains.items()}
     binding |= {sig.theta_c[i]: center[i] for i in range(sig.p)} | {sig.theta_r[i]: radius[i] for i in range(sig.p)}
     return own, binding, kappa_g
-
-
-def _reads(law: ControllerLaw, signal: sp.Matrix) -> bool:
-    """Whether the law's force or updates read any symbol of ``signal``."""
-    used = set().union(*(sp.sympify(e).free_symbols for e in (*law.tau_eta, *law.Theta_hat_dot,
-                                                               law.alpha_hat_dot, law.beta_hat_dot)))
-    return bool(used & set(signal))
 
 
 def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, kappa_g: sp.Symbol, eta: sp.Matrix,
@@ -221,7 +214,7 @@ def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, ka
     """
     sig = law.sig
     H0 = (reg.H0 + kappa_g * g_eta).xreplace(own)
-    gravity = (Let(sig.g_eta, value=g_eta.xreplace(own)),) if _reads(law, sig.g_eta) else ()
+    gravity = (Let(sig.g_eta, value=g_eta.xreplace(own)),) if law.reads(sig.g_eta) else ()
     lets = gravity + (
         Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
         Let(sig.H0, value=H0),

@@ -306,6 +306,17 @@ class ControllerLaw:
     saturation_aware: bool = False
     projection: Projection | None = None
 
+    def expressions(self) -> list[sp.Expr]:
+        """What the law computes from its signals: tau_eta, the update laws and the dead-zone weights."""
+        out = [*self.tau_eta, *self.Theta_hat_dot, self.alpha_hat_dot, self.beta_hat_dot]
+        out += [w for w in (self.dead_zone_alpha, self.dead_zone_beta) if w is not None]
+        return [sp.sympify(e) for e in out]
+
+    def reads(self, signal: sp.Matrix) -> bool:
+        """Whether any of :meth:`expressions` reads a symbol of ``signal`` (a Signals matrix)."""
+        used = set().union(*(e.free_symbols for e in self.expressions()))
+        return bool(used & set(signal))
+
 
 def _common(sig: Signals, errata: tuple[str, ...]):
     for name in errata:

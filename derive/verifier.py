@@ -191,12 +191,6 @@ def _plant_like(s: sp.Symbol) -> bool:
     return bool(re.fullmatch(r"(Theta|d|Delta|eta_dd)\d+|MD(dot)?_\d+_\d+|alpha[12]?|beta", s.name))
 
 
-def _law_expressions(law: ControllerLaw) -> list[sp.Expr]:
-    out = [*law.tau_eta, *law.Theta_hat_dot, sp.sympify(law.alpha_hat_dot), sp.sympify(law.beta_hat_dot)]
-    out += [w for w in (law.dead_zone_alpha, law.dead_zone_beta) if w is not None]
-    return out
-
-
 def _well_formed(law: ControllerLaw, n: int, p: int) -> StepResult:
     problems = []
     if law.sig.n != n or law.sig.p != p:
@@ -221,7 +215,7 @@ def _implementable(law: ControllerLaw, plant: PlantSymbols) -> tuple[StepResult,
         for e in (value if isinstance(value, sp.MatrixBase) else [value]):
             allowed |= sp.sympify(e).free_symbols
     used = set()
-    for e in _law_expressions(law):
+    for e in law.expressions():
         used |= sp.sympify(e).free_symbols
     true_values = sorted((s for s in used if s in plant.symbols() or _plant_like(s)), key=lambda s: s.name)
     constants = sorted(s.name for s in used - allowed if s not in true_values)
@@ -362,7 +356,7 @@ def _denominators(expr: sp.Expr, conditions: tuple = ()):
 
 def _defined_everywhere(law: ControllerLaw, facts: Facts) -> StepResult:
     seen = {}
-    for e in _law_expressions(law):
+    for e in law.expressions():
         for base, kind, conds in _denominators(e):
             seen.setdefault((base, kind), conds)
     problems = []

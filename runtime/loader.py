@@ -97,12 +97,13 @@ class LoadedBundle:
         checked against the manifest's hash first.
         """
         name = f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}"
-        if name not in self._symbolic:
+        if not self._symbolic:            # the file read and checked once, the functions kept serialised
             verify_file(self.folder, self.manifest["serialized"], self.manifest["serialized_sha256"])
-            table = json.loads((self.folder / self.manifest["serialized"]).read_text())
-            if name not in table:
-                raise KeyError(f"bundle {self.name} has no function {name!r}")
-            self._symbolic[name] = ca.Function.deserialize(table[name])
+            self._symbolic.update(json.loads((self.folder / self.manifest["serialized"]).read_text()))
+        if name not in self._symbolic:
+            raise KeyError(f"bundle {self.name} has no function {name!r}")
+        if isinstance(self._symbolic[name], str):
+            self._symbolic[name] = ca.Function.deserialize(self._symbolic[name])
         return self._symbolic[name]
 
     def layout(self, vector: str) -> Layout:
