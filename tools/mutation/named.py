@@ -37,7 +37,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from regenerate import ROOT, git, regenerate, restore  # this folder: shared steps of the harnesses
+
 CATALOGUE = Path(__file__).with_name("named.toml")
 MARKER = ROOT / ".mutation-active.json"
 PYTEST = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "-n", "2", "--dist", "loadgroup"]
@@ -80,13 +81,8 @@ def load(path: Path = CATALOGUE) -> list[Mutant]:
     return mutants
 
 
-def _git(*args: str) -> str:
-    return subprocess.run(["git", *args], cwd=ROOT, check=True, capture_output=True, text=True).stdout
-
-
 def _restore(files: list[str]) -> None:
-    _git("checkout", "HEAD", "--", *files, "generated")
-    _git("clean", "-fdq", "--", "generated")
+    restore(*files)
     MARKER.unlink(missing_ok=True)
 
 
@@ -113,7 +109,7 @@ def run(mutants: list[Mutant], full: bool, timeout_s: float, cache: Path) -> lis
     env = {**os.environ, "AUVRAC_CACHE": str(cache), "AUVRAC_TEST_CACHE": str(cache / "tests"),
            "PYTHONHASHSEED": "0"}
     files = sorted({m.file for m in mutants})
-    dirty = _git("status", "--porcelain", "--", *files, "generated").strip()
+    dirty = git("status", "--porcelain", "--", *files, "generated").strip()
     if dirty:
         raise RuntimeError(f"uncommitted changes in the files to mutate:\n{dirty}\ncommit or stash them first")
     selection = tuple(dict.fromkeys(t for m in mutants for t in m.killed_by)) if not full else ()
@@ -128,8 +124,7 @@ def run(mutants: list[Mutant], full: bool, timeout_s: float, cache: Path) -> lis
         try:
             path.write_text(path.read_text().replace(m.old, m.new, 1))
             if m.regenerate:
-                gen = subprocess.run([sys.executable, str(Path(__file__).with_name("regenerate.py"))],
-                                     cwd=ROOT, env=env, capture_output=True, text=True)
+                gen = regenerate(env)
                 if gen.returncode != 0:
                     outcomes.append(Outcome(m, True, time.perf_counter() - start,
                                             "regeneration failed: " + (gen.stderr.strip().splitlines() or [""])[-1]))

@@ -13,8 +13,28 @@ Exit status 1, with the error on stderr, when a bundle cannot be derived.
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def git(*argv: str) -> str:
+    """``git argv...`` in the project's root; its standard output."""
+    return subprocess.run(["git", *argv], cwd=ROOT, check=True, capture_output=True, text=True).stdout
+
+
+def restore(*files: str) -> None:
+    """``files`` and the whole of ``generated/`` back to HEAD (what a mutant or a regeneration changed)."""
+    git("checkout", "HEAD", "--", *files, "generated")
+    git("clean", "-fdq", "--", "generated")
+
+
+def regenerate(env: dict) -> subprocess.CompletedProcess:
+    """This script, in a subprocess (so the mutated derive code is imported afresh)."""
+    return subprocess.run([sys.executable, str(Path(__file__))], cwd=ROOT, env=env, capture_output=True, text=True)
 
 
 def _one(job: tuple[str, str | None, bool]) -> str:

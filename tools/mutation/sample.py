@@ -41,7 +41,8 @@ import xml.etree.ElementTree as ET
 from collections import defaultdict
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from regenerate import ROOT, git, regenerate, restore  # this folder: shared steps of the harnesses
+
 PACKAGES = ("derive", "runtime", "auvrac")
 #: Operators left out of the population: they change only formatting-level
 #: constructs of no meaning here (bit shifts and bitwise ops on floats, which
@@ -60,10 +61,6 @@ def _cache(args) -> Path:
     path = Path(args.cache).resolve()
     path.mkdir(parents=True, exist_ok=True)
     return path
-
-
-def _git(*argv: str) -> str:
-    return subprocess.run(["git", *argv], cwd=ROOT, check=True, capture_output=True, text=True).stdout
 
 
 def init_session(cache: Path) -> Path:
@@ -128,7 +125,7 @@ def run_sample(args) -> dict:
     from cosmic_ray.mutating import mutate_and_test
 
     cache = _cache(args)
-    dirty = _git("status", "--porcelain", "--", *PACKAGES, "generated").strip()
+    dirty = git("status", "--porcelain", "--", *PACKAGES, "generated").strip()
     if dirty:
         raise SystemExit(f"uncommitted changes in the library:\n{dirty}\ncommit or stash them first")
     session = init_session(cache)
@@ -172,8 +169,7 @@ def run_sample(args) -> dict:
             try:
                 result = mutate_and_test([m], command, args.timeout)
             finally:
-                _git("checkout", "HEAD", "--", "generated")
-                _git("clean", "-fdq", "--", "generated")
+                restore()
             if result.test_outcome is None:
                 continue                      # no mutation possible at this occurrence
             outcome = "killed" if result.is_killed else "survived"
@@ -241,8 +237,7 @@ def _test(args) -> int:
     env = {**os.environ, "AUVRAC_CACHE": str(Path(args.cache) / "auvrac"),
            "AUVRAC_TEST_CACHE": str(Path(args.cache) / "auvrac-tests")}
     if args.regenerate:
-        gen = subprocess.run([sys.executable, str(Path(__file__).with_name("regenerate.py"))],
-                             cwd=ROOT, env=env, capture_output=True, text=True)
+        gen = regenerate(env)
         if gen.returncode != 0:
             print(gen.stderr[-2000:])
             return 1
