@@ -13,6 +13,7 @@ tests/conftest.py) or ``thorough`` (``HYPOTHESIS_PROFILE=thorough``).
 """
 
 import copy
+import functools
 import tomllib
 
 import numpy as np
@@ -74,15 +75,10 @@ def test_earth_frame_identities_hold_over_the_domain(name, state, factors, s):
     assert _rel(np.linalg.solve(m["M_eta"], rhs) - body, m["J"] @ nu_dot, m["J_dot"] @ nu) < 1e-8
 
 
-_NUMERIC = {}
-
-
+@functools.cache
 def _with_M_eta_dot(name):
     """The plant's NumericModel with M_eta_dot (derived once per vehicle)."""
-    if name not in _NUMERIC:
-        _, _, earth, _ = derived(name, "plant")
-        _NUMERIC[name] = NumericModel(earth, with_M_eta_dot=True)
-    return _NUMERIC[name]
+    return NumericModel(derived(name, "plant")[2], with_M_eta_dot=True)
 
 
 @pytest.mark.parametrize("name", VEHICLES)
