@@ -48,8 +48,6 @@ def vehicle_name(request) -> str:
 @pytest.fixture(scope="session")
 def cache_dir(tmp_path_factory):
     """A fresh cache for the session's compiled libraries (AUVRAC_CACHE)."""
-    import os
-
     path = tmp_path_factory.mktemp("auvrac-cache")
     shared = os.environ.get("AUVRAC_TEST_CACHE")
     if shared:
