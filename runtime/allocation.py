@@ -10,14 +10,19 @@ actuators' capacity along it, c_j = sum_i |B_ji| fmax_i):
    tau is attainable, B f = tau exactly;
 2. least effort: among those f, the one of least ||diag(1/fmax) f||.
 
-Both are the same problem's dual (a concave, piecewise-quadratic function of a
-multiplier lambda in R^6; f(lambda) = clip(B^T lambda) per actuator), solved by
-a semismooth Newton method with a backtracking line search, which terminates
-at the exact solution of a piecewise-linear equation. An unattainable command
-is detected by the dual's growth; the closest attainable force is then found
-with a tiny regularisation (relative 1e-9) and allocated exactly. The
-allocation runs at the output rate of a run and is held over each interval,
-as a digital allocator does (derive/actuators.py).
+Stage 1 is a bounded-variable least-squares problem, solved by scipy's
+active-set BVLS (exact in finitely many steps): it decides whether the command
+is attainable and, if not, gives the closest attainable point. Stage 2 for an
+attainable command is the dual of a strictly convex problem (a concave,
+piecewise-quadratic function of a multiplier lambda in R^6; f(lambda) =
+clip(B^T lambda) per actuator), maximised by a semismooth Newton method with a
+backtracking line search, which terminates at the exact solution of a
+piecewise-linear equation. For an unattainable command the target lies on the
+attainable set's boundary, where that dual has no maximiser; stage 2 is then a
+second BVLS with the constraint as a penalty (weight PENALTY, so B f misses
+the target by a relative 1e-10 or less). The allocation runs at the output
+rate of a run and is held over each interval, as a digital allocator does
+(derive/actuators.py).
 """
 
 from __future__ import annotations
@@ -25,11 +30,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import lsq_linear
 
 __all__ = ["Allocation", "Allocator"]
 
-#: Regularisation of the closest-point problem for unattainable commands (scaled units).
-REGULARISATION = 1e-9
+#: A command is attainable when stage 1 meets it to this, in scaled units (|tau_j| / c_j).
+ATTAINABLE = 1e-11
+#: Weight of B f = target in stage 2 for unattainable commands (scaled units): the miss is ~ 1 / PENALTY^2.
+PENALTY = 1e5
 #: Newton iterations before giving up (each is a 6 x 6 solve; a few suffice in practice).
 MAX_ITERATIONS = 200
 
@@ -83,43 +91,45 @@ class Allocator:
         self.deadband = np.zeros(self.B.shape[1]) if deadband is None else np.asarray(deadband, float)
 
     # --------------------------------------------------------------------- dual
-    def _f(self, lam: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray]:
-        raw = self.Bs.T @ lam / (1.0 if mu == 0 else mu)
+    def _f(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raw = self.Bs.T @ lam
         return np.clip(raw, self.lo_s, self.hi_s), (raw > self.lo_s) & (raw < self.hi_s)
 
-    def _dual(self, lam: np.ndarray, tau: np.ndarray, mu: float) -> float:
-        """g(lambda) = lambda^T tau - sum phi_i((B^T lambda)_i) [- mu-term]: concave."""
-        f, _ = self._f(lam, mu)
-        w = 1.0 if mu == 0 else mu
+    def _dual(self, lam: np.ndarray, tau: np.ndarray) -> float:
+        """g(lambda) = lambda^T tau - sum_i phi_i((B_s^T lambda)_i): concave."""
+        f, _ = self._f(lam)
         s = self.Bs.T @ lam
-        value = lam @ tau - np.sum(s * f - 0.5 * w * f**2)
-        return value - (0.5 * lam @ lam if mu > 0 else 0.0)
+        return lam @ tau - np.sum(s * f - 0.5 * f**2)
 
-    def _solve(self, tau: np.ndarray, mu: float, lam0: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
-        """Maximise the dual; (f, converged). mu = 0: exact allocation of tau (if attainable)."""
-        lam = np.zeros(6) if lam0 is None else lam0.copy()
-        w = 1.0 if mu == 0 else mu
+    def _solve(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Maximise the dual for an attainable ``tau`` (scaled): (least-effort f_s, converged)."""
+        lam = np.zeros(6)
         for _ in range(MAX_ITERATIONS):
-            f, free = self._f(lam, mu)
-            grad = tau - self.Bs @ f - (lam if mu > 0 else 0.0)
+            f, free = self._f(lam)
+            grad = tau - self.Bs @ f
             if np.max(np.abs(grad)) <= 1e-13 * max(1.0, np.max(np.abs(tau))):
                 return f, True
-            H = (self.Bs[:, free] @ self.Bs[:, free].T) / w + (np.eye(6) if mu > 0 else 1e-14 * np.eye(6))
+            H = self.Bs[:, free] @ self.Bs[:, free].T + 1e-14 * np.eye(6)
             try:
                 step = np.linalg.solve(H, grad)
             except np.linalg.LinAlgError:
                 step = grad
-            g0, alpha = self._dual(lam, tau, mu), 1.0
+            g0, alpha = self._dual(lam, tau), 1.0
             while alpha > 1e-12:
-                trial = lam + alpha * step
-                if self._dual(trial, tau, mu) >= g0 + 1e-4 * alpha * (grad @ step):
+                if self._dual(lam + alpha * step, tau) >= g0 + 1e-4 * alpha * (grad @ step):
                     break
                 alpha *= 0.5
             lam = lam + alpha * step
-            if np.max(np.abs(lam)) > 1e12:          # the dual grows without bound: unattainable
-                return f, False
-        f, _ = self._f(lam, mu)
-        return f, False
+            if np.max(np.abs(lam)) > 1e12:          # on the attainable set's boundary: no maximiser
+                break
+        return self._f(lam)[0], False
+
+    def _least_effort(self, target: np.ndarray) -> np.ndarray:
+        """min ||f_s||^2 + PENALTY^2 ||B_s f_s - target||^2 on the box (scaled units), by BVLS."""
+        m = self.Bs.shape[1]
+        A = np.vstack([PENALTY * self.Bs, np.eye(m)])
+        b = np.concatenate([PENALTY * target, np.zeros(m)])
+        return lsq_linear(A, b, bounds=(self.lo_s, self.hi_s), method="bvls", tol=1e-14).x
 
     def __call__(self, tau: np.ndarray) -> Allocation:
         """Allocate ``tau`` (6,), N and N m, body frame.
@@ -130,14 +140,13 @@ class Allocator:
         """
         tau = np.asarray(tau, float)
         t_s = tau / self.capacity
-        f_s, exact = self._solve(t_s, 0.0)
-        attainable = exact and np.allclose(self.Bs @ f_s, t_s, rtol=0, atol=1e-11)
-        if not attainable:
-            g_s, _ = self._solve(t_s, REGULARISATION)            # nearly the closest attainable force
-            target = self.Bs @ g_s
-            f_s, exact = self._solve(target, 0.0)                 # least effort for it, exactly
-            if not exact:
-                f_s = g_s
+        closest = lsq_linear(self.Bs, t_s, bounds=(self.lo_s, self.hi_s), method="bvls", tol=1e-14).x
+        attainable = bool(np.max(np.abs(self.Bs @ closest - t_s)) <= ATTAINABLE * max(1.0, np.max(np.abs(t_s))))
+        exact = False
+        if attainable:
+            f_s, exact = self._solve(t_s)                         # least effort, exactly
+        if not exact:
+            f_s = self._least_effort(self.Bs @ closest)
         f = np.clip(f_s * self.scale, self.lo, self.hi)
         f = np.where(np.abs(f) < self.deadband, 0.0, f)
         tol = 1e-9 * self.scale
