@@ -305,8 +305,8 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     >>> from auvrac import reproduce
     >>> folder = pathlib.Path(tempfile.mkdtemp()) / "study"
     >>> rep = reproduce(folder, duration=2.0, verify=False)
-    >>> sorted(p.name for p in (folder / "figures").iterdir())[:2]
-    ['fig1.png', 'fig2.png']
+    >>> sorted(int(p.stem[3:]) for p in (folder / "figures").iterdir())
+    [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
     """
     from auvrac.study import reproduce as _reproduce
 

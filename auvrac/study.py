@@ -3,7 +3,8 @@
 Regenerates what is stale, simulates Case I (Theorem 1, rho = 1 and 0.3) and
 Case II (Remark 5), writes Figures 1-6 and a summary (Markdown and JSON)
 with measured numbers, and says plainly where the result differs from the
-paper's claims. Lives beside the command line: it calls derive (through the
+paper's claims; beyond the paper, actuator limits (Figs. 7 and 10), the
+baselines (Fig. 9) and the shipped campaigns (Fig. 8). Lives beside the command line: it calls derive (through the
 pipeline) and runtime.
 """
 
@@ -33,13 +34,55 @@ from auvrac.runtime.simulate import simulate
 from auvrac.vehicle import load_vehicle
 from auvrac.verification import law_jobs, start_certificates
 
-__all__ = ["CASES", "SATURATION_CASES", "SETTLE_TIME", "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
+__all__ = ["CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME", "Reproduction",
+           "reproduce", "noise_rms_prediction", "summarize",
            "along_runs", "verifier_summary"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
-#: Beyond the paper: Case II with the actuators' limits, without and with anti-windup.
-SATURATION_CASES = ("case2-saturated", "case2-saturated-aw")
+
+
+@dataclass(frozen=True)
+class SaturationStudy:
+    """Beyond the paper: one vehicle with its actuators' limits, without and with anti-windup.
+
+    Attributes
+    ----------
+    figure : str
+        Figure key (``fig7``), also the figure's file name.
+    title : str
+        What the runs are, for the summary's table and the figure.
+    law : str
+        The law's label in the figure (its anti-windup variant adds ", anti-windup").
+    plain, anti_windup : str
+        The shipped scenarios, without and with anti-windup.
+    axis : int
+        0-5: the axis that saturates (X, Y, Z in N, K, M, N in N m, body frame); its error is
+        the earth-frame error on the same index (m or rad).
+    recovered : float
+        Time from which the error counts, s, when the law should have recovered (None: after
+        settling, as the cases; so does a run that ends before it).
+    """
+
+    figure: str
+    title: str
+    law: str
+    plain: str
+    anti_windup: str
+    axis: int
+    recovered: float | None = None
+
+
+SATURATION_STUDIES = (
+    SaturationStudy("fig7", "Case II on nps-auv2: per-axis limits (5 kN in heave), 0.2 s lag, allocation at 20 Hz",
+                    "Remark 5", "case2-saturated", "case2-saturated-aw", 2),
+    SaturationStudy("fig10", "BlueROV2 Heavy: eight T200 thrusters (51.5 N forward, 40.2 N reverse), 0.1 s lag, "
+                    "a 1 m depth and 45 deg yaw step into a 0.6 + 0.4 sin(0.2 t) m/s current",
+                    "Theorem 2", "bluerov2-saturated", "bluerov2-saturated-aw", 0,
+                    25.0),    # the current is below what the thrusters hold from t = 13.8 s
+)
+#: The shipped scenarios of :data:`SATURATION_STUDIES`.
+SATURATION_CASES = tuple(c for st in SATURATION_STUDIES for c in (st.plain, st.anti_windup))
 #: Baselines (derive/baselines.py) run on the cases of :data:`BASELINE_CASES`, against the paper's law.
 BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust", "pd-gravity", "lqr")
 BASELINE_CASES = ("case1-rho0.3", "case2")
@@ -209,21 +252,35 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
             f"Paper: the parameters converge in Case II (Figs. 5, 6). Measured: {len(conv)} of Z_wdot, K_pdot, "
             f"N_rdot within {CONVERGED:.0%}; excitation ratio {c2['excitation']['ratio']:.2e}.")
     summary["comparison_with_paper"] = claims
-    saturated = {name: _saturation(results[name]) for name in SATURATION_CASES if name in results}
+    saturated = {name: _saturation(results[name], st) for st in SATURATION_STUDIES
+                 for name in (st.plain, st.anti_windup) if name in results}
     if saturated:
         summary["saturation"] = saturated
     return summary
 
 
-def _saturation(r: Result) -> dict:
+def _saturation(r: Result, study: SaturationStudy) -> dict:
     """How long the actuators could not produce the command, and what the law did meanwhile."""
-    k = r.t >= min(SETTLE_TIME, settle_time(float(r.t[-1])))
-    return {"unattainable_fraction": float(1.0 - r["attainable"].mean()),
-            "peak_commanded_heave_N": float(np.abs(r["tau_cmd"][2]).max()),
-            "peak_achieved_heave_N": float(np.abs(r["tau"][2]).max()),
-            "beta_hat_max": float(r["beta_hat"].max()),
-            "max_abs_depth_error_after_settling_m": float(np.abs(r["e"][2, k]).max()),
+    settle = settle_time(float(r.t[-1]))
+    k = r.t >= (settle if study.recovered is None or r.t[-1] <= study.recovered else study.recovered)
+    axis = study.axis
+    return {"study": study.title, "axis": AXES[axis], "unit": "N" if axis < 3 else "N m",
+            "unattainable_fraction": float(1.0 - r["attainable"].mean()),
+            "peak_commanded": float(np.abs(r["tau_cmd"][axis]).max()),
+            "peak_achieved": float(np.abs(r["tau"][axis]).max()),
+            "thrust_max_fraction_of_limit": float(_fraction_of_limit(r).max()),
+            "alpha_hat_max": float(r["alpha_hat"].max()), "beta_hat_max": float(r["beta_hat"].max()),
+            "error_from_s": float(r.t[k][0]),
+            "max_abs_error_after_recovery": float(np.abs(r["e"][axis, k]).max()),
+            "along_run_margin_min": float(r["bound_left"].min()),
             "status": r.message}
+
+
+def _fraction_of_limit(r: Result) -> np.ndarray:
+    """|thrust| over its limit in its direction (forward or reverse), per actuator and output."""
+    forward, reverse = (np.asarray(r.metadata["actuators"][k], float)[:, None] for k in ("forward", "reverse"))
+    thrust = r["thrust"]
+    return np.where(thrust >= 0, thrust / forward, -thrust / reverse)
 
 
 def _markdown(summary: dict) -> str:
@@ -307,20 +364,34 @@ def _along_runs_lines(data: dict) -> list[str]:
 
 
 def _saturation_lines(data: dict) -> list[str]:
-    """Case II with the actuators' limits, without and with anti-windup (Fig. 7)."""
-    lines = ["## Beyond the paper: actuator limits (Fig. 7)", "",
-              "Case II with nps-auv2's [actuators] (per-axis limits, 5 kN in heave, 0.2 s lag, allocation "
-              "at the 20 Hz output rate).", "",
-              "| run | command unattainable | peak heave commanded | peak heave achieved | max beta_hat | "
-              "max depth error after settling | status |", "|---|---|---|---|---|---|---|"]
-    for name, s in data.items():
-        lines.append(f"| {name} | {s['unattainable_fraction']:.1%} of outputs | "
-                     f"{s['peak_commanded_heave_N']:.4g} N | {s['peak_achieved_heave_N']:.4g} N | "
-                     f"{s['beta_hat_max']:.4g} N | "
-                     f"{s['max_abs_depth_error_after_settling_m']:.3g} m | {s['status']} |")
-    lines += ["", "Without anti-windup beta_hat integrates the error that the limits keep from closing "
-              "and winds up; the anti-windup law freezes alpha_hat and beta_hat while the command is "
-              "unattainable (`auvrac verify --controller remark5-aw` proves its bound).", ""]
+    """The runs with actuator limits, without and with anti-windup, per vehicle (Figs. 7 and 10)."""
+    lines = ["## Beyond the paper: actuator limits (Figs. 7 and 10)", "",
+              "Each vehicle with its [actuators] in the loop, under the paper's law and its anti-windup "
+              "variant. Forces on the axis that saturates (body frame), its error once the law should have "
+              "recovered (earth frame), the thrust as a fraction of its limit, and the along-run margin of the law's "
+              "Lyapunov inequality (negative: the bound it proves does not hold for the plant that gets "
+              "the achieved force, not the commanded one).", ""]
+    for study in dict.fromkeys(s["study"] for s in data.values()):
+        runs = {name: s for name, s in data.items() if s["study"] == study}
+        first = next(iter(runs.values()))
+        axis, unit = first["axis"], first["unit"]
+        err_unit = "m" if unit == "N" else "rad"
+        lines += [f"{study}.", "",
+                  f"| run | command unattainable | peak {axis} commanded | peak {axis} achieved | "
+                  f"max thrust / limit | max alpha_hat | max beta_hat | max {axis} error from "
+                  f"t = {first['error_from_s']:g} s | "
+                  "min along-run margin | status |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, s in runs.items():
+            lines.append(f"| {name} | {s['unattainable_fraction']:.1%} of outputs | "
+                         f"{s['peak_commanded']:.4g} {unit} | {s['peak_achieved']:.4g} {unit} | "
+                         f"{s['thrust_max_fraction_of_limit']:.3g} | {s['alpha_hat_max']:.4g} | "
+                         f"{s['beta_hat_max']:.4g} N | {s['max_abs_error_after_recovery']:.3g} {err_unit} | "
+                         f"{s['along_run_margin_min']:.3g} W | {s['status']} |")
+        lines.append("")
+    lines += ["Without anti-windup alpha_hat and beta_hat integrate the error that the limits keep from "
+              "closing and wind up; the anti-windup laws freeze them while the command is unattainable "
+              "(`auvrac verify --controller remark5-aw` and `--controller theorem2-aw` prove their bound "
+              "for the unsaturated plant).", ""]
     return lines
 
 
@@ -595,10 +666,11 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
         "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
         "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
-        "fig7": plots.fig_saturation({"Remark 5": results["case2-saturated"],
-                                      "Remark 5, anti-windup": results["case2-saturated-aw"]}, 2,
-                                     "Fig. 7 (not in the paper): Case II with actuator limits, heave"),
     }
+    for st in SATURATION_STUDIES:
+        figs[st.figure] = plots.fig_saturation(
+            {st.law: results[st.plain], f"{st.law}, anti-windup": results[st.anti_windup]}, st.axis,
+            f"Fig. {st.figure[3:]} (not in the paper): {st.title}")
     for key, fig in figs.items():
         files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
     summary = summarize(results, scenarios)

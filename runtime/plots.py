@@ -163,36 +163,42 @@ def fig_selected_estimates(r: Result, rho: float, title: str):
 
 def fig_saturation(results: dict[str, Result], axis: int, title: str):
     """Actuators at their limits: the law's command against the force achieved on one axis,
-    the error there, and beta_hat (winding up, or frozen by an anti-windup law).
+    the error there, the share of actuators at a limit, and alpha_hat and beta_hat (winding
+    up, or frozen by an anti-windup law).
 
     Parameters
     ----------
     results : dict of str to Result
         Runs with actuators (``[plant] actuators = true``), by label.
     axis : int
-        0-5: X, Y, Z (N), K, M, N (N m), body frame.
+        0-5: X, Y, Z (N), K, M, N (N m), body frame; the error is the earth-frame one of the same index.
     title : str
     """
-    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True, layout="constrained")
-    unit = ("kN", 1e3) if axis < 3 else ("kN m", 1e3)
+    fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True, layout="constrained")
+    peak = max(np.abs(r["tau"][axis]).max() for r in results.values())
+    unit = ("N" if axis < 3 else "N m", 1.0) if peak < 1e3 else ("kN" if axis < 3 else "kN m", 1e3)
     for k, (label, r) in enumerate(results.items()):
         color = f"C{k}"
         ax[0].plot(r.t, r["tau_cmd"][axis] / unit[1], color=color, lw=0.7, ls=":", label=f"{label}: commanded")
         ax[0].plot(r.t, r["tau"][axis] / unit[1], color=color, lw=1.0, label=f"{label}: achieved")
         scale = 180 / np.pi if axis >= 3 else 1.0
         ax[1].plot(r.t, r["e"][axis] * scale, color=color, lw=1.0, label=label)
-        ax[2].semilogy(r.t, np.maximum(r["beta_hat"], 1e-3), color=color, lw=1.0, label=label)
+        ax[2].plot(r.t, 100 * r["saturated"].mean(axis=0), color=color, lw=0.8, label=label)
+        ax[3].semilogy(r.t, np.maximum(r["beta_hat"], 1e-3), color=color, lw=1.0, label=f"{label}: beta_hat, N")
+        ax[3].semilogy(r.t, np.maximum(r["alpha_hat"], 1e-3), color=color, lw=0.8, ls="--",
+                       label=f"{label}: alpha_hat")
     name = "XYZKMN"[axis]
     ax[0].set_ylabel(f"tau {name}, {unit[0]}")
-    ymax = max(np.abs(r["tau"][axis]).max() for r in results.values()) / unit[1]
-    ax[0].set_ylim(-2.5 * ymax, 2.5 * ymax)     # the commands of a wound-up law leave the plot
+    ax[0].set_ylim(-2.5 * peak / unit[1], 2.5 * peak / unit[1])     # the commands of a wound-up law leave the plot
     ax[1].set_ylabel(f"error {AXES[axis]}, " + ("deg" if axis >= 3 else "m"))
-    ax[2].set_ylabel("beta_hat, N")
-    ax[2].set_xlabel("t, s")
+    ax[2].set_ylabel("actuators at a limit, %")
+    ax[2].set_ylim(-5, 105)
+    ax[3].set_ylabel("estimates")
+    ax[3].set_xlabel("t, s")
     for a in ax:
         a.grid(alpha=0.3)
         a.legend(fontsize=7, loc="upper right")
-    fig.suptitle(title)
+    fig.suptitle(title, fontsize=10, wrap=True)
     return fig
 
 

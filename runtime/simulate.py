@@ -189,6 +189,8 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
                                    for m in sorted({c["method"] for c in run.choices})}},
         "adapted": loop.adapted, "law": loop.law,
     }
+    if loop.allocator is not None:      # the limits that ``thrust`` and ``command`` respect, N (N m per axis)
+        metadata["actuators"] = {"forward": loop.allocator.hi.tolist(), "reverse": (-loop.allocator.lo).tolist()}
     stats = {**run.stats, "wall_time": time.perf_counter() - wall}
     result = Result(t, X, run.status, run.message, signals, stats, metadata, loop.state_names(), failure)
     _attach_lazy(result, loop, S, U, U_left)

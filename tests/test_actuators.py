@@ -147,6 +147,66 @@ def test_anti_windup_stops_beta_hat_winding_up(saturated_runs):
     assert np.abs(aw["e"][2, late]).max() < 0.1 < np.abs(plain["e"][2, late]).max()
 
 
+@pytest.fixture(scope="module")
+def bluerov2_runs(ensured_module):
+    return {name: simulate(ensured_module(load_scenario(name)))
+            for name in ("bluerov2-saturated", "bluerov2-saturated-aw")}
+
+
+# Surge capacity of the four horizontal T200s along body x, by hand: two push forward (51.5 N) and two
+# reverse (40.2 N), each at 45 deg: 2 cos45 (51.5 + 40.2) = 129.7 N. The plant's drag 211.5 u|u| + 13.7 u
+# (X_u|u| scaled by 1.5) equals it at u = 0.75 m/s; the current reaches 1.0 m/s.
+SURGE_CAPACITY = 2 * np.sqrt(0.5) * (51.5 + 40.2)
+
+
+@pytest.mark.slow
+def test_bluerov2_thrusters_stay_within_their_limits(bluerov2_runs):
+    B = load_vehicle("bluerov2-heavy").thrusters.allocation()
+    for name, r in bluerov2_runs.items():
+        assert r.success, r.message
+        for key in ("thrust", "command"):
+            assert r[key].max() <= 51.5 * (1 + 1e-12) and r[key].min() >= -40.2 * (1 + 1e-12), (name, key)
+        np.testing.assert_allclose(r["tau"], B @ r["thrust"], atol=1e-9)       # the plant gets B f
+        assert np.abs(r["tau"][0]).max() <= SURGE_CAPACITY * (1 + 1e-9)
+        assert 0.3 < 1 - r["attainable"].mean() < 1, name                       # saturated for a good part
+        assert r["saturated"].any(axis=0).mean() > 0.3, name
+    plain = bluerov2_runs["bluerov2-saturated"]
+    assert np.abs(plain["tau_cmd"][0]).max() > 5 * SURGE_CAPACITY             # the wound-up command
+
+
+@pytest.mark.slow
+def test_bluerov2_anti_windup_freezes_the_estimates_and_recovers(bluerov2_runs):
+    plain, aw = bluerov2_runs["bluerov2-saturated"], bluerov2_runs["bluerov2-saturated-aw"]
+    frozen = aw["attainable"][:-1] == 0
+    for key in ("alpha_hat", "beta_hat"):
+        assert np.abs(np.diff(aw[key])[frozen]).max() <= 1e-9 * max(1.0, aw[key].max()), key
+        assert plain[key].max() > 5 * aw[key].max(), key
+    # after the current's peak (1.0 m/s at t = 7.9 s; 0.75 m/s again at 13.8 s) only the anti-windup law
+    # brings the vehicle back: it is within 0.4 m of the set-point from t = 25 s, the plain law 2 m off
+    late = aw.t >= 25.0
+    assert np.abs(aw["e"][:3, late]).max() < 0.4 < 2.0 < np.abs(plain["e"][:3, late]).max()
+    # Honest about the bound: with the plant getting the achieved, not the commanded, force the
+    # law's Lyapunov inequality fails along both runs
+    assert plain["bound_left"].min() < 0 and aw["bound_left"].min() < 0
+
+
+@pytest.mark.slow
+def test_saturation_figure_shows_command_force_error_share_and_estimates(bluerov2_runs):
+    from auvrac.runtime import plots
+
+    fig = plots.fig_saturation({"plain": bluerov2_runs["bluerov2-saturated"]}, 0, "t")
+    r = bluerov2_runs["bluerov2-saturated"]
+    ax = fig.axes
+    lines = {ln.get_label(): ln.get_ydata() for a in ax for ln in a.get_lines()}
+    np.testing.assert_allclose(lines["plain: commanded"], r["tau_cmd"][0])       # N: the peak is below 1 kN
+    np.testing.assert_allclose(lines["plain: achieved"], r["tau"][0])
+    np.testing.assert_allclose(ax[1].get_lines()[0].get_ydata(), r["e"][0])      # m
+    np.testing.assert_allclose(ax[2].get_lines()[0].get_ydata(), 100 * r["saturated"].mean(axis=0))
+    np.testing.assert_allclose(lines["plain: beta_hat, N"], np.maximum(r["beta_hat"], 1e-3))
+    assert ax[0].get_ylabel() == "tau X, N"
+    plots.plt.close(fig)
+
+
 @pytest.mark.slow
 def test_lag_follows_the_first_order_law(ensured):
     sc = ensured(load_scenario("case2-saturated")).replace_run(duration=2.0)

@@ -33,7 +33,7 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 10):
+    for k in range(1, 11):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
     for case in CASES + SATURATION_CASES:
         for ext in ("npz", "json", "csv"):
@@ -73,12 +73,22 @@ def test_campaigns_answer_with_numbers(reproduction):
 
 
 def test_anti_windup_is_shown_to_work(reproduction):
-    _, summary = reproduction
-    plain, aw = (summary["saturation"][n] for n in SATURATION_CASES)
-    assert plain["peak_achieved_heave_N"] <= 5000.0 * (1 + 1e-9) and aw["peak_achieved_heave_N"] <= 5000.0 * (1 + 1e-9)
-    assert plain["peak_commanded_heave_N"] > 2 * 5000.0
+    out, summary = reproduction
+    sat = summary["saturation"]
+    plain, aw = sat["case2-saturated"], sat["case2-saturated-aw"]
+    assert plain["axis"] == "z" and plain["unit"] == "N"
+    assert plain["peak_achieved"] <= 5000.0 * (1 + 1e-9) and aw["peak_achieved"] <= 5000.0 * (1 + 1e-9)
+    assert plain["peak_commanded"] > 2 * 5000.0
     assert plain["beta_hat_max"] > 100 * aw["beta_hat_max"]
-    assert aw["max_abs_depth_error_after_settling_m"] < plain["max_abs_depth_error_after_settling_m"]
+    assert aw["max_abs_error_after_recovery"] < plain["max_abs_error_after_recovery"]
+    plain, aw = sat["bluerov2-saturated"], sat["bluerov2-saturated-aw"]
+    assert plain["axis"] == "x"
+    for s in (plain, aw):       # T200: no thrust beyond its own limit, forward or reverse
+        assert 0.99 < s["thrust_max_fraction_of_limit"] <= 1 + 1e-12
+    assert plain["alpha_hat_max"] > 5 * aw["alpha_hat_max"]
+    assert aw["max_abs_error_after_recovery"] < 0.5 * plain["max_abs_error_after_recovery"]
+    md = (out / "summary.md").read_text()
+    assert "BlueROV2 Heavy: eight T200 thrusters" in md and "min along-run margin" in md
 
 
 def test_case1_errors_settle_below_the_noise_bound(reproduction):

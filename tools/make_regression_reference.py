@@ -29,6 +29,9 @@ TIGHT = 1e-8
 #: Runs with actuators are stored over their first seconds only: their allocation switches between
 #: limits at 20 Hz and runs at two tolerances part later (measured: 1e5 local tolerances by 30 s).
 ACTUATED_WINDOW = 20.0
+#: ... and over no more than the whole seconds in which the two runs stay this many local tolerances
+#: apart (bluerov2-saturated parts from its tight run after 6 s: 1e3 local tolerances at 8 s, 1e6 at 12 s).
+REPRODUCIBLE = 100.0
 
 
 def main() -> None:
@@ -44,13 +47,18 @@ def main() -> None:
         tight = simulate(scenario.replace_run(rtol=TIGHT, atol=TIGHT), closed_loop=loop)
         if not (run.success and tight.success):
             raise RuntimeError(f"{name}: {run.message} / {tight.message}")
+        local = scenario.run.rtol * np.abs(tight.y).max(axis=1) + scenario.run.atol
+        apart = (np.abs(run.y - tight.y) / local[:, None]).max(axis=0)      # per output
+        keep = len(run.t)
+        if scenario.actuated and np.any(apart > REPRODUCIBLE):
+            keep = int(np.argmax(apart > REPRODUCIBLE))          # the whole seconds before they part are stored
         every = int(round(1.0 / scenario.run.output_step))
-        np.savez_compressed(OUT / f"{name}.npz", t=run.t[::every], x_run=run.y[:, ::every],
-                            x_tight=tight.y[:, ::every], rtol=scenario.run.rtol, atol=scenario.run.atol,
+        np.savez_compressed(OUT / f"{name}.npz", t=run.t[:keep:every], x_run=run.y[:, :keep:every],
+                            x_tight=tight.y[:, :keep:every], rtol=scenario.run.rtol, atol=scenario.run.atol,
                             tight=TIGHT, state_names=np.array(run.state_names), commit=commit)
-        err = np.abs(run.y - tight.y).max(axis=1) / (scenario.run.rtol * np.abs(tight.y).max(axis=1)
-                                                     + scenario.run.atol)
-        print(f"{name}: {run.stats['nsteps']} steps; |run - tight| <= {err.max():.1f} (rtol |x|max + atol)")
+        err = apart[:keep:every]
+        print(f"{name}: {run.stats['nsteps']} steps; stored to t = {run.t[:keep:every][-1]:g} s; "
+              f"|run - tight| <= {err.max():.1f} (rtol |x|max + atol)")
 
 
 if __name__ == "__main__":
