@@ -34,8 +34,8 @@ from auvrac.runtime.simulate import simulate
 from auvrac.vehicle import load_vehicle
 from auvrac.verification import law_jobs, start_certificates
 
-__all__ = ["CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME", "Reproduction",
-           "reproduce", "noise_rms_prediction", "summarize",
+__all__ = ["CASES", "PE_CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME",
+           "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
            "along_runs", "verifier_summary"]
 
 #: Shipped scenarios of the study.
@@ -83,6 +83,8 @@ SATURATION_STUDIES = (
 )
 #: The shipped scenarios of :data:`SATURATION_STUDIES`.
 SATURATION_CASES = tuple(c for st in SATURATION_STUDIES for c in (st.plain, st.anti_windup))
+#: Beyond the paper: persistent excitation, with the plant in the regressor's span and without.
+PE_CASES = ("pe-theorem1", "pe-theorem2")
 #: Baselines (derive/baselines.py) run on the cases of :data:`BASELINE_CASES`, against the paper's law.
 BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust", "pd-gravity", "lqr")
 BASELINE_CASES = ("case1-rho0.3", "case2")
@@ -252,6 +254,9 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
             f"Paper: the parameters converge in Case II (Figs. 5, 6). Measured: {len(conv)} of Z_wdot, K_pdot, "
             f"N_rdot within {CONVERGED:.0%}; excitation ratio {c2['excitation']['ratio']:.2e}.")
     summary["comparison_with_paper"] = claims
+    pe = {name: summary["cases"][name] for name in PE_CASES if name in results}
+    if pe:
+        summary["persistent_excitation"] = pe
     saturated = {name: _saturation(results[name], st) for st in SATURATION_STUDIES
                  for name in (st.plain, st.anti_windup) if name in results}
     if saturated:
@@ -291,6 +296,7 @@ def _markdown(summary: dict) -> str:
     for name, m in summary["cases"].items():
         lines += _case_lines(name, m)
     sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
+                "persistent_excitation": _pe_lines,
                 "baselines": _baselines_lines, "campaigns": _campaigns_lines}
     for key, section in sections.items():
         if key in summary:
@@ -392,6 +398,34 @@ def _saturation_lines(data: dict) -> list[str]:
               "closing and wind up; the anti-windup laws freeze them while the command is unattainable "
               "(`auvrac verify --controller remark5-aw` and `--controller theorem2-aw` prove their bound "
               "for the unsaturated plant).", ""]
+    return lines
+
+
+def _md_cell(text: str) -> str:
+    """``text`` for a Markdown table cell: its pipes (X_u|u|) escaped."""
+    return text.replace("|", "\\|")
+
+
+def _pe_lines(data: dict) -> list[str]:
+    """The persistently exciting runs: final estimates against the plant's values (Fig. 11)."""
+    lines = ["## Beyond the paper: persistent excitation (Fig. 11)", "",
+             "BlueROV2 Heavy adapting the quadratic damping of surge, sway, heave and yaw under a "
+             "multi-sine reference in all six axes; pe-theorem1 with nothing outside the regressor's "
+             "span but the attitude dependence of M_eta, pe-theorem2 with the added mass off by "
+             "+-30 %, a 20 % inertia perturbation and a biased sine. Smallest eigenvalue of the "
+             "excitation, the integral of zeta^T zeta with each parameter in units of its plant value: "
+             + ", ".join(f"{name} {m['excitation']['lambda_min_N2s']:.3g} N^2 s" for name, m in data.items())
+             + ".", "",
+             "| parameter | plant | nominal (start) | " + " | ".join(f"{n} final | relative error" for n in data)
+             + " |", "|---|---|---|" + "---|---|" * len(data)]
+    first = next(iter(data.values()))["estimates"]
+    for p, est in first.items():
+        row = f"| {_md_cell(p)} | {est['true']:.4g} | {est['nominal']:.4g} |"
+        for m in data.values():
+            e = m["estimates"][p]
+            row += f" {e['final']:.4g} | {e['relative_error']:.2%} |"
+        lines.append(row)
+    lines.append("")
     return lines
 
 
@@ -534,7 +568,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         raise OutputPathError(f"{final} exists, is not empty and is not an earlier reproduction",
                               "choose another --out or remove the folder")
     started = time.perf_counter()
-    scenarios = {name: load_scenario(name) for name in CASES + SATURATION_CASES}
+    scenarios = {name: load_scenario(name) for name in CASES + SATURATION_CASES + PE_CASES}
     if duration is not None:
         try:
             scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
@@ -667,6 +701,9 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
         "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
     }
+    figs["fig11"] = plots.fig_relative_estimates(
+        {name: results[name] for name in PE_CASES},
+        "Fig. 11 (not in the paper): persistent excitation, BlueROV2 Heavy, estimate / plant value")
     for st in SATURATION_STUDIES:
         figs[st.figure] = plots.fig_saturation(
             {st.law: results[st.plain], f"{st.law}, anti-windup": results[st.anti_windup]}, st.axis,

@@ -334,7 +334,41 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         derivative, W and B far apart without ``allow_unbalanced = true``.
     """
     path = vehicle_path(name_or_path)
-    return parse_vehicle(load_toml(path, VehicleFileError), str(path))
+    return parse_vehicle(_extended(load_toml(path, VehicleFileError), path, ()), str(path))
+
+
+def _extended(document: dict, path: Path, seen: tuple[Path, ...]) -> dict:
+    """A document with ``extends = "BASE"``: BASE's document with this one's tables merged into it.
+
+    Tables merge key by key, recursively; any other value replaces BASE's. The file must name
+    itself (``name``, ``description``) differently from BASE: generated code is named by it.
+    """
+    if "extends" not in document:
+        return document
+    base_ref = document["extends"]
+    if not isinstance(base_ref, str):
+        raise VehicleFileError(str(path), "extends", f"must be a string, not {type(base_ref).__name__}",
+                               "give a shipped vehicle name or a path to a vehicle file")
+    if base_ref.endswith(".toml") and not Path(base_ref).is_absolute():
+        base_ref = str(path.parent / base_ref)
+    base_path = vehicle_path(base_ref)
+    if base_path.resolve() in (p.resolve() for p in (*seen, path)):
+        raise VehicleFileError(str(path), "extends", f"{base_ref!r} extends this file again (a cycle)",
+                               "let one file hold the data and the others extend it")
+    base = _extended(load_toml(base_path, VehicleFileError), base_path, (*seen, path))
+    for key in ("name", "description"):
+        if key not in document or document[key] == base.get(key):
+            raise VehicleFileError(str(path), key, f"is {'missing' if key not in document else 'the same as'} "
+                                   f"in {base_path.name}, which this file extends",
+                                   f"give the variant its own {key} (generated code is named by the name)")
+
+    def merge(into: dict, over: dict) -> dict:
+        out = dict(into)
+        for k, v in over.items():
+            out[k] = merge(into[k], v) if isinstance(v, dict) and isinstance(into.get(k), dict) else v
+        return out
+
+    return merge(base, {k: v for k, v in document.items() if k != "extends"})
 
 
 def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
-           "fig_selected_estimates", "fig_saturation", "fig_baselines"]
+           "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -118,6 +118,36 @@ def fig_added_mass(r: Result, rho: float, title: str):
     for a in ax[-1]:
         a.set_xlabel("t, s")
     fig.suptitle(title + "  (units: m^3 for forces, m^5 for moments)")
+    return fig
+
+
+def fig_relative_estimates(results: dict[str, Result], title: str):
+    """Each estimate over its plant value against time, one panel per adapted parameter.
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        Runs adapting the same parameters, by label.
+    title : str
+    """
+    names = next(iter(results.values())).metadata["adapted"]
+    cols = 2
+    rows = -(-len(names) // cols)
+    fig, ax = plt.subplots(rows, cols, figsize=(9, 2.3 * rows + 0.8), sharex=True, layout="constrained",
+                           squeeze=False)
+    for j, (a, name) in enumerate(zip(ax.ravel(), names, strict=False)):
+        for k, (label, r) in enumerate(results.items()):
+            a.plot(r.t, r["theta_hat"][j] / r["theta_true"][j], color=f"C{k}", lw=1.0, label=label)
+        a.axhline(1.0, ls="--", color="k", lw=0.8, label="plant value")
+        a.axhspan(1 - 0.05, 1 + 0.05, color="k", alpha=0.07, lw=0, label="+-5 %")
+        a.set_title(f"{name}: estimate / plant", fontsize=9)
+        a.grid(alpha=0.3)
+    for a in ax.ravel()[len(names):]:
+        a.set_visible(False)
+    for a in ax[-1]:
+        a.set_xlabel("t, s")
+    ax.ravel()[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
     return fig
 
 

@@ -16,7 +16,7 @@ import pytest
 from auvrac.cli import main
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.study import CASES, SATURATION_CASES, SETTLE_TIME
+from auvrac.study import CASES, PE_CASES, SATURATION_CASES, SETTLE_TIME
 
 # One reproduction per run: every test of this file on the same xdist worker.
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reproduction")]
@@ -33,14 +33,17 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 11):
+    for k in range(1, 12):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
-    for case in CASES + SATURATION_CASES:
+    for case in CASES + SATURATION_CASES + PE_CASES:
         for ext in ("npz", "json", "csv"):
             assert (out / "results" / f"{case}.{ext}").is_file()
     md = (out / "summary.md").read_text()
     assert "Where the result differs from the paper's claims" in md
-    assert set(summary["cases"]) == set(CASES + SATURATION_CASES)
+    assert set(summary["cases"]) == set(CASES + SATURATION_CASES + PE_CASES)
+    pe = summary["persistent_excitation"]["pe-theorem1"]["estimates"]
+    assert all(e["relative_error"] < 0.05 and not e["started_at_true"] for e in pe.values())
+    assert "persistent excitation (Fig. 11)" in md and "| X_u\\|u\\| |" in md
     assert "Beyond the paper: actuator limits" in md and "Beyond the paper: campaigns" in md
     assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
 

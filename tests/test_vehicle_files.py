@@ -128,3 +128,59 @@ def test_missing_file_and_unknown_name(tmp_path):
 def test_primed_degree_one_needs_speed(tmp_path):
     text = Path(vehicle_path("nps-auv2")).read_text().replace("N_ur = -1.6e-2", "N_ur = -1.6e-2\nX_u = -0.01")
     assert "reference speed" in str(error_of(tmp_path, text))
+
+
+def _variant(tmp_path, text: str, name: str = "variant.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_extends_merges_tables_and_keeps_the_rest_of_the_base(tmp_path):
+    path = _variant(tmp_path, '''
+        extends = "bluerov2-heavy"
+        name = "my-rov"
+        description = "BlueROV2 Heavy, heavier, adapting two coefficients"
+        [rigid_body]
+        mass = 13.5
+        weight = 132.0
+        [controller]
+        adapted = ["X_u|u|", "N_r|r|"]
+        ''')
+    v, base = load_vehicle(path), load_vehicle("bluerov2-heavy")
+    assert v.name == "my-rov" and v.path == str(path)
+    assert v.mass == 13.5 and v.weight == 132.0 != base.weight
+    assert v.buoyancy == base.buoyancy and v.inertia == base.inertia   # merged, not replaced
+    assert tuple(v.controller.adapted) == ("X_u|u|", "N_r|r|")
+    assert v.controller.coefficients == base.controller.coefficients
+    assert v.added_mass == base.added_mass and v.actuators.forward.tolist() == base.actuators.forward.tolist()
+    # a relative path to the base, from the variant's folder; and a chain of two
+    _variant(tmp_path, path.read_text().replace('"bluerov2-heavy"', '"variant.toml"').replace('"my-rov"', '"rov-b"')
+             .replace("heavier", "heavier still"), "b.toml")
+    assert load_vehicle(tmp_path / "b.toml").weight == 132.0
+
+
+@pytest.mark.parametrize("text, key, words", [
+    ('extends = "bluerov2-heavy"\ndescription = "x"\n', "name", "missing"),
+    ('extends = "bluerov2-heavy"\nname = "bluerov2-heavy"\ndescription = "x"\n', "name", "the same as"),
+    ('extends = "bluerov2-heavy"\nname = "a-rov"\n', "description", "missing"),
+    ('extends = 3\nname = "a-rov"\ndescription = "x"\n', "extends", "must be a string"),
+    ('extends = "variant.toml"\nname = "a-rov"\ndescription = "x"\n', "extends", "cycle"),
+    ('extends = "no-such-vehicle"\nname = "a-rov"\ndescription = "x"\n', "", "neither a file nor a shipped"),
+])
+def test_bad_extends_names_key_and_fix(tmp_path, text, key, words):
+    with pytest.raises(VehicleFileError) as info:
+        load_vehicle(_variant(tmp_path, text))
+    assert info.value.key == key and words in str(info.value), info.value
+
+
+def test_extended_values_are_validated_like_any_other(tmp_path):
+    path = _variant(tmp_path, '''
+        extends = "bluerov2-heavy"
+        name = "bad-rov"
+        description = "a misspelt adapted coefficient"
+        [controller]
+        adapted = ["X_uu"]
+        ''')
+    with pytest.raises(VehicleFileError, match="X_uu"):
+        load_vehicle(path)
