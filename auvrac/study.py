@@ -200,7 +200,8 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
     scenarios : dict of str to Scenario
         their scenarios
     """
-    t_end = min(float(r.t[-1]) for r in results.values())
+    # the paper's cases set the settling time the summary states (each run's metrics use its own)
+    t_end = min(float(r.t[-1]) for name, r in results.items() if name in CASES or not set(CASES) & set(results))
     summary: dict = {"cases": {}, "settle_time_s": settle_time(t_end)}
     for name, r in results.items():
         m = _metrics(r, SETTLE_TIME)
@@ -291,8 +292,9 @@ def _fraction_of_limit(r: Result) -> np.ndarray:
 def _markdown(summary: dict) -> str:
     """summary.md: the header, a section per case and per part of the study present, the comparison."""
     lines = ["# Reproduction of Koofigar (2014), section IV", "",
-             f"Errors after settling count from t = {summary['settle_time_s']:.0f} s. Angles in deg, "
-             "positions in m. Produced by `auvrac reproduce`.", ""]
+             f"Errors after settling count from t = {summary['settle_time_s']:.0f} s (in a run shorter than "
+             f"{2 * SETTLE_TIME:.0f} s, from half its duration). Angles in deg, positions in m. Produced by "
+             "`auvrac reproduce`.", ""]
     for name, m in summary["cases"].items():
         lines += _case_lines(name, m)
     sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
