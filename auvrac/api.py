@@ -192,7 +192,7 @@ def simulate(scenario, cache: str | os.PathLike | None = None,
 
 
 def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False,
-              cache: str | os.PathLike | None = None):
+              cache: str | os.PathLike | None = None, trim: bool = True):
     """The vehicle's nominal model linearised at a trim point: (A, B, C, D), x = [eta; nu], u = tau.
 
     Parameters
@@ -208,6 +208,9 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
     gravity_compensated : bool
         The input is an earth-frame force v with tau = J^T (g_eta + v).
     cache : path, optional
+    trim : bool
+        Refuse a point that is not an equilibrium (default; the message gives the
+        force that holds ``nu``). False: the Jacobians at any point.
 
     Returns
     -------
@@ -236,7 +239,7 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
     ensure_model(vehicle, cache=cache)
     model = load_model(vehicle, cache)
     p = model.parameter_vector("p", vehicle.nominal_values())
-    return _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated)
+    return _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated, trim)
 
 
 def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed: int = 0):
@@ -306,7 +309,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     >>> folder = pathlib.Path(tempfile.mkdtemp()) / "study"
     >>> rep = reproduce(folder, duration=2.0, verify=False)
     >>> sorted(int(p.stem[3:]) for p in (folder / "figures").iterdir())
-    [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
+    [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
     """
     from auvrac.study import reproduce as _reproduce
 

@@ -298,7 +298,7 @@ def _markdown(summary: dict) -> str:
     for name, m in summary["cases"].items():
         lines += _case_lines(name, m)
     sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
-                "persistent_excitation": _pe_lines,
+                "persistent_excitation": _pe_lines, "frequency_response": _frequency_lines,
                 "baselines": _baselines_lines, "campaigns": _campaigns_lines}
     for key, section in sections.items():
         if key in summary:
@@ -683,6 +683,57 @@ def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[
     return files
 
 
+def _frequency_response(summary: dict, scenarios: dict, cache, out: Path) -> dict[str, Path]:
+    """Case II's vehicle linearised at its set-point, open loop and under the LQR baseline (Fig. 12).
+
+    Open loop: eta per earth-frame force v of the gravity-compensated model (the plant the
+    PD and LQR baselines see). Closed loop: eta per eta_des under v = K_lin [e; e_dot], i.e.
+    (C (sI - A + B K)^-1 B) (K_1 + s K_2) with e = eta_des - eta, e_dot = eta_des_dot - J nu.
+    """
+    from auvrac.runtime.linearize import frequency_response, linearize, lqr_feedback
+    from auvrac.runtime.loader import load_model
+
+    sc = baseline_scenario(scenarios["case2"], "lqr")
+    vehicle = load_vehicle(sc.vehicle)
+    model = load_model(vehicle, cache)
+    p = model.parameter_vector("p", vehicle.nominal_values())
+    setpoint = np.asarray(sc.reference.setpoints[-1], float)
+    A, B, C, _ = linearize(model, p, setpoint, gravity_compensated=True)
+    K_lin = lqr_feedback(model, p, setpoint, np.asarray(sc.controller.lqr_Q), np.asarray(sc.controller.lqr_R))
+    J = np.array(model.function("J")(setpoint))
+    K = np.hstack([K_lin[:, :6], K_lin[:, 6:] @ J])
+    omega = np.logspace(-3, 2, 400)
+    open_loop = frequency_response(A, B, C[:6], np.zeros((6, 6)), omega)
+    closed = frequency_response(A - B @ K, B, C[:6], np.zeros((6, 6)), omega)
+    closed = closed @ (K_lin[None, :, :6] + 1j * omega[:, None, None] * K_lin[None, :, 6:])
+    gain = np.abs(np.diagonal(closed, axis1=1, axis2=2))                 # (k, 6)
+    bandwidth = {}
+    for i, axis in enumerate(AXES):
+        below = np.nonzero(gain[:, i] < gain[0, i] / np.sqrt(2))[0]
+        bandwidth[axis] = float(omega[below[0]]) if below.size else float("nan")
+    summary["frequency_response"] = {
+        "setpoint": setpoint.tolist(), "closed_loop_poles_max_real_1_per_s": float(
+            np.linalg.eigvals(A - B @ K).real.max()),
+        "bandwidth_rad_per_s": bandwidth,
+        "open_loop_gain_at_0.1_rad_per_s": dict(zip(AXES, np.abs(np.diagonal(
+            frequency_response(A, B, C[:6], np.zeros((6, 6)), [0.1])[0])).tolist(), strict=True))}
+    fig = plots.fig_frequency_response(omega, open_loop, closed,
+                                       "Fig. 12 (not in the paper): nps-auv2 linearised at Case II's set-point")
+    return {"fig12": plots.save_figure(fig, out / "figures" / "fig12.png")}
+
+
+def _frequency_lines(data: dict) -> list[str]:
+    """The linearised vehicle's frequency response (Fig. 12)."""
+    bw = data["bandwidth_rad_per_s"]
+    return ["## Beyond the paper: the linearised vehicle (Fig. 12)", "",
+            "nps-auv2 linearised at Case II's set-point (`auvrac.linearize`, CasADi Jacobians of the "
+            "generated model), with gravity compensation. Open loop at rest, eta_i per force v_i is "
+            "a double integrator, 1 / (M_ii omega^2): nps-auv2's damping is quadratic, zero at rest. "
+            "Under the LQR baseline the slowest closed-loop pole has real part "
+            f"{data['closed_loop_poles_max_real_1_per_s']:.3g} 1/s; the -3 dB bandwidth of eta_i per "
+            "eta_des_i, rad/s: " + ", ".join(f"{a} {bw[a]:.3g}" for a in AXES) + ".", ""]
+
+
 def _run_study(scenarios, out: Path, cache, duration, log, pending, started, workers=None) -> Reproduction:
     results = {}
     for name, sc in scenarios.items():
@@ -719,6 +770,7 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
     files.update(_baselines(summary, results, scenarios, out, cache, log))
+    files.update(_frequency_response(summary, scenarios, cache, out))
     campaign_files = _campaigns(summary, out, cache, duration, log, workers)
     for key, path in campaign_files.items():
         files[key] = path

@@ -9,6 +9,7 @@
   nominal model, as the PD and LQR baselines do.
 - :func:`lqr_feedback`: the LQR gain of the gravity-compensated model at a
   set-point, expressed on the laws' signals [e; e_dot] (e = eta_des - eta).
+- :func:`frequency_response`: H(j omega) = C (j omega I - A)^-1 B + D at given frequencies.
 - :func:`as_statespace`: a ``control.StateSpace`` when python-control is installed.
 """
 
@@ -21,11 +22,14 @@ from auvrac.errors import BadInputError
 
 from .loader import LoadedBundle
 
-__all__ = ["linearize", "lqr_feedback", "as_statespace"]
+__all__ = ["linearize", "lqr_feedback", "frequency_response", "as_statespace"]
+
+#: A trim's residual nu_dot, relative to 1 + max |nu|, above which it is not an equilibrium.
+TRIM_TOLERANCE = 1e-9
 
 
 def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarray | None = None,
-              tau: np.ndarray | None = None, gravity_compensated: bool = False
+              tau: np.ndarray | None = None, gravity_compensated: bool = False, trim: bool = True
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, C, D) of the model at a trim point, x = [eta; nu] (12), y = x.
 
@@ -44,6 +48,9 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
         hovering; ignored when ``gravity_compensated``).
     gravity_compensated : bool
         Input v (earth frame, N and N m) with tau = J^T (g_eta + v), trimmed at v = 0.
+    trim : bool
+        Check that the point is an equilibrium (default). False: the Jacobians at any
+        point, e.g. along a trajectory.
 
     Returns
     -------
@@ -53,6 +60,13 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
         The identity.
     D : ndarray (12, 6)
         Zero.
+
+    Raises
+    ------
+    BadInputError
+        With ``trim``, for a point that is not an equilibrium: nu_dot != 0 there (the message gives the force
+        that holds ``nu``), or an attitude that turns (angular rates not zero), or
+        pitch at the Euler-angle singularity.
     """
     eta = np.asarray(eta, float)
     if eta.shape != (6,) or not np.all(np.isfinite(eta)):
@@ -74,6 +88,19 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
     rhs = ca.vertcat(eta_dot, nu_dot)
     jac = ca.Function("linearization", [x, u], [ca.jacobian(rhs, x), ca.jacobian(rhs, u)])
     A, B = (np.array(m) for m in jac(np.r_[eta, nu], u0))
+    residual = np.array(ca.Function("residual", [x, u], [rhs])(np.r_[eta, nu], u0)).ravel()
+    scale = TRIM_TOLERANCE * (1.0 + np.abs(nu).max())
+    if trim and np.abs(residual[3:6]).max() > scale:
+        raise BadInputError(f"the trim is not an equilibrium: its attitude turns (Euler-angle rates "
+                            f"{np.array2string(residual[3:6], precision=4)} rad/s)",
+                            "linearise with zero angular velocities nu[3:6]")
+    if trim and np.abs(residual[6:]).max() > scale:
+        # nu_dot is affine in the input: the input that holds nu is u0 - B_nu^-1 nu_dot
+        hold = u0 - np.linalg.solve(B[6:], residual[6:])
+        what = "v (earth frame)" if gravity_compensated else "tau (body frame)"
+        raise BadInputError(f"the trim is not an equilibrium: nu_dot = {np.array2string(residual[6:], precision=4)} "
+                            f"there", f"give the input that holds nu, {what} = "
+                            f"{np.array2string(hold, precision=6, separator=', ')} N and N m, or nu = 0")
     return A, B, np.eye(12), np.zeros((12, 6))
 
 
@@ -111,8 +138,35 @@ def lqr_feedback(model: LoadedBundle, p: np.ndarray, setpoint: np.ndarray, Q: np
         raise BadInputError(f"the LQR Riccati equation has no stabilising solution ({exc})",
                             "give positive weights lqr_Q (12) and lqr_R (6)") from exc
     K = np.linalg.solve(R, B.T @ P)
+    closed = np.linalg.eigvals(A - B @ K)
+    if closed.real.max() >= 0:      # CARE's solution stabilises; rounding on a badly scaled problem may not
+        raise BadInputError(f"the LQR gain does not stabilise the linearised vehicle (closed-loop eigenvalues "
+                            f"with real parts up to {closed.real.max():.3g} 1/s)",
+                            "scale lqr_Q and lqr_R to the vehicle (e.g. Q = K_ii^2 on positions and velocities, "
+                            "R = 1)")
     J_inv = np.linalg.inv(np.array(model.function("J")(setpoint)))
     return np.hstack([K[:, :6], K[:, 6:] @ J_inv])
+
+
+def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                       omega: np.ndarray) -> np.ndarray:
+    """H(j omega) = C (j omega I - A)^-1 B + D.
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        A state-space model (:func:`linearize`).
+    omega : ndarray (k,)
+        Frequencies, rad/s.
+
+    Returns
+    -------
+    ndarray (k, ny, nu), complex
+        Output per input (for :func:`linearize`: m or rad per N or N m).
+    """
+    A, B, C, D = (np.asarray(m, float) for m in (A, B, C, D))
+    eye = np.eye(A.shape[0])
+    return np.stack([C @ np.linalg.solve(1j * w * eye - A, B) + D for w in np.asarray(omega, float)])
 
 
 def as_statespace(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):

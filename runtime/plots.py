@@ -15,7 +15,8 @@ import numpy as np  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
-           "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates"]
+           "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates",
+           "fig_frequency_response"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -147,6 +148,36 @@ def fig_relative_estimates(results: dict[str, Result], title: str):
     for a in ax[-1]:
         a.set_xlabel("t, s")
     ax.ravel()[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig_frequency_response(omega: np.ndarray, open_loop: np.ndarray, closed_loop: np.ndarray, title: str):
+    """Bode magnitude of the diagonal: eta_i per input i, open loop and closed loop.
+
+    Parameters
+    ----------
+    omega : ndarray (k,)
+        rad/s.
+    open_loop : ndarray (k, 6, 6), complex
+        eta per earth-frame force, m/N and rad/(N m).
+    closed_loop : ndarray (k, 6, 6), complex
+        eta per eta_des, dimensionless.
+    title : str
+    """
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
+    for i, name in enumerate(AXES):
+        ax[0].loglog(omega, np.abs(open_loop[:, i, i]), lw=1.0, label=name)
+        ax[1].semilogx(omega, 20 * np.log10(np.abs(closed_loop[:, i, i])), lw=1.0, label=name)
+    ax[0].set_ylabel("|eta_i / v_i|, m/N or rad/(N m)")
+    ax[0].set_title("open loop (gravity compensated)", fontsize=9)
+    ax[1].set_ylabel("|eta_i / eta_des_i|, dB")
+    ax[1].set_title("closed loop, LQR baseline", fontsize=9)
+    ax[1].axhline(-3.0, ls=":", color="gray", lw=0.8)
+    for a in ax:
+        a.set_xlabel("omega, rad/s")
+        a.grid(alpha=0.3, which="both")
+        a.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     return fig
 

@@ -7,11 +7,13 @@ the Riccati equation's defining property (a stable closed loop) and its
 mapping onto the laws' signals [e; e_dot].
 """
 
+import re
+
 import numpy as np
 import pytest
 
 from auvrac.errors import BadInputError
-from auvrac.runtime.linearize import linearize, lqr_feedback
+from auvrac.runtime.linearize import frequency_response, linearize, lqr_feedback
 from auvrac.vehicle import load_vehicle
 
 from conftest import VEHICLES
@@ -42,7 +44,7 @@ def test_jacobians_match_finite_differences_of_the_compiled_model(loaded_model, 
     eta = np.r_[rng.normal(0, 5, 3), rng.uniform(-0.4, 0.4, 3)]
     nu = np.r_[rng.normal(0, 0.5, 3), rng.normal(0, 0.1, 3)]
     tau = rng.normal(0, 100, 6)
-    A, B, C, D = linearize(model, p, eta, nu, tau, gravity_compensated=compensated)
+    A, B, C, D = linearize(model, p, eta, nu, tau, gravity_compensated=compensated, trim=False)   # any point
     A_fd, B_fd = _fd(model, p, eta, nu, np.zeros(6) if compensated else tau, compensated)
     # central differences: error ~ h^2 f''' + eps f / h, about 1e-7 of the entries' scale here
     np.testing.assert_allclose(A, A_fd, atol=1e-6 * max(np.abs(A).max(), 1.0))
@@ -122,3 +124,28 @@ def test_as_statespace_wraps_or_says_how_to_install():
     else:
         ss = as_statespace(A, B, C, D)
         np.testing.assert_array_equal(ss.A, A)
+
+
+def test_a_moving_trim_needs_the_force_that_holds_it(loaded_model):
+    vehicle = load_vehicle("nps-auv2")
+    model = loaded_model("nps-auv2")
+    p = model.parameter_vector("p", vehicle.nominal_values())
+    eta, nu = np.array([0.0, 0.0, 5.0, 0.0, 0.0, 0.0]), np.array([1.5, 0, 0, 0, 0, 0])   # 1.5 m/s surge
+    with pytest.raises(BadInputError, match="not an equilibrium") as info:
+        linearize(model, p, eta, nu)
+    hold = np.array([float(v) for v in re.search(r"= \[([^\]]*)\]", info.value.fix).group(1).split(",")])
+    # the holding force is the drag at 1.5 m/s plus the restoring forces; with it the trim is one
+    A, B, _, _ = linearize(model, p, eta, nu, tau=hold)
+    assert hold[0] > 0 and np.isfinite(A).all()
+    with pytest.raises(BadInputError, match="attitude turns"):
+        linearize(model, p, eta, np.array([0, 0, 0, 0, 0, 0.1]), tau=np.zeros(6))
+
+
+def test_frequency_response_of_a_damped_mass():
+    # x = [z; w], m w_dot = -d w + u: H_z(j w) = 1 / (j w (m j w + d)), by hand
+    m, d = 4.0, 3.0
+    A, B = np.array([[0.0, 1.0], [0.0, -d / m]]), np.array([[0.0], [1.0 / m]])
+    omega = np.array([0.01, 0.75, 10.0])
+    H = frequency_response(A, B, np.eye(2), np.zeros((2, 1)), omega)
+    np.testing.assert_allclose(H[:, 0, 0], 1 / (1j * omega * (m * 1j * omega + d)), rtol=1e-12)
+    np.testing.assert_allclose(H[:, 1, 0], 1 / (m * 1j * omega + d), rtol=1e-12)

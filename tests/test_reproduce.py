@@ -33,7 +33,7 @@ def reproduction(tmp_path_factory, cache_dir):
 
 def test_every_promised_file_is_written(reproduction):
     out, summary = reproduction
-    for k in range(1, 12):
+    for k in range(1, 13):
         assert (out / "figures" / f"fig{k}.png").stat().st_size > 10_000
     for case in CASES + SATURATION_CASES + PE_CASES:
         for ext in ("npz", "json", "csv"):
@@ -43,6 +43,10 @@ def test_every_promised_file_is_written(reproduction):
     assert set(summary["cases"]) == set(CASES + SATURATION_CASES + PE_CASES)
     pe = summary["persistent_excitation"]["pe-theorem1"]["estimates"]
     assert all(e["relative_error"] < 0.05 and not e["started_at_true"] for e in pe.values())
+    fr = summary["frequency_response"]
+    assert fr["closed_loop_poles_max_real_1_per_s"] < 0
+    assert all(0.1 < b < 100 for b in fr["bandwidth_rad_per_s"].values())
+    assert "the linearised vehicle (Fig. 12)" in md
     assert "persistent excitation (Fig. 11)" in md and "| X_u\\|u\\| |" in md
     assert "Beyond the paper: actuator limits" in md and "Beyond the paper: campaigns" in md
     assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
