@@ -445,8 +445,49 @@ def _baselines_lines(data: list) -> list[str]:
         lines.append(f"| {b['case']} | {b['law']} | {rms['roll']:.3g} / {rms['pitch']:.3g} / {rms['yaw']:.3g} | "
                      f"{b['max_abs_error_after_settling']['z']:.3g} | {b['peak_force_N']:.4g} | "
                      f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
+    lines += ["", "Where the paper's law wins, ties and loses (within 10 % is a tie; the case's own measure: "
+              "RMS roll error in Case I, whose disturbance is roll noise; max depth error in Case II, whose "
+              "biased sine acts in heave; and control energy in both):", ""]
+    lines += [f"- {v}" for v in baseline_verdicts(data)]
     lines.append("")
     return lines
+
+
+#: The measure each case is judged by in :func:`baseline_verdicts`: (label, row key, axis, unit).
+BASELINE_MEASURES = {"case1-rho0.3": ("RMS roll error", "rms_error_after_settling", "roll", "deg"),
+                     "case2": ("max depth error", "max_abs_error_after_settling", "z", "m")}
+
+
+def baseline_verdicts(rows: list[dict], tie: float = 0.1) -> list[str]:
+    """Per case and baseline: does the paper's law win, tie or lose, on the case's error and on energy.
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``summary["baselines"]``: one per (case, law); the paper's law has ``label == "paper's law"``.
+    tie : float
+        Relative difference within which the two tie.
+    """
+    def verdict(ours: float, theirs: float) -> str:
+        if ours < (1 - tie) * theirs:
+            return "wins"
+        return "loses" if ours > (1 + tie) * theirs else "ties"
+
+    out = []
+    for case, (label, key, axis, unit) in BASELINE_MEASURES.items():
+        case_rows = [r for r in rows if r["case"] == case]
+        paper = next((r for r in case_rows if r["label"] == "paper's law"), None)
+        if paper is None:
+            continue
+        for r in case_rows:
+            if r is paper:
+                continue
+            a, b = paper[key][axis], r[key][axis]
+            ea, eb = paper["control_energy_force_N2s"], r["control_energy_force_N2s"]
+            out.append(f"{case}, {paper['law']} against {r['law']}: {verdict(a, b)} on {label} "
+                       f"({a:.3g} against {b:.3g} {unit}), {verdict(ea, eb)} on control energy "
+                       f"({ea:.4g} against {eb:.4g} N^2 s)")
+    return out
 
 
 def _campaigns_lines(data: dict) -> list[str]:

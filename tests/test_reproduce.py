@@ -16,7 +16,7 @@ import pytest
 from auvrac.cli import main
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.study import CASES, PE_CASES, SATURATION_CASES, SETTLE_TIME
+from auvrac.study import CASES, PE_CASES, SATURATION_CASES, SETTLE_TIME, baseline_verdicts
 
 # One reproduction per run: every test of this file on the same xdist worker.
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reproduction")]
@@ -180,3 +180,17 @@ def test_integrated_inequality_can_fail(ensured):
     assert integrated_inequality(result, scenario)["holds"]
     result.signals["V"] = result["V"] + np.linspace(0, 10 * result["V"][0], result.t.size)  # V grows
     assert not integrated_inequality(result, scenario)["holds"]
+
+
+def test_baseline_verdicts_win_tie_and_lose_by_ten_percent():
+    def row(law, label, z, energy):
+        return {"case": "case2", "law": law, "label": label, "control_energy_force_N2s": energy,
+                "max_abs_error_after_settling": {"z": z}}
+
+    rows = [row("remark5", "paper's law", 0.02, 100.0), row("a", "a", 0.0225, 50.0), row("b", "b", 0.019, 100.0),
+            row("c", "c", 0.01, 200.0)]
+    v = baseline_verdicts(rows)
+    assert v[0].startswith("case2, remark5 against a: wins on max depth error (0.02 against 0.0225 m), loses on")
+    assert "against b: ties on max depth error" in v[1] and "ties on control energy" in v[1]
+    assert "against c: loses on max depth error" in v[2] and "wins on control energy" in v[2]
+    assert len(v) == 3
