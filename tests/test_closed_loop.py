@@ -240,3 +240,23 @@ def test_a_scale_factor_for_a_coefficient_the_plant_lacks_names_it(ensured):
         build_closed_loop(bad)
     assert info.value.key == "uncertainty.scale.N_pdot"
     assert "X_udot" in str(info.value)                       # the fix lists the plant's coefficients
+
+
+def test_measured_alpha_is_the_largest_inertia_mismatch_and_rate(ensured):
+    # alpha1 = max ||M_eta - M0||_2 and alpha2 = max ||M_eta_dot||_2 over the run (the constants the
+    # proof's bounds need), recomputed here from the recorded M_eta: its rate by central differences
+    # of the output (step 0.05 s, the motion's time scale ~ 2 s: a 1e-3 relative error).
+    sc = ensured(load_scenario("case2")).replace_run(duration=20.0)
+    r = simulate(sc)
+    loop = build_closed_loop(sc)
+    M = r["M_eta"]                                             # (k, 6, 6)
+    alpha1 = max(np.linalg.norm(Mk - loop.M0, 2) for Mk in M)
+    rate = np.gradient(M, r.t, axis=0)
+    alpha2 = max(np.linalg.norm((Rk + Rk.T) / 2, 2) for Rk in rate[1:-1])
+    measured = r.metadata["alpha_true"] if "alpha_true" in r.metadata else None
+    if measured is None:
+        r["V"]                                                 # measuring alpha fills the metadata
+        measured = r.metadata["alpha_true"]
+    assert measured["alpha1"] == pytest.approx(alpha1, rel=1e-9)
+    assert measured["alpha2"] == pytest.approx(alpha2, rel=1e-2)
+    assert measured["alpha2"] > 1.0 and measured["alpha"] == max(measured["alpha1"], measured["alpha2"])

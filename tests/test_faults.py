@@ -450,3 +450,21 @@ def test_stale_temporaries_are_removed(private_cache):
     proc = cli("generate", "remus100", cache=private_cache)
     assert proc.returncode == 0, proc.stderr
     assert not stale.exists() and fresh.exists()
+
+
+def test_ctrl_c_inside_simulate_keeps_the_run_up_to_there(ensured):
+    # The same path in-process: a KeyboardInterrupt raised while integrating (here from the
+    # progress callback, as Python raises it from SIGINT) ends the run with status -2.
+    from auvrac.runtime.simulate import simulate
+
+    sc = ensured(load_scenario("case1-rho1")).replace_run(duration=40.0)
+    calls = []
+
+    def progress(t, t_end):
+        calls.append(t)
+        raise KeyboardInterrupt
+
+    r = simulate(sc, progress=progress)
+    assert calls and r.status == -2 and "Interrupted (Ctrl-C)" in r.message
+    assert 0 < r.t[-1] < 40.0 and r.t[-1] == pytest.approx(calls[0])
+    assert np.all(np.isfinite(r.y))

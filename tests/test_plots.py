@@ -86,3 +86,25 @@ def test_rho_sweep_figure_is_the_mean_rms_attitude_error_per_rho_in_degrees():
         expected = [np.rad2deg(rms[rho == r, k]).mean() for r in (1e-3, 1e-1, 10.0)]
         np.testing.assert_allclose(lines[axis].get_ydata(), expected)
     plt.close(fig)
+
+
+def test_baseline_figure_centres_each_case_group_and_plots_rms_and_peak():
+    def row(case, label, roll, peak):
+        return {"case": case, "label": label, "peak_force_N": peak,
+                "rms_error_after_settling": {"roll": roll, "pitch": 0.0, "yaw": 0.0}}
+
+    laws = ("paper's law", "pd", "lqr")
+    rows = [row(c, law, 3.0 * (k + 1) + j, 1000.0 * (j + 1)) for k, c in enumerate(("c1", "c2"))
+            for j, law in enumerate(laws)]
+    fig = plots.fig_baselines(rows)
+    left, right = fig.axes[:2]
+    bars = left.patches
+    assert len(bars) == 6
+    width = 0.8 / 3
+    # law j of case k is centred at k + (j - 1) width: the group of three straddles the case's tick
+    centres = sorted(b.get_x() + b.get_width() / 2 for b in bars)
+    np.testing.assert_allclose(centres, [-width, 0, width, 1 - width, 1, 1 + width], atol=1e-12)
+    heights = {round(b.get_x() + b.get_width() / 2, 9): b.get_height() for b in bars}
+    assert heights[round(1 + width, 9)] == pytest.approx(np.sqrt((6.0 + 2) ** 2 / 3))   # RMS of (roll, 0, 0)
+    assert sorted(b.get_height() for b in right.patches) == [1.0, 1.0, 2.0, 2.0, 3.0, 3.0]   # kN
+    plt.close(fig)

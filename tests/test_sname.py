@@ -14,6 +14,10 @@ from auvrac.sname import parse_added_mass, parse_damping
     ("K_up", 3, ((0, False), (3, False)), 3),
     ("X_u", 0, ((0, False),), 0),
     ("X_vv", 0, ((1, False), (1, False)), 1),
+    # one plain factor beside an absolute value that is not the row's (Fossen's cross-flow terms)
+    ("Y_r|v|", 1, ((5, False), (1, True)), 5),
+    ("N_v|r|", 5, ((1, False), (5, True)), 1),
+    ("Z_uvq", 2, ((0, False), (1, False), (4, False)), 4),     # three plain factors: the last written
 ])
 def test_damping_names(name, row, factors, column):
     d = parse_damping(name)
