@@ -466,5 +466,8 @@ def test_ctrl_c_inside_simulate_keeps_the_run_up_to_there(ensured):
 
     r = simulate(sc, progress=progress)
     assert calls and r.status == -2 and "Interrupted (Ctrl-C)" in r.message
+    from auvrac.runtime.result import STATUS
+
+    assert STATUS[r.status] == "interrupted" and STATUS[0] == "success" and len(STATUS) == 7
     assert 0 < r.t[-1] < 40.0 and r.t[-1] == pytest.approx(calls[0])
     assert np.all(np.isfinite(r.y))

@@ -118,6 +118,22 @@ def test_compile_failure_reports_stderr(private_bundle):
     assert not (cache / "lib" / "libbroken.so").exists()
 
 
+def test_a_library_that_does_not_load_is_refused_with_the_loaders_message(private_bundle, tmp_path):
+    # A "compiler" that exits 0 but writes garbage: the load check in a child process fails, and
+    # the error quotes the loader's last line, not just an exit status.
+    vehicle, report, cache = private_bundle
+    manifest = json.loads((report.folder / "manifest.json").read_text())
+    manifest["library"] = "libgarbage.so"
+    cc = tmp_path / "garbage-cc"
+    cc.write_text('#!/bin/sh\nwhile [ "$1" != "-o" ]; do shift; done\necho "not a library" > "$2"\n')
+    cc.chmod(0o755)
+    with pytest.raises(BuildError, match="does not load") as info:
+        compile_library(report.folder, manifest, cache, compiler=str(cc))
+    message = str(info.value)
+    assert "exit status" not in message and len(message.split("does not load:")[1].strip()) > 10, message
+    assert not (cache / "lib" / "libgarbage.so").exists()
+
+
 def test_cli_generate_is_idempotent(tmp_path, capsys):
     assert main(["generate", "bluerov2-heavy", "--cache", str(tmp_path)]) == 0
     assert main(["generate", "bluerov2-heavy", "--cache", str(tmp_path)]) == 0
