@@ -50,6 +50,28 @@ def test_every_angle_key_is_in_degrees():
     assert (z.axis, z.amplitude, z.phase) == (2, 0.5, 0.0)     # positions stay in m
 
 
+def test_four_sines_on_one_axis_add_up_and_a_fifth_is_refused(ensured):
+    # eta_des = x_f + sum A sin(w t + phi): the run's eta_des minus its filter state is the sum,
+    # by hand, of the four yaw sines docs/formats.md allows on one axis.
+    from auvrac.errors import ScenarioError
+    from auvrac.runtime.scenario import Sine
+
+    base = ensured(load_scenario("pe-theorem1"))
+    sines = tuple(Sine(5, a, w, ph) for a, w, ph in ((0.1, 0.5, 0.0), (0.05, 1.1, 0.3), (0.02, 2.3, 1.0),
+                                                      (0.01, 3.7, -0.4)))
+    sc = dataclasses.replace(base, reference=dataclasses.replace(base.reference, sines=sines)).replace_run(
+        duration=2.0)
+    r = simulate(sc)
+    expected = sum(a * np.sin(w * r.t + ph) for _, a, w, ph in ((s.axis, s.amplitude, s.frequency, s.phase)
+                                                                 for s in sines))
+    np.testing.assert_allclose(r["eta_des"][5] - r["filter"][5], expected, atol=1e-12)
+    np.testing.assert_allclose(r["eta_des"][:5] - r["filter"][:5], 0.0, atol=1e-12)
+    five = dataclasses.replace(sc, reference=dataclasses.replace(sc.reference, sines=(*sines, Sine(5, 0.01, 4.0, 0.0))))
+    with pytest.raises(ScenarioError, match=r"more than 4 sines on one axis") as info:
+        build_closed_loop(five)
+    assert info.value.key == "reference.sines[4]"
+
+
 def test_a_set_point_in_degrees_is_reached_in_radians(ensured):
     # case2 asks for 20 deg of yaw: after 40 s the desired and the actual yaw are 0.349 rad.
     scenario = ensured(load_scenario("case2")).replace_run(duration=40.0)
