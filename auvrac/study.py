@@ -28,6 +28,7 @@ from auvrac.pipeline import ensure_all, ensure_for
 from auvrac.runtime import plots
 from auvrac.runtime.build import atomic_write
 from auvrac.runtime.cache import file_mode
+from auvrac.runtime.integration import REACHED_END
 from auvrac.runtime.result import Result
 from auvrac.runtime.scenario import Scenario, load_scenario
 from auvrac.runtime.simulate import simulate
@@ -87,7 +88,10 @@ SATURATION_CASES = tuple(c for st in SATURATION_STUDIES for c in (st.plain, st.a
 PE_CASES = ("pe-theorem1", "pe-theorem2")
 #: Baselines (derive/baselines.py) run on the cases of :data:`BASELINE_CASES`, against the paper's law.
 BASELINES = ("computed-torque", "slotine-li", "slotine-li-robust", "pd-gravity", "lqr")
-BASELINE_CASES = ("case1-rho0.3", "case2")
+BASELINE_CASES = ("case1-rho0.3", "case2", "pe-theorem1")
+#: Where a robust baseline takes its gamma_beta, delta and sigma: the paper's Theorem 2-type law on
+#: the same vehicle.
+ROBUST_GAINS = {"case1-rho0.3": "case2", "case2": "case2", "pe-theorem1": "pe-theorem2"}
 #: Beyond the paper: the shipped campaigns (runtime/campaigns), with the ``campaign`` extra.
 CAMPAIGNS = ("case2-montecarlo", "rho-sweep")
 #: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
@@ -434,9 +438,10 @@ def _pe_lines(data: dict) -> list[str]:
 def _baselines_lines(data: list) -> list[str]:
     """The baselines against the paper's laws (Fig. 9)."""
     lines = ["## Beyond the paper: baselines (Fig. 9)", "",
-              "Same vehicle, disturbances, K and Gamma; the robust baseline with Case II's gamma_beta, delta, "
-              "sigma; the LQR weighted to the same position stiffness (Q = diag(K_ii^2) on positions and "
-              "velocities, R = I). The baselines carry no certificate (`auvrac verify --controller "
+              "Same vehicle, disturbances, K and Gamma; the robust baseline with gamma_beta, delta and sigma "
+              "of the paper's robust law on the same vehicle; the LQR weighted to the same position "
+              "stiffness (Q = diag(K_ii^2) on positions and velocities, R = I). The baselines carry no "
+              "certificate (`auvrac verify --controller "
               "computed-torque` says which obligation fails).", "",
               "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
               "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
@@ -447,7 +452,8 @@ def _baselines_lines(data: list) -> list[str]:
                      f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
     lines += ["", "Where the paper's law wins, ties and loses (within 10 % is a tie; the case's own measure: "
               "RMS roll error in Case I, whose disturbance is roll noise; max depth error in Case II, whose "
-              "biased sine acts in heave; and control energy in both):", ""]
+              "biased sine acts in heave; RMS surge error on the PE reference (pe-theorem1); and control "
+              "energy in each):", ""]
     lines += [f"- {v}" for v in baseline_verdicts(data)]
     lines.append("")
     return lines
@@ -455,7 +461,8 @@ def _baselines_lines(data: list) -> list[str]:
 
 #: The measure each case is judged by in :func:`baseline_verdicts`: (label, row key, axis, unit).
 BASELINE_MEASURES = {"case1-rho0.3": ("RMS roll error", "rms_error_after_settling", "roll", "deg"),
-                     "case2": ("max depth error", "max_abs_error_after_settling", "z", "m")}
+                     "case2": ("max depth error", "max_abs_error_after_settling", "z", "m"),
+                     "pe-theorem1": ("RMS surge tracking error", "rms_error_after_settling", "x", "m")}
 
 
 def baseline_verdicts(rows: list[dict], tie: float = 0.1) -> list[str]:
@@ -481,6 +488,13 @@ def baseline_verdicts(rows: list[dict], tie: float = 0.1) -> list[str]:
             continue
         for r in case_rows:
             if r is paper:
+                continue
+            stopped = [x for x in (paper, r) if x["status"] != REACHED_END]
+            if stopped:
+                who = " and ".join(x["law"] for x in stopped)
+                out.append(f"{case}, {paper['law']} against {r['law']}: "
+                           f"{'loses' if paper in stopped else 'wins'}: the run of {who} stopped early "
+                           f"({stopped[0]['status']})")
                 continue
             a, b = paper[key][axis], r[key][axis]
             ea, eb = paper["control_energy_force_N2s"], r["control_energy_force_N2s"]
@@ -645,11 +659,12 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
 
 def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
     """``scenario`` under baseline ``law``: same vehicle, disturbances, gains K and Gamma; a robust
-    baseline takes Case II's gamma_beta, delta and sigma (the paper's law's); the LQR is weighted
-    to the same position stiffness K."""
-    case2 = load_scenario("case2").controller
-    ctl = dataclasses.replace(scenario.controller, law=law, gamma_beta=case2.gamma_beta, delta=case2.delta,
-                              sigma=case2.sigma)
+    baseline takes gamma_beta, delta and sigma from the paper's robust law on the same vehicle
+    (:data:`ROBUST_GAINS`; Case II's for a scenario not listed); the LQR is weighted to the same
+    position stiffness K."""
+    robust = load_scenario(ROBUST_GAINS.get(scenario.name, "case2")).controller
+    ctl = dataclasses.replace(scenario.controller, law=law, gamma_beta=robust.gamma_beta, delta=robust.delta,
+                              sigma=robust.sigma)
     if law == "lqr":
         # weights that give the LQR the paper's position stiffness K at low frequency (k_p = sqrt(q / r)):
         # Q = diag(K_ii^2) on positions and on velocities, R = I
@@ -659,7 +674,7 @@ def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
 
 
 def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log) -> dict[str, Path]:
-    """The baselines on Case I and Case II, against the paper's law: a table and Fig. 9."""
+    """The baselines on Case I, Case II and the PE reference, against the paper's law: a table and Fig. 9."""
     rows = []
     runs = {}
     for case in BASELINE_CASES:

@@ -54,7 +54,10 @@ from .inputs import Segment, noise_inputs, segments, time_grid
 from .interrupt import InterruptFlag
 
 __all__ = ["METHODS", "JACOBIAN_WEIGHT", "PROBE_OUTPUTS", "ADAMS_STEPS_PER_OUTPUT", "ADAMS_TOLERANCE_FACTOR",
-           "Integration", "integrate", "tolerances", "work"]
+           "REACHED_END", "Integration", "integrate", "tolerances", "work"]
+
+#: The message of a run that reached its end time.
+REACHED_END = "The run reached the end time."
 
 #: The CVODES configurations a run chooses between (options besides the tolerances).
 METHODS = {
@@ -180,7 +183,7 @@ class Integration:
             self.attainable = np.ones(self.grid.size, bool)
         self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
         self.reached = 0
-        self.status, self.message = 0, "The run reached the end time."
+        self.status, self.message = 0, REACHED_END
         self.flag = flag
         self.method = None if run.method == "auto" else run.method
         self._sticky_bdf = False

@@ -183,14 +183,16 @@ def test_integrated_inequality_can_fail(ensured):
 
 
 def test_baseline_verdicts_win_tie_and_lose_by_ten_percent():
-    def row(law, label, z, energy):
+    def row(law, label, z, energy, status="The run reached the end time."):
         return {"case": "case2", "law": law, "label": label, "control_energy_force_N2s": energy,
-                "max_abs_error_after_settling": {"z": z}}
+                "max_abs_error_after_settling": {"z": z}, "status": status}
 
     rows = [row("remark5", "paper's law", 0.02, 100.0), row("a", "a", 0.0225, 50.0), row("b", "b", 0.019, 100.0),
-            row("c", "c", 0.01, 200.0)]
+            row("c", "c", 0.01, 200.0), row("d", "d", 1e-3, 1.0, "Stopped at t = 0.6 s: the control force ...")]
     v = baseline_verdicts(rows)
     assert v[0].startswith("case2, remark5 against a: wins on max depth error (0.02 against 0.0225 m), loses on")
     assert "against b: ties on max depth error" in v[1] and "ties on control energy" in v[1]
     assert "against c: loses on max depth error" in v[2] and "wins on control energy" in v[2]
-    assert len(v) == 3
+    assert v[3] == ("case2, remark5 against d: wins: the run of d stopped early "
+                    "(Stopped at t = 0.6 s: the control force ...)")
+    assert len(v) == 4
