@@ -303,7 +303,8 @@ def _markdown(summary: dict) -> str:
         lines += _case_lines(name, m)
     sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
                 "persistent_excitation": _pe_lines, "frequency_response": _frequency_lines,
-                "baselines": _baselines_lines, "campaigns": _campaigns_lines}
+                "baselines": _baselines_lines, "baseline_montecarlo": _baseline_montecarlo_lines,
+                "campaigns": _campaigns_lines}
     for key, section in sections.items():
         if key in summary:
             lines += section(summary[key])
@@ -739,6 +740,52 @@ def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[
     return files
 
 
+#: Runs of the Monte Carlo per law (:func:`_baseline_montecarlo`): the first draws of case2-montecarlo.
+BASELINE_MONTECARLO_RUNS = 20
+
+
+def _baseline_montecarlo(scenarios: dict, cache, log) -> dict:
+    """Case II's Monte Carlo per law, so that the comparison is not one lucky run.
+
+    Every law gets the same first :data:`BASELINE_MONTECARLO_RUNS` draws of the shipped
+    case2-montecarlo campaign (added mass, damping, inertia seed, disturbance amplitude
+    and phase), a paired comparison; the measure is the max depth error after settling.
+    """
+    from auvrac.runtime.campaign_file import apply_overrides, load_campaign
+
+    campaign = load_campaign("case2-montecarlo")
+    case2 = scenarios["case2"]
+    laws = (case2.controller.law, *BASELINES)
+    out: dict = {"runs": min(BASELINE_MONTECARLO_RUNS, campaign.size), "laws": {}}
+    # apply_overrides rebuilds a scenario from its document: the draw first, then the run settings
+    # (a shortened study) and the law
+    draws = [dataclasses.replace(apply_overrides(case2, campaign.overrides(k)), run=case2.run)
+             for k in range(out["runs"])]
+    for law in laws:
+        depth, failed = [], 0
+        for drawn in draws:
+            r = simulate(drawn if law == case2.controller.law else baseline_scenario(drawn, law), cache=cache)
+            if r.message != REACHED_END:
+                failed += 1
+                continue
+            depth.append(_metrics(r, SETTLE_TIME)["max_abs_error_after_settling"]["z"])
+        q = np.quantile(depth, [0.5, 0.95, 1.0]) if depth else np.full(3, np.nan)
+        out["laws"][law] = {"failed": failed, "median_m": float(q[0]), "p95_m": float(q[1]), "max_m": float(q[2])}
+    log(f"baseline Monte Carlo: {len(laws)} laws x {out['runs']} runs")
+    return out
+
+
+def _baseline_montecarlo_lines(data: dict) -> list[str]:
+    """The Monte Carlo per law (same draws for every law)."""
+    lines = [f"### Case II, Monte Carlo per law: the first {data['runs']} draws of case2-montecarlo, the same "
+             "for every law", "", "| law | max depth error after settling: median | 95 % | max | failed |",
+             "|---|---|---|---|---|"]
+    for law, m in data["laws"].items():
+        lines.append(f"| {law} | {m['median_m']:.3g} m | {m['p95_m']:.3g} m | {m['max_m']:.3g} m | {m['failed']} |")
+    lines.append("")
+    return lines
+
+
 def _frequency_response(summary: dict, scenarios: dict, cache, out: Path) -> dict[str, Path]:
     """Case II's vehicle linearised at its set-point, open loop and under the LQR baseline (Fig. 12).
 
@@ -826,6 +873,7 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
     files.update(_baselines(summary, results, scenarios, out, cache, log))
+    summary["baseline_montecarlo"] = _baseline_montecarlo(scenarios, cache, log)
     files.update(_frequency_response(summary, scenarios, cache, out))
     campaign_files = _campaigns(summary, out, cache, duration, log, workers)
     for key, path in campaign_files.items():

@@ -68,6 +68,19 @@ def test_baselines_are_compared(reproduction):
         assert 0.5 * ct["max_abs_error_after_settling"]["z"] < z < 2 * ct["max_abs_error_after_settling"]["z"], law
 
 
+def test_the_comparison_holds_over_a_monte_carlo_not_one_run(reproduction):
+    _, summary = reproduction
+    mc = summary["baseline_montecarlo"]
+    laws = mc["laws"]
+    assert mc["runs"] == 20 and set(laws) == {"remark5", "computed-torque", "slotine-li", "slotine-li-robust",
+                                              "pd-gravity", "lqr"}
+    assert all(m["failed"] == 0 for m in laws.values())
+    # over every draw Remark 5's worst depth error is below the best of the laws without a robust term
+    for law in ("computed-torque", "slotine-li", "pd-gravity", "lqr"):
+        assert laws["remark5"]["max_m"] < 0.5 * laws[law]["median_m"], law
+    assert laws["slotine-li-robust"]["max_m"] < laws["remark5"]["median_m"]
+
+
 def test_campaigns_answer_with_numbers(reproduction):
     _, summary = reproduction
     mc = summary["campaigns"]["case2-montecarlo"]
