@@ -203,8 +203,9 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
         Trim position and attitude, m and rad.
     nu : array (6,), optional
         Trim body velocities, m/s and rad/s (default 0).
-    tau : array (6,), optional
-        Trim body force, N and N m (default: the restoring forces, hovering).
+    tau : array (6,) or "hold", optional
+        Trim body force, N and N m (default: the restoring forces, hovering); "hold":
+        the force that holds ``nu``, e.g. a forward-speed trim ``nu = [u0, 0, 0, 0, 0, 0]``.
     gravity_compensated : bool
         The input is an earth-frame force v with tau = J^T (g_eta + v).
     cache : path, optional

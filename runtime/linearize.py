@@ -29,7 +29,7 @@ TRIM_TOLERANCE = 1e-9
 
 
 def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarray | None = None,
-              tau: np.ndarray | None = None, gravity_compensated: bool = False, trim: bool = True
+              tau: np.ndarray | str | None = None, gravity_compensated: bool = False, trim: bool = True
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, C, D) of the model at a trim point, x = [eta; nu] (12), y = x.
 
@@ -43,9 +43,11 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
         Trim position and attitude, m and rad (|pitch| < 90 deg).
     nu : ndarray (6,), optional
         Trim body velocities, m/s and rad/s (default 0).
-    tau : ndarray (6,), optional
+    tau : ndarray (6,) or "hold", optional
         Trim body force, N and N m (default: the restoring forces g(eta), i.e.
-        hovering; ignored when ``gravity_compensated``).
+        hovering; ignored when ``gravity_compensated``). ``"hold"``: the force that
+        holds ``nu`` (drag, Coriolis and restoring forces balanced), e.g. for a
+        forward-speed trim.
     gravity_compensated : bool
         Input v (earth frame, N and N m) with tau = J^T (g_eta + v), trimmed at v = 0.
     trim : bool
@@ -78,17 +80,25 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
     f, J, g_eta = (model.symbolic(q) for q in ("forward_dynamics", "J", "g_eta"))
     x, u = ca.MX.sym("x", 12), ca.MX.sym("u", 6)
     e, n = x[:6], x[6:]
+    hold = isinstance(tau, str)
+    if hold and tau != "hold":
+        raise BadInputError(f"tau = {tau!r} is not a force", 'give 6 numbers (N, N m) or "hold"')
     if gravity_compensated:
         force = ca.mtimes(J(e).T, g_eta(e, p) + u)
         u0 = np.zeros(6)
     else:
         force = u
-        u0 = np.array(ca.mtimes(J(eta).T, g_eta(eta, p))).ravel() if tau is None else np.asarray(tau, float)
+        u0 = (np.array(ca.mtimes(J(eta).T, g_eta(eta, p))).ravel() if tau is None or hold
+              else np.asarray(tau, float))
     eta_dot, nu_dot = f(e, n, force, p)
     rhs = ca.vertcat(eta_dot, nu_dot)
     jac = ca.Function("linearization", [x, u], [ca.jacobian(rhs, x), ca.jacobian(rhs, u)])
     A, B = (np.array(m) for m in jac(np.r_[eta, nu], u0))
     residual = np.array(ca.Function("residual", [x, u], [rhs])(np.r_[eta, nu], u0)).ravel()
+    if hold:        # nu_dot is affine in the input: u0 - B_nu^-1 nu_dot holds nu
+        u0 = u0 - np.linalg.solve(B[6:], residual[6:])
+        A, B = (np.array(m) for m in jac(np.r_[eta, nu], u0))
+        residual = np.array(ca.Function("residual", [x, u], [rhs])(np.r_[eta, nu], u0)).ravel()
     scale = TRIM_TOLERANCE * (1.0 + np.abs(nu).max())
     if trim and np.abs(residual[3:6]).max() > scale:
         raise BadInputError(f"the trim is not an equilibrium: its attitude turns (Euler-angle rates "
@@ -96,11 +106,12 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
                             "linearise with zero angular velocities nu[3:6]")
     if trim and np.abs(residual[6:]).max() > scale:
         # nu_dot is affine in the input: the input that holds nu is u0 - B_nu^-1 nu_dot
-        hold = u0 - np.linalg.solve(B[6:], residual[6:])
+        holding = u0 - np.linalg.solve(B[6:], residual[6:])
         what = "v (earth frame)" if gravity_compensated else "tau (body frame)"
         raise BadInputError(f"the trim is not an equilibrium: nu_dot = {np.array2string(residual[6:], precision=4)} "
                             f"there", f"give the input that holds nu, {what} = "
-                            f"{np.array2string(hold, precision=6, separator=', ')} N and N m, or nu = 0")
+                            f"{np.array2string(holding, precision=6, separator=', ')} N and N m "
+                            '(or tau="hold"), or nu = 0')
     return A, B, np.eye(12), np.zeros((12, 6))
 
 

@@ -137,6 +137,14 @@ def test_a_moving_trim_needs_the_force_that_holds_it(loaded_model):
     # the holding force is the drag at 1.5 m/s plus the restoring forces; with it the trim is one
     A, B, _, _ = linearize(model, p, eta, nu, tau=hold)
     assert hold[0] > 0 and np.isfinite(A).all()
+    A2, B2, _, _ = linearize(model, p, eta, nu, tau="hold")            # the same trim, found by the call
+    np.testing.assert_allclose(A2, A, rtol=1e-5, atol=1e-9)          # (the message rounds to 6 digits)
+    # forward speed puts the surge drag's slope into A: d u_dot / d u = 2 X_u|u| |u| / (m - X_udot), by hand
+    # from the file's dimensional values (to 1e-3: M^-1 couples surge weakly to the other axes)
+    slope = 2 * vehicle.damping["X_u|u|"] * 1.5 / (vehicle.mass - vehicle.added_mass["X_udot"])
+    assert A[6, 6] == pytest.approx(slope, rel=1e-3) and slope < 0
+    with pytest.raises(BadInputError, match="not a force"):
+        linearize(model, p, eta, nu, tau="hover")
     with pytest.raises(BadInputError, match="attitude turns"):
         linearize(model, p, eta, np.array([0, 0, 0, 0, 0, 0.1]), tau=np.zeros(6))
 
