@@ -174,6 +174,9 @@ def _metrics(r: Result, settle: float) -> dict:
                                              strict=True)),
         "max_abs_error_after_settling": dict(zip(AXES, (np.abs(e[:, k]).max(axis=1) * angles).tolist(),
                                                  strict=True)),
+        # IAE over the whole run, trapezoidal (m s, deg s)
+        "iae": dict(zip(AXES, (np.sum((np.abs(e[:, 1:]) + np.abs(e[:, :-1])) / 2 * np.diff(t), axis=1)
+                               * angles).tolist(), strict=True)),
         "peak_force_N": float(force.max()), "peak_moment_Nm": float(moment.max()),
         "control_energy_force_N2s": float(np.sum(force**2 * dt)),
         "control_energy_moment_N2m2s": float(np.sum(moment**2 * dt)),
@@ -445,11 +448,14 @@ def _baselines_lines(data: list) -> list[str]:
               "certificate (`auvrac verify --controller "
               "computed-torque` says which obligation fails).", "",
               "| case | law | RMS roll / pitch / yaw after settling, deg | max depth error after settling, m "
-              "| peak force, N | control energy, N^2 s | status |", "|---|---|---|---|---|---|---|"]
+              "| IAE x + y + z, m s | IAE roll + pitch + yaw, deg s | peak force, N | control energy, N^2 s "
+              "| status |", "|---|---|---|---|---|---|---|---|---|"]
     for b in data:
         rms = b["rms_error_after_settling"]
         lines.append(f"| {b['case']} | {b['law']} | {rms['roll']:.3g} / {rms['pitch']:.3g} / {rms['yaw']:.3g} | "
-                     f"{b['max_abs_error_after_settling']['z']:.3g} | {b['peak_force_N']:.4g} | "
+                     f"{b['max_abs_error_after_settling']['z']:.3g} | "
+                     f"{sum(b['iae'][a] for a in AXES[:3]):.3g} | {sum(b['iae'][a] for a in AXES[3:]):.3g} | "
+                     f"{b['peak_force_N']:.4g} | "
                      f"{b['control_energy_force_N2s']:.4g} | {b['status']} |")
     lines += ["", "Where the paper's law wins, ties and loses (within 10 % is a tie; the case's own measure: "
               "RMS roll error in Case I, whose disturbance is roll noise; max depth error in Case II, whose "
@@ -687,7 +693,7 @@ def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, 
         rows.append({"case": case, "law": law, "status": r.message,
                      "label": "paper's law" if law not in BASELINES else law,
                      "rms_error_after_settling": m["rms_error_after_settling"],
-                     "max_abs_error_after_settling": m["max_abs_error_after_settling"],
+                     "max_abs_error_after_settling": m["max_abs_error_after_settling"], "iae": m["iae"],
                      "peak_force_N": m["peak_force_N"], "peak_moment_Nm": m["peak_moment_Nm"],
                      "control_energy_force_N2s": m["control_energy_force_N2s"]})
     log(f"baselines: {len(runs) - len(BASELINE_CASES)} runs")

@@ -68,6 +68,20 @@ def test_baselines_are_compared(reproduction):
         assert 0.5 * ct["max_abs_error_after_settling"]["z"] < z < 2 * ct["max_abs_error_after_settling"]["z"], law
 
 
+def test_iae_is_the_integral_of_the_absolute_error(reproduction):
+    out, summary = reproduction
+    data = np.load(out / "results" / "case2.npz")
+    t, e = data["t"], data["e"]
+    # Simpson's rule on the stored trajectory (a different quadrature from the summary's trapezoid)
+    from scipy.integrate import simpson
+
+    iae = summary["cases"]["case2"]["iae"]
+    assert iae["z"] == pytest.approx(simpson(np.abs(e[2]), x=t), rel=1e-3)
+    assert iae["yaw"] == pytest.approx(np.degrees(simpson(np.abs(e[5]), x=t)), rel=1e-3)
+    rows = {(b["case"], b["law"]): b for b in summary["baselines"]}
+    assert rows[("case2", "remark5")]["iae"]["z"] < rows[("case2", "computed-torque")]["iae"]["z"]
+
+
 def test_the_comparison_holds_over_a_monte_carlo_not_one_run(reproduction):
     _, summary = reproduction
     mc = summary["baseline_montecarlo"]
