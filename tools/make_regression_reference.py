@@ -1,6 +1,11 @@
 """Store the shipped scenarios' trajectories as regression references (tests/data/regression/).
 
     .venv/bin/python tools/make_regression_reference.py [SCENARIO ...]
+    .venv/bin/python tools/make_regression_reference.py --baselines
+
+A name CASE+LAW is the reproduction's baseline LAW on the shipped scenario CASE
+(``auvrac.study.baseline_scenario``); ``--baselines`` stores every baseline on
+BASELINE_REGRESSION_CASES (tests/test_regression.py's BASELINE_RUNS, which must agree).
 
 For each shipped scenario: the state every second from a run at the scenario's
 own tolerances and from a run at tight tolerances (rtol = atol = 1e-8), with the
@@ -34,11 +39,30 @@ ACTUATED_WINDOW = 20.0
 REPRODUCIBLE = 100.0
 
 
+#: The cases whose baseline runs are stored (the PE reference's computed torque diverges by design).
+BASELINE_REGRESSION_CASES = ("case1-rho0.3", "case2")
+
+
+def scenario_for(name: str):
+    """A shipped scenario, or CASE+LAW: the reproduction's baseline LAW on CASE."""
+    if "+" in name:
+        from auvrac.study import baseline_scenario
+
+        case, law = name.split("+", 1)
+        return baseline_scenario(load_scenario(case), law)
+    return load_scenario(name)
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    for name in sys.argv[1:] or shipped_scenarios():
-        scenario = load_scenario(name)
+    names = sys.argv[1:] or shipped_scenarios()
+    if names == ["--baselines"]:
+        from auvrac.study import BASELINES
+
+        names = [f"{case}+{law}" for case in BASELINE_REGRESSION_CASES for law in BASELINES]
+    for name in names:
+        scenario = scenario_for(name)
         if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
             scenario = scenario.replace_run(duration=min(scenario.run.duration, ACTUATED_WINDOW))
         ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
