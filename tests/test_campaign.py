@@ -246,3 +246,19 @@ def test_a_run_that_raises_is_a_row_with_its_message_and_time(cache_dir, ensured
     assert row["message"].startswith("ScenarioError") and "N_pdot" in row["message"]
     # the row's time is the run's own: all of run_one but the call (a few ms of overhead)
     assert 0 <= row["wall_time"] <= elapsed and elapsed - row["wall_time"] < 0.05 + 0.05 * elapsed
+
+
+def test_run_metrics_measure_the_lyapunov_margin_from_two_outputs_on(ensured):
+    # In-process (the campaign computes it in worker processes): the along-run margin needs two
+    # outputs at least, and is then the integrated inequality's smallest value.
+    from auvrac.runtime.campaign_metrics import run_metrics
+    from auvrac.runtime.lyapunov import integrated_inequality
+    from auvrac.runtime.scenario import load_scenario
+
+    base = ensured(load_scenario("case2"))
+    r = simulate(base.replace_run(duration=base.run.output_step))          # t = [0, dt]: two outputs
+    assert r.t.size == 2
+    m = run_metrics(r)
+    check = integrated_inequality(r)
+    assert np.isfinite(m["lyapunov_margin"]) and m["lyapunov_margin"] == float(check["smallest"])
+    assert np.isnan(run_metrics(r, lyapunov=False)["lyapunov_margin"])
