@@ -763,9 +763,9 @@ def _baseline_montecarlo(scenarios: dict, cache, log) -> dict:
     case2 = scenarios["case2"]
     laws = (case2.controller.law, *BASELINES)
     out: dict = {"runs": min(BASELINE_MONTECARLO_RUNS, campaign.size), "laws": {}}
-    # apply_overrides rebuilds a scenario from its document: the draw first, then the run settings
-    # (a shortened study) and the law
-    draws = [dataclasses.replace(apply_overrides(case2, campaign.overrides(k)), run=case2.run)
+    # the campaign's base is case2 as read from its file (apply_overrides refuses one changed in code);
+    # the draw first, then the study's run settings (a shortened study) and the law
+    draws = [dataclasses.replace(apply_overrides(campaign.base, campaign.overrides(k)), run=case2.run)
              for k in range(out["runs"])]
     for law in laws:
         depth, failed = [], 0

@@ -334,7 +334,19 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         derivative, W and B far apart without ``allow_unbalanced = true``.
     """
     path = vehicle_path(name_or_path)
-    return parse_vehicle(_extended(load_toml(path, VehicleFileError), path, ()), str(path))
+    return parse_vehicle(vehicle_document(path), str(path))
+
+
+def vehicle_document(name_or_path: str | Path) -> dict:
+    """A vehicle file's TOML document, with any ``extends`` resolved (merged into one document).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped vehicle name or a path.
+    """
+    path = vehicle_path(name_or_path)
+    return _extended(load_toml(path, VehicleFileError), path, ())
 
 
 def _extended(document: dict, path: Path, seen: tuple[Path, ...]) -> dict:

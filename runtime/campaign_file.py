@@ -33,6 +33,7 @@ an absent per-axis key is created as six zeros, its default.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import os
 import re
@@ -44,7 +45,7 @@ import numpy as np
 
 from auvrac.errors import ScenarioError
 from auvrac.strict_toml import TableReader
-from auvrac.vehicle import parse_vehicle, vehicle_path
+from auvrac.vehicle import parse_vehicle, vehicle_document, vehicle_path
 
 from .scenario import Scenario, load_scenario, parse_scenario
 
@@ -285,6 +286,30 @@ def _set(doc: dict, key: str, value: float, where: str) -> None:
     table[leaf] = int(round(value)) if leaf in INTEGER_KEYS or leaf.endswith("seed") else value
 
 
+def _same(a, b) -> bool:
+    """Value equality through dataclasses, arrays, sequences and dicts."""
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        return type(a) is type(b) and all(_same(getattr(a, f.name), getattr(b, f.name))
+                                          for f in dataclasses.fields(a) if f.name != "document")
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.shape(a) == np.shape(b) and np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True)
+    if isinstance(a, tuple | list):
+        return isinstance(b, tuple | list) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
+
+
+def _check_unchanged(base: Scenario) -> None:
+    """Refuse a scenario changed in code after it was read: overrides rebuild it from its document."""
+    again = parse_scenario(copy.deepcopy(base.document), base.path)
+    for f in dataclasses.fields(base):
+        if f.name != "document" and not _same(getattr(base, f.name), getattr(again, f.name)):
+            raise ScenarioError(base.path, f.name, "was changed after the scenario was read, and overrides "
+                                "rebuild a scenario from its file's document: the change would be lost",
+                                "write the change into the scenario file, or give it as an override")
+
+
 def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | os.PathLike | None = None) -> Scenario:
     """The base scenario with some numeric keys replaced, validated.
 
@@ -302,14 +327,15 @@ def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | 
     ScenarioError, VehicleFileError
         For a key that does not exist or a value out of its domain.
     """
+    _check_unchanged(base)
     doc = copy.deepcopy(base.document)
     vehicle_keys = {k.removeprefix("vehicle."): v for k, v in overrides.items() if k.startswith("vehicle.")}
     for key, value in overrides.items():
         if not key.startswith("vehicle."):
             _set(doc, key, value, base.path)
     if vehicle_keys:
-        source = vehicle_path(base.vehicle) if not base.vehicle.endswith(".toml") else Path(base.vehicle)
-        vdoc = tomllib.loads(Path(source).read_text(encoding="utf-8"))
+        source = vehicle_path(base.vehicle)
+        vdoc = vehicle_document(source)                 # an `extends` merged: the file written is whole
         for key, value in vehicle_keys.items():
             _set(vdoc, key, value, str(source))
         parse_vehicle(copy.deepcopy(vdoc), str(source))            # validates

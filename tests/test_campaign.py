@@ -262,3 +262,28 @@ def test_run_metrics_measure_the_lyapunov_margin_from_two_outputs_on(ensured):
     check = integrated_inequality(r)
     assert np.isfinite(m["lyapunov_margin"]) and m["lyapunov_margin"] == float(check["smallest"])
     assert np.isnan(run_metrics(r, lyapunov=False)["lyapunov_margin"])
+
+
+def test_overrides_refuse_a_scenario_changed_in_code():
+    # apply_overrides rebuilds from the file's document: a change made to the Scenario object
+    # would be lost without a word, so it is refused by field.
+    import dataclasses
+
+    from auvrac.runtime.scenario import load_scenario
+
+    base = load_scenario("case2")
+    assert apply_overrides(base, {"controller.rho": 2.0}).controller.rho == 2.0
+    changed = dataclasses.replace(base, controller=dataclasses.replace(base.controller, law="lqr"))
+    with pytest.raises(ScenarioError, match="changed after the scenario was read") as info:
+        apply_overrides(changed, {"controller.rho": 2.0})
+    assert info.value.key == "controller"
+
+
+def test_a_vehicle_key_of_an_extending_vehicle_file_is_varied(tmp_path):
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.vehicle import load_vehicle
+
+    base = load_scenario("pe-theorem1")                 # its vehicle extends bluerov2-heavy
+    sc = apply_overrides(base, {"vehicle.rigid_body.inertia.Iz": 0.4}, workdir=tmp_path)
+    v = load_vehicle(sc.vehicle)
+    assert v.inertia["I_z"] == 0.4 and v.name == "bluerov2-heavy-pe" and v.mass == 13.5
