@@ -289,3 +289,21 @@ def test_plant_outside_the_projection_box_is_refused(ensured):
     sc = ensured(dataclasses.replace(base, controller=ctl))
     with pytest.raises(ScenarioError, match="outside the projection box"):
         build_closed_loop(sc)
+
+
+def test_the_allocation_dual_is_the_function_whose_gradient_newton_follows():
+    # g(lambda) = min over the box of 1/2 ||f||^2 + lambda^T (tau - B_s f) (scaled units); its gradient
+    # is tau - B_s clip(B_s^T lambda), the residual the Newton steps drive to zero. Checked by central
+    # differences of g, and g against the minimum over f sampled densely inside the box.
+    al = allocator_for(load_vehicle("bluerov2-heavy"))
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        lam, tau = rng.normal(size=6) * 0.7, rng.normal(size=6) * 0.3
+        h = 1e-6
+        grad = np.array([(al._dual(lam + h * d, tau) - al._dual(lam - h * d, tau)) / (2 * h) for d in np.eye(6)])
+        f, _ = al._f(lam)
+        np.testing.assert_allclose(grad, tau - al.Bs @ f, atol=1e-7)
+        samples = rng.uniform(al.lo_s, al.hi_s, size=(20000, al.Bs.shape[1]))
+        values = 0.5 * (samples**2).sum(axis=1) + (tau - samples @ al.Bs.T) @ lam
+        assert al._dual(lam, tau) <= values.min() + 1e-12      # the minimum, not above any sample
+        assert al._dual(lam, tau) == pytest.approx(0.5 * f @ f + lam @ (tau - al.Bs @ f), abs=1e-12)
