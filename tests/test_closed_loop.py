@@ -246,8 +246,14 @@ def test_measured_alpha_is_the_largest_inertia_mismatch_and_rate(ensured):
     # alpha1 = max ||M_eta - M0||_2 and alpha2 = max ||M_eta_dot||_2 over the run (the constants the
     # proof's bounds need), recomputed here from the recorded M_eta: its rate by central differences
     # of the output (step 0.05 s, the motion's time scale ~ 2 s: a 1e-3 relative error).
+    import time
+
     sc = ensured(load_scenario("case2")).replace_run(duration=20.0)
+    started = time.perf_counter()
     r = simulate(sc)
+    elapsed = time.perf_counter() - started
+    assert 0 < r.stats["wall_time"] <= elapsed                # the run's own wall time, s
+    assert "<function" not in repr(r)                         # the lazy groups stay out of its repr
     loop = build_closed_loop(sc)
     M = r["M_eta"]                                             # (k, 6, 6)
     alpha1 = max(np.linalg.norm(Mk - loop.M0, 2) for Mk in M)
