@@ -37,7 +37,7 @@ from auvrac.verification import law_jobs, start_certificates
 
 __all__ = ["CASES", "PE_CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME",
            "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
-           "along_runs", "verifier_summary"]
+           "along_runs", "verifier_summary", "baseline_run"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
@@ -678,6 +678,14 @@ def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
         k2 = tuple(float(k) ** 2 for k in np.diag(scenario.controller.K))
         ctl = dataclasses.replace(ctl, lqr_Q=k2 + k2, lqr_R=(1.0,) * 6)
     return dataclasses.replace(scenario, controller=ctl)
+
+
+def baseline_run(name: str) -> Scenario:
+    """A shipped scenario by name, or ``CASE+LAW``: :func:`baseline_scenario` of LAW on CASE."""
+    if "+" in name:
+        case, law = name.split("+", 1)
+        return baseline_scenario(load_scenario(case), law)
+    return load_scenario(name)
 
 
 def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log) -> dict[str, Path]:

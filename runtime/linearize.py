@@ -92,21 +92,21 @@ def linearize(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarra
               else np.asarray(tau, float))
     eta_dot, nu_dot = f(e, n, force, p)
     rhs = ca.vertcat(eta_dot, nu_dot)
-    jac = ca.Function("linearization", [x, u], [ca.jacobian(rhs, x), ca.jacobian(rhs, u)])
-    A, B = (np.array(m) for m in jac(np.r_[eta, nu], u0))
-    residual = np.array(ca.Function("residual", [x, u], [rhs])(np.r_[eta, nu], u0)).ravel()
-    if hold:        # nu_dot is affine in the input: u0 - B_nu^-1 nu_dot holds nu
-        u0 = u0 - np.linalg.solve(B[6:], residual[6:])
-        A, B = (np.array(m) for m in jac(np.r_[eta, nu], u0))
-        residual = np.array(ca.Function("residual", [x, u], [rhs])(np.r_[eta, nu], u0)).ravel()
+    jac = ca.Function("linearization", [x, u], [ca.jacobian(rhs, x), ca.jacobian(rhs, u), rhs])
+    A, B, residual = (np.array(m) for m in jac(np.r_[eta, nu], u0))
+    residual = residual.ravel()
+    # nu_dot is affine in the input: u0 - B_nu^-1 nu_dot holds nu
+    holding = u0 - np.linalg.solve(B[6:], residual[6:])
+    if hold:
+        u0 = holding
+        A, B, residual = (np.array(m) for m in jac(np.r_[eta, nu], u0))
+        residual = residual.ravel()
     scale = TRIM_TOLERANCE * (1.0 + np.abs(nu).max())
     if trim and np.abs(residual[3:6]).max() > scale:
         raise BadInputError(f"the trim is not an equilibrium: its attitude turns (Euler-angle rates "
                             f"{np.array2string(residual[3:6], precision=4)} rad/s)",
                             "linearise with zero angular velocities nu[3:6]")
     if trim and np.abs(residual[6:]).max() > scale:
-        # nu_dot is affine in the input: the input that holds nu is u0 - B_nu^-1 nu_dot
-        holding = u0 - np.linalg.solve(B[6:], residual[6:])
         what = "v (earth frame)" if gravity_compensated else "tau (body frame)"
         raise BadInputError(f"the trim is not an equilibrium: nu_dot = {np.array2string(residual[6:], precision=4)} "
                             f"there", f"give the input that holds nu, {what} = "

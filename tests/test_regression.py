@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvrac.runtime.scenario import load_scenario, shipped_scenarios
+from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
-from auvrac.study import BASELINES
+from auvrac.study import BASELINES, baseline_run
 
 REFERENCES = Path(__file__).parent / "data" / "regression"
 pytestmark = pytest.mark.xdist_group("compiled-loops")
@@ -27,19 +27,10 @@ pytestmark = pytest.mark.xdist_group("compiled-loops")
 BASELINE_RUNS = [f"{case}+{law}" for case in ("case1-rho0.3", "case2") for law in BASELINES]
 
 
-def _scenario(name: str):
-    if "+" in name:
-        from auvrac.study import baseline_scenario
-
-        case, law = name.split("+", 1)
-        return baseline_scenario(load_scenario(case), law)
-    return load_scenario(name)
-
-
 @pytest.mark.parametrize("name", shipped_scenarios() + BASELINE_RUNS)
 def test_runs_agree_with_the_stored_references(ensured, name):
     ref = np.load(REFERENCES / f"{name}.npz")
-    scenario = ensured(_scenario(name))
+    scenario = ensured(baseline_run(name))
     # Runs with actuators are stored over their first seconds (tools/make_regression_reference.py)
     scenario = scenario.replace_run(duration=float(ref["t"][-1]))
     result = simulate(scenario)

@@ -24,8 +24,9 @@ import numpy as np
 
 from auvrac.pipeline import ensure_for
 from auvrac.runtime.closed_loop import build_closed_loop
-from auvrac.runtime.scenario import load_scenario, shipped_scenarios
+from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
+from auvrac.study import baseline_run
 from auvrac.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,16 +44,6 @@ REPRODUCIBLE = 100.0
 BASELINE_REGRESSION_CASES = ("case1-rho0.3", "case2")
 
 
-def scenario_for(name: str):
-    """A shipped scenario, or CASE+LAW: the reproduction's baseline LAW on CASE."""
-    if "+" in name:
-        from auvrac.study import baseline_scenario
-
-        case, law = name.split("+", 1)
-        return baseline_scenario(load_scenario(case), law)
-    return load_scenario(name)
-
-
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
@@ -62,7 +53,7 @@ def main() -> None:
 
         names = [f"{case}+{law}" for case in BASELINE_REGRESSION_CASES for law in BASELINES]
     for name in names:
-        scenario = scenario_for(name)
+        scenario = baseline_run(name)
         if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
             scenario = scenario.replace_run(duration=min(scenario.run.duration, ACTUATED_WINDOW))
         ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
