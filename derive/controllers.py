@@ -27,6 +27,7 @@ verified law are the same expression.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -148,8 +149,12 @@ class Signals:
         return [getattr(self, g.signal) for g in GAINS]
 
 
+@functools.cache
 def signals(n: int = 6, p: int = 12) -> Signals:
-    """Fresh abstract signals for an n-DOF vehicle with p adapted parameters.
+    """The abstract signals of an n-DOF vehicle with p adapted parameters.
+
+    Built once per (n, p): SymPy symbols are identified by name and assumptions, so
+    every call would build equal objects anyway, and :class:`Signals` is frozen.
 
     Parameters
     ----------

@@ -262,8 +262,9 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     """
     symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(plant.eta_dd) | {law.sig.t},
                      key=lambda s: s.name)
-    f = sp.lambdify(symbols, f_expr, "numpy", cse=True)
-    g = sp.lambdify(symbols, scale_expr, "numpy", cse=True)
+    # One function for both (they share the bound's subexpressions; one CSE pass instead of two).
+    fg = sp.lambdify(symbols, [f_expr, scale_expr], "numpy", cse=True)
+    f = lambda *args: fg(*args)[0]  # noqa: E731
     sampler = Sampler(law, plant, [s for s in symbols], facts)
     rng = np.random.default_rng(seed)
 
@@ -272,8 +273,7 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
         n = raw["t"].size
         with np.errstate(all="ignore"):
             args = [vals[s] for s in symbols]
-            val = np.asarray(f(*args), dtype=float) * np.ones(n)
-            sc = np.asarray(g(*args), dtype=float) * np.ones(n)
+            val, sc = (np.asarray(v, dtype=float) * np.ones(n) for v in fg(*args))
         rel = np.where(np.isfinite(val) & np.isfinite(sc), val / (sc + 1e-300), -np.inf)
         return vals, val, rel
 
