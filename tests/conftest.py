@@ -47,14 +47,26 @@ def vehicle_name(request) -> str:
 
 @pytest.fixture(scope="session")
 def cache_dir(tmp_path_factory):
-    """A fresh cache for the session's compiled libraries (AUVRAC_CACHE)."""
-    path = tmp_path_factory.mktemp("auvrac-cache")
+    """A fresh cache for the session's compiled libraries (AUVRAC_CACHE).
+
+    Under pytest-xdist the workers of one session share it (the cache is made for
+    concurrent use: bundles are written and compiled under a per-bundle lock), so a
+    library is compiled once per session, not once per worker.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        path = tmp_path_factory.getbasetemp().parent / "auvrac-cache"
+        path.mkdir(exist_ok=True)
+    else:
+        path = tmp_path_factory.mktemp("auvrac-cache")
     shared = os.environ.get("AUVRAC_TEST_CACHE")
     if shared:
         # Compiled libraries shared between sessions (named by their C source's hash, so reuse is
         # safe; sources stay per session): the mutation harnesses compile unchanged code once.
         (Path(shared) / "lib").mkdir(parents=True, exist_ok=True)
-        (path / "lib").symlink_to(Path(shared) / "lib", target_is_directory=True)
+        try:
+            (path / "lib").symlink_to(Path(shared) / "lib", target_is_directory=True)
+        except FileExistsError:                     # the other xdist worker made it
+            pass
     old = os.environ.get("AUVRAC_CACHE")
     os.environ["AUVRAC_CACHE"] = str(path)
     yield path
