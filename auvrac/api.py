@@ -284,7 +284,8 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
 
 
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
-              duration: float | None = None, verify: bool = True, log: Callable[[str], None] | None = None):
+              duration: float | None = None, verify: bool = True, log: Callable[[str], None] | None = None,
+              parts: tuple[str, ...] | None = None):
     """Reproduce the paper's simulation study: runs, figures, summary (see :mod:`auvrac.study`).
 
     Parameters
@@ -298,6 +299,9 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         Also verify the laws and the inequalities along the runs.
     log : callable, optional
         Receives progress lines.
+    parts : tuple of str, optional
+        Parts of the study (:data:`auvrac.study.PARTS`; default all): ``paper``,
+        ``saturation``, ``pe``, ``baselines``, ``campaigns``.
 
     Returns
     -------
@@ -305,13 +309,17 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
 
     Examples
     --------
+    The paper's cases alone (Figs. 1-6), shortened to 2 s:
+
     >>> import tempfile, pathlib
     >>> from auvrac import reproduce
     >>> folder = pathlib.Path(tempfile.mkdtemp()) / "study"
-    >>> rep = reproduce(folder, duration=2.0, verify=False)
+    >>> rep = reproduce(folder, duration=2.0, verify=False, parts=("paper",))
     >>> sorted(int(p.stem[3:]) for p in (folder / "figures").iterdir())
-    [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
+    [1, 2, 3, 4, 5, 6]
+    >>> sorted(rep.results)
+    ['case1-rho0.3', 'case1-rho1', 'case2']
     """
     from auvrac.study import reproduce as _reproduce
 
-    return _reproduce(out, cache=cache, duration=duration, log=log, verify=verify)
+    return _reproduce(out, cache=cache, duration=duration, log=log, verify=verify, parts=parts)

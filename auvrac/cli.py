@@ -194,7 +194,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from auvrac.study import reproduce
 
     t = time.perf_counter()
-    rep = reproduce(args.out, cache=args.cache, duration=args.duration, log=_stderr, workers=args.workers)
+    rep = reproduce(args.out, cache=args.cache, duration=args.duration, log=_stderr, workers=args.workers,
+                    parts=args.only)
     print((rep.files["summary.md"]).read_text())
     print(f"wrote {len(rep.files)} files under {args.out} in {time.perf_counter() - t:.1f} s")
     if any(r.status == -2 for r in rep.results.values()):
@@ -334,6 +335,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--duration", type=_positive_float, help="shorten every run to this many seconds")
     rep.add_argument("--workers", type=_positive_int, default=None,
                      help="processes for the runs and the verifier (default: the cores, at most 2)")
+    rep.add_argument("--only", metavar="PART[,PART]", help="run only these parts of the study: paper (Figs. 1-6, "
+                     "the verifier), saturation, pe, baselines, campaigns (default: all)")
     rep.set_defaults(run=_cmd_reproduce)
 
     ver = sub.add_parser("verify", help="verify the controllers' Lyapunov bounds symbolically")

@@ -37,7 +37,7 @@ from auvrac.verification import law_jobs, start_certificates
 
 __all__ = ["CASES", "PE_CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME",
            "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
-           "along_runs", "verifier_summary", "baseline_run"]
+           "along_runs", "verifier_summary", "baseline_run", "PARTS", "study_parts"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
@@ -94,6 +94,13 @@ BASELINE_CASES = ("case1-rho0.3", "case2", "pe-theorem1")
 ROBUST_GAINS = {"case1-rho0.3": "case2", "case2": "case2", "pe-theorem1": "pe-theorem2"}
 #: Beyond the paper: the shipped campaigns (runtime/campaigns), with the ``campaign`` extra.
 CAMPAIGNS = ("case2-montecarlo", "rho-sweep")
+#: The parts of the study (``auvrac reproduce --only``) and the shipped scenarios each runs: the
+#: paper's cases (Figs. 1-6, the verifier and the inequalities along the runs), actuator limits
+#: (Figs. 7, 10), persistent excitation (Fig. 11), the baselines with their Monte Carlo and the
+#: linearised vehicle (Figs. 9, 12; they compare with the paper's law on the cases of
+#: :data:`BASELINE_CASES`), and the campaigns (Fig. 8 and the campaigns' figures).
+PARTS = {"paper": CASES, "saturation": SATURATION_CASES, "pe": PE_CASES, "baselines": BASELINE_CASES,
+         "campaigns": ()}
 #: Time after which errors count as settled, s: the reference filter (omega = 0.5 rad/s,
 #: critically damped, third order) is within 1 % of the set-point after about 20 s.
 SETTLE_TIME = 20.0
@@ -302,6 +309,9 @@ def _markdown(summary: dict) -> str:
              f"Errors after settling count from t = {summary['settle_time_s']:.0f} s (in a run shorter than "
              f"{2 * SETTLE_TIME:.0f} s, from half its duration). Angles in deg, positions in m. Produced by "
              "`auvrac reproduce`.", ""]
+    if summary.get("parts", list(PARTS)) != list(PARTS):
+        lines += [f"Parts of the study run: {', '.join(summary['parts'])} (`auvrac reproduce --only "
+                  f"{','.join(summary['parts'])}`; all of them: {', '.join(PARTS)}).", ""]
     for name, m in summary["cases"].items():
         lines += _case_lines(name, m)
     sections = {"verifier": _verifier_lines, "along_runs": _along_runs_lines, "saturation": _saturation_lines,
@@ -602,9 +612,29 @@ def _install(staging: Path, out: Path, log: Callable[[str], None]) -> None:
         os.replace(staging, out)
 
 
+def study_parts(parts) -> tuple[str, ...]:
+    """``parts`` checked against :data:`PARTS`, in that order (None: all of them).
+
+    Parameters
+    ----------
+    parts : iterable of str, or a comma-separated str, or None
+    """
+    if parts is None:
+        return tuple(PARTS)
+    if isinstance(parts, str):
+        parts = [p.strip() for p in parts.split(",") if p.strip()]
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown or not parts:
+        raise BadInputError(f"unknown part{'s' if len(unknown) > 1 else ''} of the study: {', '.join(unknown)}"
+                            if unknown else "no part of the study was named",
+                            f"name one or more of {', '.join(PARTS)}")
+    return tuple(p for p in PARTS if p in parts)
+
+
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
               duration: float | None = None, log: Callable[[str], None] | None = None,
-              verify: bool = True, workers: int | None = None) -> Reproduction:
+              verify: bool = True, workers: int | None = None,
+              parts: tuple[str, ...] | None = None) -> Reproduction:
     """Run the study and write figures, results and the summary under ``out``.
 
     Parameters
@@ -619,20 +649,28 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         Receives progress lines.
     verify : bool
         Also run the symbolic verifier on the three laws, and (for full-length
-        runs) the integrated Lyapunov inequalities along the runs.
+        runs) the integrated Lyapunov inequalities along the runs (with the
+        ``paper`` part).
+    workers : int, optional
+        Processes for the verifier, the compilers and the campaigns.
+    parts : tuple of str, optional
+        The parts of :data:`PARTS` to run (default: all), e.g. ``("paper",)`` for
+        the paper's cases and Figs. 1-6 alone.
 
     Returns
     -------
     Reproduction
     """
     log = log or (lambda s: None)
+    parts = study_parts(parts)
     final = Path(out)
     check_output_folder(final, "reproduction folder")
     if final.exists() and any(final.iterdir()) and not (final / "summary.json").is_file():
         raise OutputPathError(f"{final} exists, is not empty and is not an earlier reproduction",
                               "choose another --out or remove the folder")
     started = time.perf_counter()
-    scenarios = {name: load_scenario(name) for name in CASES + SATURATION_CASES + PE_CASES}
+    names = dict.fromkeys(c for part in parts for c in PARTS[part])
+    scenarios = {name: load_scenario(name) for name in names}
     if duration is not None:
         try:
             scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
@@ -643,16 +681,18 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
                                 f"{', '.join(f'{s:g}' for s in steps)} s") from None
     # The verifier's processes start first (forked before any thread), and work while the
     # code is compiled (the compilers in threads) and the runs are simulated.
+    verify = verify and "paper" in parts
     pending = start_certificates(law_jobs(None, False), VERIFIER_POINTS, 0, workers, cache) if verify else None
     out = None
     try:
         pairs = [(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated) for sc in scenarios.values()]
-        pairs += [(load_vehicle(scenarios[c].vehicle), b) for c in BASELINE_CASES for b in BASELINES]
+        if "baselines" in parts:
+            pairs += [(load_vehicle(scenarios[c].vehicle), b) for c in BASELINE_CASES for b in BASELINES]
         ensure_all(pairs, cache=cache, log=log, workers=workers)
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}.partial-"))
         os.chmod(out, file_mode(executable=True))  # mkdtemp makes it private; the result is the user's
-        rep = _run_study(scenarios, out, cache, duration, log, pending, started, workers)
+        rep = _run_study(scenarios, out, cache, duration, log, pending, started, workers, parts)
         _install(out, final, log)
     except BaseException:
         if pending is not None:
@@ -851,7 +891,8 @@ def _frequency_lines(data: dict) -> list[str]:
             "eta_des_i, rad/s: " + ", ".join(f"{a} {bw[a]:.3g}" for a in AXES) + ".", ""]
 
 
-def _run_study(scenarios, out: Path, cache, duration, log, pending, started, workers=None) -> Reproduction:
+def _run_study(scenarios, out: Path, cache, duration, log, pending, started, workers=None,
+               parts=tuple(PARTS)) -> Reproduction:
     results = {}
     for name, sc in scenarios.items():
         results[name] = simulate(sc, cache=cache)
@@ -860,40 +901,51 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
     for name, r in results.items():
         for kind, path in r.save(out / "results", name).items():
             files[f"{name}.{kind}"] = path
-    rho = load_vehicle(scenarios["case2"].vehicle).rho
-    c03, c2 = results["case1-rho0.3"], results["case2"]
-    figs = {
-        "fig1": plots.fig_noise(c03, "Fig. 1: zero-mean white Gaussian noise disturbance (Case I)"),
-        "fig2": plots.fig_attitude_errors({"rho = 1": results["case1-rho1"], "rho = 0.3": c03},
-                                          "Fig. 2: Case I, Theorem 1"),
-        "fig3": plots.fig_added_mass(c03, rho, "Fig. 3: Case I, added-mass estimates, rho = 0.3"),
-        "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
-        "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
-        "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
-    }
-    figs["fig11"] = plots.fig_relative_estimates(
-        {name: results[name] for name in PE_CASES},
-        "Fig. 11 (not in the paper): persistent excitation, BlueROV2 Heavy, estimate / plant value")
-    for st in SATURATION_STUDIES:
-        figs[st.figure] = plots.fig_saturation(
-            {st.law: results[st.plain], f"{st.law}, anti-windup": results[st.anti_windup]}, st.axis,
-            f"Fig. {st.figure[3:]} (not in the paper): {st.title}")
+    figs = _case_figures(results, scenarios, parts)
     for key, fig in figs.items():
         files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
     summary = summarize(results, scenarios)
+    summary["parts"] = list(parts)
     if pending is not None:
         log("verifying the Lyapunov bounds (auvrac verify) ...")
         summary["verifier"] = _verifier_table(pending.result())
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
-    files.update(_baselines(summary, results, scenarios, out, cache, log))
-    summary["baseline_montecarlo"] = _baseline_montecarlo(scenarios, cache, log)
-    files.update(_frequency_response(summary, scenarios, cache, out))
-    campaign_files = _campaigns(summary, out, cache, duration, log, workers)
-    for key, path in campaign_files.items():
-        files[key] = path
+    if "baselines" in parts:
+        files.update(_baselines(summary, results, scenarios, out, cache, log))
+        summary["baseline_montecarlo"] = _baseline_montecarlo(scenarios, cache, log)
+        files.update(_frequency_response(summary, scenarios, cache, out))
+    if "campaigns" in parts:
+        files.update(_campaigns(summary, out, cache, duration, log, workers))
     summary["total_wall_time_s"] = time.perf_counter() - started
     atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     atomic_write(out / "summary.md", _markdown(summary))
     files["summary.md"], files["summary.json"] = out / "summary.md", out / "summary.json"
     return Reproduction(results, summary, files)
+
+
+def _case_figures(results: dict, scenarios: dict, parts: tuple[str, ...]) -> dict:
+    """The figures of the runs themselves (Figs. 1-6, 7 and 10, 11), for the parts run."""
+    figs = {}
+    if "paper" in parts:
+        rho = load_vehicle(scenarios["case2"].vehicle).rho
+        c03, c2 = results["case1-rho0.3"], results["case2"]
+        figs.update({
+            "fig1": plots.fig_noise(c03, "Fig. 1: zero-mean white Gaussian noise disturbance (Case I)"),
+            "fig2": plots.fig_attitude_errors({"rho = 1": results["case1-rho1"], "rho = 0.3": c03},
+                                              "Fig. 2: Case I, Theorem 1"),
+            "fig3": plots.fig_added_mass(c03, rho, "Fig. 3: Case I, added-mass estimates, rho = 0.3"),
+            "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
+            "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
+            "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
+        })
+    if "pe" in parts:
+        figs["fig11"] = plots.fig_relative_estimates(
+            {name: results[name] for name in PE_CASES},
+            "Fig. 11 (not in the paper): persistent excitation, BlueROV2 Heavy, estimate / plant value")
+    if "saturation" in parts:
+        for st in SATURATION_STUDIES:
+            figs[st.figure] = plots.fig_saturation(
+                {st.law: results[st.plain], f"{st.law}, anti-windup": results[st.anti_windup]}, st.axis,
+                f"Fig. {st.figure[3:]} (not in the paper): {st.title}")
+    return figs

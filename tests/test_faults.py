@@ -368,6 +368,8 @@ def test_bad_inputs_exit_2_with_a_message(tmp_path):
         (("reproduce", "--duration", "0"), "must be a finite number > 0"),
         (("reproduce", "--duration", "nan"), "must be a finite number > 0"),
         (("reproduce", "--duration", "0.01", "--out", tmp_path / "rep"), "at least 0.05 s"),
+        (("reproduce", "--only", "paper,figures", "--out", tmp_path / "rep"), "unknown part of the study: figures"),
+        (("reproduce", "--only", ",", "--out", tmp_path / "rep"), "no part of the study was named"),
         (("check", no_name), "name"),
         (("simulate", "case2", "--cache", lib_is_file, "--out", tmp_path / "o"), "is a file, not a folder"),
         (("simulate", "case2", "--cache", "/proc/auvrac-cache", "--out", tmp_path / "o"), "AUVRAC_CACHE"),

@@ -52,6 +52,22 @@ def test_every_promised_file_is_written(reproduction):
     assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
 
 
+def test_a_part_of_the_study_runs_alone(tmp_path, cache_dir):
+    # --only paper,pe: the paper's cases and the PE runs, their figures (1-6, 11), their sections, nothing else
+    out = tmp_path / "part"
+    assert main(["reproduce", "--only", "pe,paper", "--duration", "4", "--out", str(out)]) == 0
+    figures = sorted(int(p.stem[3:]) for p in (out / "figures").glob("fig*.png"))
+    assert figures == [1, 2, 3, 4, 5, 6, 11]
+    assert sorted(p.stem for p in (out / "results").glob("*.npz")) == sorted(CASES + PE_CASES)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["parts"] == ["paper", "pe"] and set(summary["cases"]) == set(CASES + PE_CASES)
+    assert "verifier" in summary and "persistent_excitation" in summary
+    assert not {"baselines", "campaigns", "saturation", "frequency_response"} & set(summary)
+    md = (out / "summary.md").read_text()
+    assert "Parts of the study run: paper, pe (`auvrac reproduce --only paper,pe`" in md
+    assert not (out / "campaigns").exists()
+
+
 def test_baselines_are_compared(reproduction):
     _, summary = reproduction
     rows = {(b["case"], b["law"]): b for b in summary["baselines"]}
