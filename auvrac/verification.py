@@ -16,7 +16,7 @@ from auvrac.laws import LAWS, law_info
 from auvrac.user_code import call_user, load_user_module
 
 __all__ = ["verify_file", "verify_laws", "verify_runs", "write_certificates", "law_jobs", "start_certificates",
-           "cached_certificates", "PendingCertificates"]
+           "cached_certificates", "PendingCertificates", "certificate_job"]
 
 
 def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0):
@@ -119,27 +119,46 @@ def verify_laws(name: str | None = None, as_printed: bool = False, points: int =
 class PendingCertificates:
     """Certificates being computed in background processes; see :func:`start_certificates`."""
 
-    def __init__(self, jobs, files, results, futures, pool) -> None:
-        self.jobs, self.files, self.results, self.futures, self.pool = jobs, files, results, futures, pool
+    def __init__(self, futures, pool) -> None:
+        self.futures, self.pool = futures, pool
 
     def result(self) -> list:
-        """Wait for them, store the new ones in the cache, and return all (in the jobs' order)."""
-        from auvrac.runtime.build import atomic_write
-
+        """Wait for them and return them in the jobs' order (each stored in the cache by its process)."""
         try:
-            for k, future in self.futures.items():
-                cert = future.result()
-                self.results[k] = cert
-                atomic_write(self.files[k], json.dumps(cert.to_dict(), indent=1) + "\n")
+            return [future.result() for future in self.futures]
         finally:
             self.cancel()
-        return self.results
 
     def cancel(self) -> None:
         """Stop the background processes (nothing is stored for unfinished jobs)."""
         if self.pool is not None:
             self.pool.shutdown(wait=True, cancel_futures=True)
             self.pool = None
+
+
+def certificate_job(job: tuple):
+    """One registered law's certificate, from the cache or verified now and then stored there.
+
+    Runs in a worker process of :func:`start_certificates` (the law's digest, which names the
+    cached file, costs a declaration at the main size, so it is computed here too, in parallel).
+
+    Parameters
+    ----------
+    job : tuple
+        ``(name, errata, points, seed, folder)``; ``folder`` is the cache's ``certificates``.
+    """
+    from auvrac.derive.verifier import certificate_from_dict, law_digest, verify_job
+    from auvrac.runtime.build import atomic_write
+
+    name, errata, points, seed, folder = job
+    path = Path(folder) / f"{name}-{law_digest(name, errata)[:16]}-{points}-{seed}.json"
+    try:
+        return certificate_from_dict(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    cert = verify_job((name, tuple(errata), points, seed))
+    atomic_write(path, json.dumps(cert.to_dict(), indent=1) + "\n")
+    return cert
 
 
 def start_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> PendingCertificates:
@@ -166,24 +185,15 @@ def start_certificates(jobs, points: int, seed: int, workers: int | None = None,
     import concurrent.futures
     import multiprocessing
 
-    from auvrac.derive.verifier import certificate_from_dict, law_digest, verify_job
     from auvrac.runtime.cache import cache_dir
 
     folder = cache_dir(cache) / "certificates"
-    files = [folder / f"{name}-{law_digest(name, errata)[:16]}-{points}-{seed}.json" for name, errata in jobs]
-    results: list = [None] * len(jobs)
-    todo = []
-    for k, path in enumerate(files):
-        try:
-            results[k] = certificate_from_dict(json.loads(path.read_text()))
-        except (OSError, ValueError, KeyError, TypeError):
-            todo.append(k)
-    if not todo:
-        return PendingCertificates(jobs, files, results, {}, None)
-    workers = min(workers or min(2, os.cpu_count() or 1), len(todo))
+    folder.mkdir(parents=True, exist_ok=True)
+    workers = min(workers or min(2, os.cpu_count() or 1), len(jobs))
     pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
-    futures = {k: pool.submit(verify_job, (jobs[k][0], tuple(jobs[k][1]), points, seed)) for k in todo}
-    return PendingCertificates(jobs, files, results, futures, pool)
+    futures = [pool.submit(certificate_job, (name, tuple(errata), points, seed, str(folder)))
+               for name, errata in jobs]
+    return PendingCertificates(futures, pool)
 
 
 def cached_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> list:
