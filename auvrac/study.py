@@ -26,6 +26,7 @@ from auvrac.errors import BadInputError, OutputPathError, ScenarioError
 from auvrac.paths import check_output_folder
 from auvrac.pipeline import ensure_all, ensure_for
 from auvrac.runtime import plots
+from auvrac.runtime.batch import simulate_many
 from auvrac.runtime.build import atomic_write
 from auvrac.runtime.cache import file_mode
 from auvrac.runtime.integration import REACHED_END
@@ -728,17 +729,24 @@ def baseline_run(name: str) -> Scenario:
     return load_scenario(name)
 
 
-def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log) -> dict[str, Path]:
+def _run_metrics(r: Result) -> dict:
+    """A run's metrics after :data:`SETTLE_TIME` and its message (what a worker sends back)."""
+    return {**_metrics(r, SETTLE_TIME), "message": r.message}
+
+
+def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log,
+               workers: int | None = None) -> dict[str, Path]:
     """The baselines on Case I, Case II and the PE reference, against the paper's law: a table and Fig. 9."""
     rows = []
     runs = {}
+    baseline = simulate_many({f"{case}+{law}": baseline_scenario(scenarios[case], law)
+                              for case in BASELINE_CASES for law in BASELINES}, cache, workers, _run_metrics)
     for case in BASELINE_CASES:
-        runs[(case, scenarios[case].controller.law)] = results[case]
+        runs[(case, scenarios[case].controller.law)] = _run_metrics(results[case])
         for law in BASELINES:
-            runs[(case, law)] = simulate(baseline_scenario(scenarios[case], law), cache=cache)
-    for (case, law), r in runs.items():
-        m = _metrics(r, SETTLE_TIME)
-        rows.append({"case": case, "law": law, "status": r.message,
+            runs[(case, law)] = baseline[f"{case}+{law}"]
+    for (case, law), m in runs.items():
+        rows.append({"case": case, "law": law, "status": m["message"],
                      "label": "paper's law" if law not in BASELINES else law,
                      "rms_error_after_settling": m["rms_error_after_settling"],
                      "max_abs_error_after_settling": m["max_abs_error_after_settling"], "iae": m["iae"],
@@ -798,7 +806,7 @@ def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[
 BASELINE_MONTECARLO_RUNS = 20
 
 
-def _baseline_montecarlo(scenarios: dict, cache, log) -> dict:
+def _baseline_montecarlo(scenarios: dict, cache, log, workers: int | None = None) -> dict:
     """Case II's Monte Carlo per law, so that the comparison is not one lucky run.
 
     Every law gets the same first :data:`BASELINE_MONTECARLO_RUNS` draws of the shipped
@@ -815,14 +823,16 @@ def _baseline_montecarlo(scenarios: dict, cache, log) -> dict:
     # the draw first, then the study's run settings (a shortened study) and the law
     draws = [dataclasses.replace(apply_overrides(campaign.base, campaign.overrides(k)), run=case2.run)
              for k in range(out["runs"])]
+    runs = simulate_many({(law, k): drawn if law == case2.controller.law else baseline_scenario(drawn, law)
+                          for law in laws for k, drawn in enumerate(draws)}, cache, workers, _run_metrics)
     for law in laws:
         depth, failed = [], 0
-        for drawn in draws:
-            r = simulate(drawn if law == case2.controller.law else baseline_scenario(drawn, law), cache=cache)
-            if r.message != REACHED_END:
+        for k in range(len(draws)):
+            m = runs[(law, k)]
+            if m["message"] != REACHED_END:
                 failed += 1
                 continue
-            depth.append(_metrics(r, SETTLE_TIME)["max_abs_error_after_settling"]["z"])
+            depth.append(m["max_abs_error_after_settling"]["z"])
         q = np.quantile(depth, [0.5, 0.95, 1.0]) if depth else np.full(3, np.nan)
         out["laws"][law] = {"failed": failed, "median_m": float(q[0]), "p95_m": float(q[1]), "max_m": float(q[2])}
     log(f"baseline Monte Carlo: {len(laws)} laws x {out['runs']} runs")
@@ -893,10 +903,9 @@ def _frequency_lines(data: dict) -> list[str]:
 
 def _run_study(scenarios, out: Path, cache, duration, log, pending, started, workers=None,
                parts=tuple(PARTS)) -> Reproduction:
-    results = {}
-    for name, sc in scenarios.items():
-        results[name] = simulate(sc, cache=cache)
-        log(f"{name}: {results[name].message} ({results[name].stats['wall_time'] * 1e3:.0f} ms)")
+    results = simulate_many(scenarios, cache, workers)
+    for name, r in results.items():
+        log(f"{name}: {r.message} ({r.stats['wall_time'] * 1e3:.0f} ms)")
     files: dict[str, Path] = {}
     for name, r in results.items():
         for kind, path in r.save(out / "results", name).items():
@@ -912,8 +921,8 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         if duration is None:
             summary["along_runs"] = along_runs(CASES, cache, results)
     if "baselines" in parts:
-        files.update(_baselines(summary, results, scenarios, out, cache, log))
-        summary["baseline_montecarlo"] = _baseline_montecarlo(scenarios, cache, log)
+        files.update(_baselines(summary, results, scenarios, out, cache, log, workers))
+        summary["baseline_montecarlo"] = _baseline_montecarlo(scenarios, cache, log, workers)
         files.update(_frequency_response(summary, scenarios, cache, out))
     if "campaigns" in parts:
         files.update(_campaigns(summary, out, cache, duration, log, workers))
