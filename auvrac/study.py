@@ -795,7 +795,7 @@ def _campaigns(summary: dict, out: Path, cache, duration, log, workers) -> dict[
             entry["max_depth_error_after_settling_m"] = {
                 q: float(np.nanquantile(ds["max_error_after_settling"].values[:, 2], p))
                 for q, p in (("median", 0.5), ("p95", 0.95), ("max", 1.0))}
-            for f in summary_figures(ds, out / "campaigns" / name / "figures"):
+            for f in summary_figures(ds, out / "campaigns" / name / "figures", workers=workers):
                 files[f"campaign.{name}.{f.stem}"] = f
         found[name] = entry
     summary["campaigns"] = found
@@ -911,8 +911,8 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
         for kind, path in r.save(out / "results", name).items():
             files[f"{name}.{kind}"] = path
     figs = _case_figures(results, scenarios, parts)
-    for key, fig in figs.items():
-        files[key] = plots.save_figure(fig, out / "figures" / f"{key}.png")
+    paths = plots.save_figures({out / "figures" / f"{key}.png": job for key, job in figs.items()}, workers)
+    files.update(zip(figs, paths, strict=True))
     summary = summarize(results, scenarios)
     summary["parts"] = list(parts)
     if pending is not None:
@@ -934,27 +934,27 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
 
 
 def _case_figures(results: dict, scenarios: dict, parts: tuple[str, ...]) -> dict:
-    """The figures of the runs themselves (Figs. 1-6, 7 and 10, 11), for the parts run."""
+    """The figures of the runs themselves (Figs. 1-6, 7 and 10, 11), for the parts run: key -> (make, args)."""
     figs = {}
     if "paper" in parts:
         rho = load_vehicle(scenarios["case2"].vehicle).rho
         c03, c2 = results["case1-rho0.3"], results["case2"]
         figs.update({
-            "fig1": plots.fig_noise(c03, "Fig. 1: zero-mean white Gaussian noise disturbance (Case I)"),
-            "fig2": plots.fig_attitude_errors({"rho = 1": results["case1-rho1"], "rho = 0.3": c03},
-                                              "Fig. 2: Case I, Theorem 1"),
-            "fig3": plots.fig_added_mass(c03, rho, "Fig. 3: Case I, added-mass estimates, rho = 0.3"),
-            "fig4": plots.fig_attitude_errors({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s"),
-            "fig5": plots.fig_estimation_error(c2, "Fig. 5: Case II, parameter estimation error"),
-            "fig6": plots.fig_selected_estimates(c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates"),
+            "fig1": (plots.fig_noise, (c03, "Fig. 1: zero-mean white Gaussian noise disturbance (Case I)")),
+            "fig2": (plots.fig_attitude_errors, ({"rho = 1": results["case1-rho1"], "rho = 0.3": c03},
+                                                 "Fig. 2: Case I, Theorem 1")),
+            "fig3": (plots.fig_added_mass, (c03, rho, "Fig. 3: Case I, added-mass estimates, rho = 0.3")),
+            "fig4": (plots.fig_attitude_errors, ({"Remark 5": c2}, "Fig. 4: Case II, biased sine from t = 10 s")),
+            "fig5": (plots.fig_estimation_error, (c2, "Fig. 5: Case II, parameter estimation error")),
+            "fig6": (plots.fig_selected_estimates, (c2, rho, "Fig. 6: Case II, Z_wdot, K_pdot, N_rdot estimates")),
         })
     if "pe" in parts:
-        figs["fig11"] = plots.fig_relative_estimates(
+        figs["fig11"] = (plots.fig_relative_estimates, (
             {name: results[name] for name in PE_CASES},
-            "Fig. 11 (not in the paper): persistent excitation, BlueROV2 Heavy, estimate / plant value")
+            "Fig. 11 (not in the paper): persistent excitation, BlueROV2 Heavy, estimate / plant value"))
     if "saturation" in parts:
         for st in SATURATION_STUDIES:
-            figs[st.figure] = plots.fig_saturation(
+            figs[st.figure] = (plots.fig_saturation, (
                 {st.law: results[st.plain], f"{st.law}, anti-windup": results[st.anti_windup]}, st.axis,
-                f"Fig. {st.figure[3:]} (not in the paper): {st.title}")
+                f"Fig. {st.figure[3:]} (not in the paper): {st.title}"))
     return figs

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["summary_table", "summary_figures", "success", "fig_rho_sweep", "rho_sweep_table"]
+__all__ = ["summary_table", "summary_figures", "fig_ecdf", "fig_against_factor", "success", "fig_rho_sweep",
+           "rho_sweep_table"]
 
 #: Metrics shown, with how to reduce them to one number per run and the unit shown.
 SHOWN = {
@@ -74,7 +75,7 @@ def summary_table(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.
 
 
 def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
-                    max_attitude_deg: float = 2.0) -> list[Path]:
+                    max_attitude_deg: float = 2.0, workers: int | None = None) -> list[Path]:
     """ECDFs of the metrics, each metric against each factor, and the success rate against each factor.
 
     Parameters
@@ -85,21 +86,35 @@ def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
         Folder for the PNG files.
     max_position_m, max_attitude_deg : float
         The success criterion (see :func:`success`).
+    workers : int, optional
+        Processes drawing the figures (:func:`auvrac.runtime.plots.save_figures`).
 
     Returns
     -------
     list of Path
         PNG files written into ``out``.
     """
-    import matplotlib.pyplot as plt
-
-    from .plots import save_figure
+    from .plots import save_figures
 
     out = Path(out)
-    files = []
-    names = list(SHOWN)
+    ok = success(ds, max_position_m, max_attitude_deg)
+    jobs = {out / "ecdf.png": (fig_ecdf, (ds,))}
+    for c in (c for c in ds.coords if c.startswith("factor_")):
+        jobs[out / f"against_{c.removeprefix('factor_')}.png"] = (fig_against_factor, (ds, c, ok))
+    return save_figures(jobs, workers)
+
+
+def fig_ecdf(ds):
+    """The empirical CDF of each metric of :data:`SHOWN` over the campaign's runs.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    """
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(2, 4, figsize=(13, 6), layout="constrained")
-    for ax, name in zip(axes.ravel(), names, strict=False):
+    for ax, name in zip(axes.ravel(), SHOWN, strict=False):
         v = np.sort(_values(ds, name)[np.isfinite(_values(ds, name))])
         if v.size:
             ax.step(v, np.arange(1, v.size + 1) / v.size, where="post")
@@ -107,38 +122,48 @@ def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
         ax.set_ylabel("fraction of runs", fontsize=8)
         ax.grid(alpha=0.3)
     fig.suptitle(f"{ds.attrs.get('campaign', '')}: empirical CDFs over {ds.sizes['run']} runs")
-    files.append(save_figure(fig, out / "ecdf.png"))
+    return fig
 
-    factors = [c for c in ds.coords if c.startswith("factor_")]
-    ok = success(ds, max_position_m, max_attitude_deg)
-    for c in factors:
-        x = ds[c].values
-        key = ds[c].attrs.get("key", c)
-        log = np.all(x > 0) and x.max() / max(x.min(), 1e-300) > 100
-        fig, axes = plt.subplots(2, 4, figsize=(13, 6), layout="constrained")
-        for ax, name in zip(axes.ravel()[:-1], names[:-1], strict=False):
-            ax.plot(x, _values(ds, name), ".", ms=3)
-            ax.set_ylabel(name, fontsize=8)
-            ax.set_xlabel(key, fontsize=8)
-            if log:
-                ax.set_xscale("log")
-            ax.grid(alpha=0.3)
-        ax = axes.ravel()[-1]
-        edges = np.unique(np.quantile(x, np.linspace(0, 1, min(8, np.unique(x).size) + 1)))
-        if edges.size > 1:
-            bins = np.clip(np.digitize(x, edges[1:-1]), 0, edges.size - 2)
-            rate = [ok[bins == b].mean() if np.any(bins == b) else np.nan for b in range(edges.size - 1)]
-            ax.step(edges, [*rate, rate[-1]], where="post")
-            if log:
-                ax.set_xscale("log")
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_ylabel("success rate", fontsize=8)
+
+def fig_against_factor(ds, coord: str, ok: np.ndarray):
+    """Each metric against one factor, and the success rate in bins of it.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    coord : str
+        The factor's coordinate (``factor_...``).
+    ok : ndarray of bool
+        Success per run (:func:`success`).
+    """
+    import matplotlib.pyplot as plt
+
+    names = list(SHOWN)
+    x = ds[coord].values
+    key = ds[coord].attrs.get("key", coord)
+    log = np.all(x > 0) and x.max() / max(x.min(), 1e-300) > 100
+    fig, axes = plt.subplots(2, 4, figsize=(13, 6), layout="constrained")
+    for ax, name in zip(axes.ravel()[:-1], names[:-1], strict=False):
+        ax.plot(x, _values(ds, name), ".", ms=3)
+        ax.set_ylabel(name, fontsize=8)
         ax.set_xlabel(key, fontsize=8)
+        if log:
+            ax.set_xscale("log")
         ax.grid(alpha=0.3)
-        fig.suptitle(f"{ds.attrs.get('campaign', '')}: metrics against {key}")
-        files.append(save_figure(fig, out / f"against_{c.removeprefix('factor_')}.png"))
-    return files
-
+    ax = axes.ravel()[-1]
+    edges = np.unique(np.quantile(x, np.linspace(0, 1, min(8, np.unique(x).size) + 1)))
+    if edges.size > 1:
+        bins = np.clip(np.digitize(x, edges[1:-1]), 0, edges.size - 2)
+        rate = [ok[bins == b].mean() if np.any(bins == b) else np.nan for b in range(edges.size - 1)]
+        ax.step(edges, [*rate, rate[-1]], where="post")
+        if log:
+            ax.set_xscale("log")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("success rate", fontsize=8)
+    ax.set_xlabel(key, fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(f"{ds.attrs.get('campaign', '')}: metrics against {key}")
+    return fig
 
 
 def fig_rho_sweep(ds):

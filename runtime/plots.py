@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from .result import Result  # noqa: E402
 
-__all__ = ["save_figure", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
+__all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
            "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates",
            "fig_frequency_response"]
 
@@ -40,6 +40,49 @@ def save_figure(fig, path: Path) -> Path:
         Path(tmp).unlink(missing_ok=True)
         plt.close(fig)
     return path
+
+
+#: What the workers of :func:`save_figures` draw (inherited through fork, not pickled).
+_JOBS: list = []
+
+
+def _draw(k: int) -> Path:
+    path, (make, args) = _JOBS[k]
+    return save_figure(make(*args), path)
+
+
+def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
+    """Draw and save several figures, on up to ``workers`` forked processes.
+
+    Drawing (the layout and the rasterisation) costs about a second per figure of
+    the study; the figures are independent, so they are drawn side by side. The
+    workers inherit the data through fork, so nothing is pickled but the paths.
+
+    Parameters
+    ----------
+    jobs : dict of Path to (callable, tuple)
+        PNG file -> ``(make, args)``, with ``make(*args)`` returning the Figure.
+    workers : int, optional
+        Processes (default: the cores, at most 2); 1 draws them here.
+
+    Returns
+    -------
+    list of Path
+        The files, in the order of ``jobs``.
+    """
+    import multiprocessing
+
+    global _JOBS
+    items = list(jobs.items())
+    workers = min(workers or min(2, os.cpu_count() or 1), len(items))
+    if workers <= 1:
+        return [save_figure(make(*args), path) for path, (make, args) in items]
+    _JOBS = items
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            return pool.map(_draw, range(len(items)), chunksize=1)
+    finally:
+        _JOBS = []
 
 
 def fig_noise(result: Result, title: str):
