@@ -149,12 +149,12 @@ class Signals:
         return [getattr(self, g.signal) for g in GAINS]
 
 
-@functools.cache
 def signals(n: int = 6, p: int = 12) -> Signals:
-    """The abstract signals of an n-DOF vehicle with p adapted parameters.
+    """Fresh abstract signals for an n-DOF vehicle with p adapted parameters.
 
-    Built once per (n, p): SymPy symbols are identified by name and assumptions, so
-    every call would build equal objects anyway, and :class:`Signals` is frozen.
+    The symbols are built once per (n, p) (SymPy identifies a symbol by its name and
+    assumptions, so every call would build equal ones); each call gets its own copies
+    of the matrices, so a declaration that assigns into one cannot change another's.
 
     Parameters
     ----------
@@ -163,6 +163,13 @@ def signals(n: int = 6, p: int = 12) -> Signals:
     p : int
         number of adapted parameters
     """
+    built = _signals(n, p)
+    return dataclasses.replace(built, **{f.name: getattr(built, f.name).copy() for f in dataclasses.fields(built)
+                                         if isinstance(getattr(built, f.name), sp.MatrixBase)})
+
+
+@functools.cache
+def _signals(n: int, p: int) -> Signals:
     col = symbol_column
     pos = lambda name: sp.Symbol(name, positive=True)  # noqa: E731
     return Signals(

@@ -242,3 +242,15 @@ def test_each_lemma_check_refuses_a_broken_hypothesis_by_itself():
         ok, why = instance.check(context)
         assert not ok, f"{what}: accepted ({why})"
         assert why, what
+
+
+def test_a_declaration_that_assigns_into_its_signals_cannot_change_the_next_ones():
+    # signals(n, p) builds its symbols once; every caller still gets matrices of its own
+    from auvrac.derive.controllers import signals
+
+    first = signals(2, 2)
+    k00 = first.K[0, 0]
+    first.K[0, 0] = -k00
+    first.e[0] = 0
+    again = signals(2, 2)
+    assert again.K[0, 0] == k00 and again.e[0] != 0
