@@ -89,6 +89,11 @@ class Allocator:
         self.Bs = self.B * self.scale[None, :] / self.capacity[:, None]  # scaled B
         self.lo_s, self.hi_s = self.lo / self.scale, self.hi / self.scale
         self.deadband = np.zeros(self.B.shape[1]) if deadband is None else np.asarray(deadband, float)
+        # One actuator per axis and one axis per actuator (per-axis limits on tau, B diagonal up to a
+        # permutation): both stages decouple, and the allocation is a clip per axis, exactly.
+        nonzero = self.B != 0
+        self.axis_of = (np.argmax(nonzero, axis=0) if self.B.shape[0] == self.B.shape[1]
+                        and np.all(nonzero.sum(axis=0) == 1) and np.all(nonzero.sum(axis=1) == 1) else None)
 
     # --------------------------------------------------------------------- dual
     def _f(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -139,6 +144,8 @@ class Allocator:
         Allocation
         """
         tau = np.asarray(tau, float)
+        if self.axis_of is not None:
+            return self._per_axis(tau)
         t_s = tau / self.capacity
         closest = lsq_linear(self.Bs, t_s, bounds=(self.lo_s, self.hi_s), method="bvls", tol=1e-14).x
         attainable = bool(np.max(np.abs(self.Bs @ closest - t_s)) <= ATTAINABLE * max(1.0, np.max(np.abs(t_s))))
@@ -152,3 +159,20 @@ class Allocator:
         tol = 1e-9 * self.scale
         saturated = (f >= self.hi - tol) | (f <= self.lo + tol)
         return Allocation(f, self.B @ f, saturated, bool(attainable))
+
+    def _per_axis(self, tau: np.ndarray) -> Allocation:
+        """The decoupled case: f_i = clip(tau_j / B_ji) for the axis j of actuator i.
+
+        Stage 1's scaled norm is a sum over the axes, each reached by one actuator, so its
+        minimiser on the box is the clip per axis; stage 2 has a single feasible f.
+        """
+        b = self.B[self.axis_of, np.arange(self.B.shape[1])]
+        wanted = tau[self.axis_of] / b
+        f = np.clip(wanted, self.lo, self.hi)
+        attainable = bool(np.all(np.abs(f - wanted) * np.abs(b) / self.capacity[self.axis_of]
+                                 <= ATTAINABLE * max(1.0, float(np.max(np.abs(tau / self.capacity))))))
+        f = np.where(np.abs(f) < self.deadband, 0.0, f)
+        tol = 1e-9 * self.scale
+        saturated = (f >= self.hi - tol) | (f <= self.lo + tol)
+        return Allocation(f, self.B @ f, saturated, attainable)
+

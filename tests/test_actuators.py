@@ -91,6 +91,24 @@ def test_forward_and_reverse_limits_bound_their_own_directions():
     assert f.max() <= 51.5 + 1e-9 and f.min() >= -40.2 - 1e-9
 
 
+def test_per_axis_limits_are_the_general_allocation_in_closed_form():
+    # B diagonal up to a permutation (one actuator per axis, gains 2 and -0.5): the allocator's closed
+    # form must equal its own general two stages (BVLS, dual Newton) on the same problem.
+    perm = np.array([2, 0, 1, 5, 3, 4])
+    B = np.zeros((6, 6))
+    B[perm, np.arange(6)] = [2.0, -0.5, 1.0, 3.0, -1.0, 0.25]
+    fast = Allocator(B, np.full(6, 10.0), np.full(6, 4.0))
+    general = Allocator(B, np.full(6, 10.0), np.full(6, 4.0))
+    general.axis_of = None                      # the general path, for comparison
+    assert fast.axis_of is not None and np.array_equal(fast.axis_of, perm)
+    rng = np.random.default_rng(3)
+    for tau in rng.normal(0.0, 15.0, (200, 6)):
+        a, g = fast(tau), general(tau)
+        np.testing.assert_allclose(a.force, g.force, atol=1e-7)
+        assert a.attainable == g.attainable and np.array_equal(a.saturated, g.saturated)
+    assert Allocator(np.eye(6)[:, [0, 0, 1, 2, 3, 4]] + np.eye(6), np.ones(6), np.ones(6)).axis_of is None
+
+
 def test_deadband_zeroes_small_commands():
     B = np.eye(6)
     al = Allocator(B, np.full(6, 10.0), np.full(6, 10.0), deadband=np.full(6, 0.5))
