@@ -216,7 +216,8 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
         their scenarios
     """
     # the paper's cases set the settling time the summary states (each run's metrics use its own)
-    t_end = min(float(r.t[-1]) for name, r in results.items() if name in CASES or not set(CASES) & set(results))
+    t_end = min((float(r.t[-1]) for name, r in results.items() if name in CASES or not set(CASES) & set(results)),
+                default=2 * SETTLE_TIME)                # no runs (the campaigns alone): the study's own
     summary: dict = {"cases": {}, "settle_time_s": settle_time(t_end)}
     for name, r in results.items():
         m = _metrics(r, SETTLE_TIME)
@@ -322,8 +323,9 @@ def _markdown(summary: dict) -> str:
     for key, section in sections.items():
         if key in summary:
             lines += section(summary[key])
-    lines += ["## Where the result differs from the paper's claims", ""]
-    lines += [f"- {c}" for c in summary["comparison_with_paper"]]
+    if summary["comparison_with_paper"]:          # (none without the paper's cases)
+        lines += ["## Where the result differs from the paper's claims", ""]
+        lines += [f"- {c}" for c in summary["comparison_with_paper"]]
     return "\n".join(lines) + "\n"
 
 

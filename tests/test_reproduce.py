@@ -68,6 +68,16 @@ def test_a_part_of_the_study_runs_alone(tmp_path, cache_dir):
     assert not (out / "campaigns").exists()
 
 
+def test_a_study_without_runs_has_a_summary():
+    # --only campaigns: no case of the study runs; the summary still has its header and settling time
+    from auvrac.study import _markdown, summarize
+
+    summary = summarize({}, {})
+    assert summary["cases"] == {} and summary["comparison_with_paper"] == [] and summary["settle_time_s"] == 20.0
+    md = _markdown({**summary, "parts": ["campaigns"]})
+    assert "--only campaigns" in md and "Where the result differs" not in md
+
+
 def test_baselines_are_compared(reproduction):
     _, summary = reproduction
     rows = {(b["case"], b["law"]): b for b in summary["baselines"]}
