@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign_file import Campaign, apply_overrides
+from .campaign_file import Campaign, apply_overrides, check_unchanged
 from .campaign_metrics import AXES, PER_AXIS, PER_PARAMETER, SCALARS, failed_metrics, run_metrics
 
 __all__ = ["run_campaign", "run_one", "ERROR", "LOST", "load_runs", "to_dataset"]
@@ -73,7 +73,8 @@ def run_one(task: dict) -> dict:
     started = time.perf_counter()
     try:
         with tempfile.TemporaryDirectory(prefix="auvrac-run-") as work:
-            scenario = apply_overrides(task["base"], task["overrides"], workdir=work)
+            # (the base is checked once, by run_campaign, not again for every run)
+            scenario = apply_overrides(task["base"], task["overrides"], workdir=work, check=False)
             loop = _closed_loop(scenario, task["cache"])
             result = simulate(scenario, closed_loop=loop)
             out = run_metrics(result, task["settle_time"], task["lyapunov"])
@@ -230,6 +231,7 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None
                               "campaign, or choose another --out")
     from .closed_loop import build_closed_loop
 
+    check_unchanged(campaign.base)               # before any run: every run is built from its document
     adapted = build_closed_loop(campaign.base, cache).adapted
     tasks = [t for t in _tasks(campaign, cache, settle_time, lyapunov, keep_every, len(adapted))
              if t["index"] not in done]

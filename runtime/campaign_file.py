@@ -49,7 +49,7 @@ from auvrac.vehicle import parse_vehicle, vehicle_document, vehicle_path
 
 from .scenario import Scenario, load_scenario, parse_scenario
 
-__all__ = ["Factor", "Campaign", "load_campaign", "parse_campaign", "apply_overrides", "DESIGNS",
+__all__ = ["Factor", "Campaign", "load_campaign", "parse_campaign", "apply_overrides", "check_unchanged", "DESIGNS",
            "shipped_campaigns", "campaign_path"]
 
 #: Keys whose values are integers (rounded); every other key takes the value as drawn.
@@ -300,8 +300,18 @@ def _same(a, b) -> bool:
     return a == b
 
 
-def _check_unchanged(base: Scenario) -> None:
-    """Refuse a scenario changed in code after it was read: overrides rebuild it from its document."""
+def check_unchanged(base: Scenario) -> None:
+    """Refuse a scenario changed in code after it was read: overrides rebuild it from its document.
+
+    Parameters
+    ----------
+    base : Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Naming the first field that differs from the scenario its document gives.
+    """
     again = parse_scenario(copy.deepcopy(base.document), base.path)
     for f in dataclasses.fields(base):
         if f.name != "document" and not _same(getattr(base, f.name), getattr(again, f.name)):
@@ -310,7 +320,8 @@ def _check_unchanged(base: Scenario) -> None:
                                 "write the change into the scenario file, or give it as an override")
 
 
-def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | os.PathLike | None = None) -> Scenario:
+def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | os.PathLike | None = None,
+                    check: bool = True) -> Scenario:
     """The base scenario with some numeric keys replaced, validated.
 
     Parameters
@@ -321,13 +332,17 @@ def apply_overrides(base: Scenario, overrides: dict[str, float], workdir: str | 
     workdir : path, optional
         Where a varied vehicle file is written (needed for ``vehicle.`` keys that are run;
         without it the vehicle is only validated).
+    check : bool
+        Refuse a ``base`` changed in code (:func:`check_unchanged`); False where the caller
+        has checked it once already (a campaign's runs share one base).
 
     Raises
     ------
     ScenarioError, VehicleFileError
         For a key that does not exist or a value out of its domain.
     """
-    _check_unchanged(base)
+    if check:
+        check_unchanged(base)
     doc = copy.deepcopy(base.document)
     vehicle_keys = {k.removeprefix("vehicle."): v for k, v in overrides.items() if k.startswith("vehicle.")}
     for key, value in overrides.items():

@@ -279,6 +279,18 @@ def test_overrides_refuse_a_scenario_changed_in_code():
     assert info.value.key == "controller"
 
 
+def test_a_campaign_on_a_changed_base_is_refused_before_any_run(tmp_path):
+    # its runs skip the check (one base for all); run_campaign makes it once, before the first run
+    import dataclasses
+
+    campaign = load_campaign("case2-montecarlo")
+    base = campaign.base
+    campaign.base = dataclasses.replace(base, controller=dataclasses.replace(base.controller, law="lqr"))
+    with pytest.raises(ScenarioError, match="changed after the scenario was read"):
+        run_campaign(campaign, tmp_path / "out", workers=1)
+    assert not list((tmp_path / "out" / "runs").glob("*.json"))
+
+
 def test_a_vehicle_key_of_an_extending_vehicle_file_is_varied(tmp_path):
     from auvrac.runtime.scenario import load_scenario
     from auvrac.vehicle import load_vehicle
