@@ -154,7 +154,10 @@ class Allocator:
             f_s, exact = self._solve(t_s)                         # least effort, exactly
         if not exact:
             f_s = self._least_effort(self.Bs @ closest)
-        f = np.clip(f_s * self.scale, self.lo, self.hi)
+        return self._allocation(np.clip(f_s * self.scale, self.lo, self.hi), attainable)
+
+    def _allocation(self, f: np.ndarray, attainable: bool) -> Allocation:
+        """The Allocation of forces ``f`` within their limits: the deadband applied, the limits flagged."""
         f = np.where(np.abs(f) < self.deadband, 0.0, f)
         tol = 1e-9 * self.scale
         saturated = (f >= self.hi - tol) | (f <= self.lo + tol)
@@ -169,10 +172,7 @@ class Allocator:
         b = self.B[self.axis_of, np.arange(self.B.shape[1])]
         wanted = tau[self.axis_of] / b
         f = np.clip(wanted, self.lo, self.hi)
-        attainable = bool(np.all(np.abs(f - wanted) * np.abs(b) / self.capacity[self.axis_of]
-                                 <= ATTAINABLE * max(1.0, float(np.max(np.abs(tau / self.capacity))))))
-        f = np.where(np.abs(f) < self.deadband, 0.0, f)
-        tol = 1e-9 * self.scale
-        saturated = (f >= self.hi - tol) | (f <= self.lo + tol)
-        return Allocation(f, self.B @ f, saturated, attainable)
+        attainable = np.all(np.abs(f - wanted) * np.abs(b) / self.capacity[self.axis_of]
+                            <= ATTAINABLE * max(1.0, float(np.max(np.abs(tau / self.capacity)))))
+        return self._allocation(f, attainable)
 
