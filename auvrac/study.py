@@ -38,7 +38,7 @@ from auvrac.verification import law_jobs, start_certificates
 
 __all__ = ["CASES", "PE_CASES", "SATURATION_CASES", "SATURATION_STUDIES", "SaturationStudy", "SETTLE_TIME",
            "Reproduction", "reproduce", "noise_rms_prediction", "summarize",
-           "along_runs", "verifier_summary", "baseline_run", "PARTS", "study_parts"]
+           "along_runs", "verifier_summary", "baseline_run", "baseline_name", "PARTS", "study_parts"]
 
 #: Shipped scenarios of the study.
 CASES = ("case1-rho1", "case1-rho0.3", "case2")
@@ -723,6 +723,11 @@ def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
     return dataclasses.replace(scenario, controller=ctl)
 
 
+def baseline_name(case: str, law: str) -> str:
+    """``CASE+LAW``: the name of baseline ``law`` on shipped scenario ``case`` (read by :func:`baseline_run`)."""
+    return f"{case}+{law}"
+
+
 def baseline_run(name: str) -> Scenario:
     """A shipped scenario by name, or ``CASE+LAW``: :func:`baseline_scenario` of LAW on CASE."""
     if "+" in name:
@@ -741,12 +746,12 @@ def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, 
     """The baselines on Case I, Case II and the PE reference, against the paper's law: a table and Fig. 9."""
     rows = []
     runs = {}
-    baseline = simulate_many({f"{case}+{law}": baseline_scenario(scenarios[case], law)
+    baseline = simulate_many({baseline_name(case, law): baseline_scenario(scenarios[case], law)
                               for case in BASELINE_CASES for law in BASELINES}, cache, workers, _run_metrics)
-    for case in BASELINE_CASES:
-        runs[(case, scenarios[case].controller.law)] = _run_metrics(results[case])
+    for case in BASELINE_CASES:         # the paper's law: the run's metrics are the summary's already
+        runs[(case, scenarios[case].controller.law)] = {**summary["cases"][case], "message": results[case].message}
         for law in BASELINES:
-            runs[(case, law)] = baseline[f"{case}+{law}"]
+            runs[(case, law)] = baseline[baseline_name(case, law)]
     for (case, law), m in runs.items():
         rows.append({"case": case, "law": law, "status": m["message"],
                      "label": "paper's law" if law not in BASELINES else law,

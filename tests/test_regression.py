@@ -17,14 +17,14 @@ import pytest
 
 from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
-from auvrac.study import BASELINES, baseline_run
+from auvrac.study import BASELINES, baseline_name, baseline_run
 
 REFERENCES = Path(__file__).parent / "data" / "regression"
 pytestmark = pytest.mark.xdist_group("compiled-loops")
 
 
 #: The reproduction's baselines whose runs are stored too (CASE+LAW, tools/make_regression_reference.py).
-BASELINE_RUNS = [f"{case}+{law}" for case in ("case1-rho0.3", "case2") for law in BASELINES]
+BASELINE_RUNS = [baseline_name(case, law) for case in ("case1-rho0.3", "case2") for law in BASELINES]
 
 
 @pytest.mark.parametrize("name", shipped_scenarios() + BASELINE_RUNS)

@@ -26,7 +26,7 @@ from auvrac.pipeline import ensure_for
 from auvrac.runtime.closed_loop import build_closed_loop
 from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
-from auvrac.study import baseline_run
+from auvrac.study import BASELINES, baseline_name, baseline_run
 from auvrac.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,9 +49,7 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     names = sys.argv[1:] or shipped_scenarios()
     if names == ["--baselines"]:
-        from auvrac.study import BASELINES
-
-        names = [f"{case}+{law}" for case in BASELINE_REGRESSION_CASES for law in BASELINES]
+        names = [baseline_name(case, law) for case in BASELINE_REGRESSION_CASES for law in BASELINES]
     for name in names:
         scenario = baseline_run(name)
         if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
