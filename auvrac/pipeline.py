@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
+from auvrac.cores import worker_count
 from auvrac.errors import CompilerNotFoundError, StaleCodeError
 from auvrac.laws import law_info
 from auvrac.runtime.build import compile_library, verify_file, write_bundle
@@ -159,7 +160,7 @@ def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str
                          lambda v=vehicle, w=law, a=actuated: ensure_closed_loop(v, w, cache=cache, actuated=a))
     # The biggest (closed loops) first, so that the small ones fill the gaps.
     order = sorted(tasks, key=lambda name: name.endswith("_model"))
-    with ThreadPoolExecutor(max(1, workers or min(2, os.cpu_count() or 1))) as pool:
+    with ThreadPoolExecutor(worker_count(workers)) as pool:
         reports = list(pool.map(lambda name: tasks[name](), order))
     for report in reports:
         if report.status != "up to date" and log is not None:

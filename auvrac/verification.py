@@ -11,6 +11,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from auvrac.cores import worker_count
 from auvrac.errors import UserCodeError
 from auvrac.laws import LAWS, law_info
 from auvrac.user_code import call_user, load_user_module
@@ -189,7 +190,7 @@ def start_certificates(jobs, points: int, seed: int, workers: int | None = None,
 
     folder = cache_dir(cache) / "certificates"
     folder.mkdir(parents=True, exist_ok=True)
-    workers = min(workers or min(2, os.cpu_count() or 1), len(jobs))
+    workers = worker_count(workers, len(jobs))
     pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
     futures = [pool.submit(certificate_job, (name, tuple(errata), points, seed, str(folder)))
                for name, errata in jobs]

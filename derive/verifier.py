@@ -40,13 +40,14 @@ they are in its fragment; the certificate lists which engine decided what.
 from __future__ import annotations
 
 import hashlib
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
+
+from auvrac.cores import worker_count
 
 from .claims import PlantSymbols, claimed_bound, plant_symbols, switch_region, true_S_r
 from .controllers import IMPLEMENTABLE, ControllerLaw, declare, norm, signals
@@ -741,7 +742,7 @@ def verify_registered(jobs, points: int = 10_000, seed: int = 0, workers: int | 
     workers : int, optional
         Processes (default: the cores, at most 2).
     """
-    workers = workers or min(2, os.cpu_count() or 1)
+    workers = worker_count(workers)
     payload = [(name, tuple(errata), points, seed) for name, errata in jobs]
     if workers > 1 and len(payload) > 1:
         import multiprocessing

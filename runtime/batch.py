@@ -10,10 +10,11 @@ of Case II) or, with ``reduce``, only what the caller keeps of it.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
+
+from auvrac.cores import worker_count
 
 __all__ = ["simulate_many"]
 
@@ -48,7 +49,7 @@ def simulate_many(scenarios: Mapping[str, object], cache=None, workers: int | No
         name -> Result (or ``reduce(Result)``). An exception of a run is raised here.
     """
     names = list(scenarios)
-    workers = min(workers or min(2, os.cpu_count() or 1), max(len(names), 1))
+    workers = worker_count(workers, len(names))
     jobs = [(scenarios[n], None if cache is None else str(cache), reduce) for n in names]
     if workers <= 1:
         return {n: _run(job) for n, job in zip(names, jobs, strict=True)}

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from auvrac.cores import worker_count  # noqa: E402
+
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
@@ -74,7 +76,7 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
 
     global _JOBS
     items = list(jobs.items())
-    workers = min(workers or min(2, os.cpu_count() or 1), len(items))
+    workers = worker_count(workers, len(items))
     if workers <= 1:
         return [save_figure(make(*args), path) for path, (make, args) in items]
     _JOBS = items
