@@ -724,7 +724,15 @@ def baseline_scenario(scenario: Scenario, law: str) -> Scenario:
 
 
 def baseline_name(case: str, law: str) -> str:
-    """``CASE+LAW``: the name of baseline ``law`` on shipped scenario ``case`` (read by :func:`baseline_run`)."""
+    """``CASE+LAW``: the name of baseline ``law`` on shipped scenario ``case`` (read by :func:`baseline_run`).
+
+    Parameters
+    ----------
+    case : str
+        A shipped scenario.
+    law : str
+        One of :data:`BASELINES`.
+    """
     return f"{case}+{law}"
 
 
