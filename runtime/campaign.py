@@ -141,7 +141,14 @@ def _local(tasks: list[dict], workers: int, on_row: Callable[[dict], None]) -> N
 
 
 def run_chunk(tasks: list[dict]) -> list[dict]:
-    """Several runs in one Dask task (amortises the scheduler's per-task latency)."""
+    """Several runs in one Dask task (amortises the scheduler's per-task latency).
+
+    The first chunk of a worker process also undoes the nanny's fixed malloc trim threshold
+    (:func:`runtime.malloc.relax_trimming`: 10 % of a run's time).
+    """
+    from .malloc import relax_trimming
+
+    relax_trimming()
     return [run_one(t) for t in tasks]
 
 
