@@ -61,14 +61,21 @@ def main() -> None:
             if name == "case2-montecarlo":
                 lyap = _timed(run_campaign, c, tmp / f"{name}-lyap", workers=2)
                 print(f"  with the along-run Lyapunov margin: {c.size / lyap:.1f} runs/s on 2 workers")
+                import dask.config
                 from distributed import Client, LocalCluster
 
-                with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, Client(cluster) as client:
-                    run_campaign(_subset(name, 16), tmp / "warm", client=client, lyapunov=False)  # warm both workers
-                    dask = _timed(run_campaign, c, tmp / f"{name}-dask", client=client, lyapunov=False)
-                print(f"  Dask LocalCluster, 2 workers: {c.size / dask:.1f} runs/s ({100 * (dask / two - 1):+.0f} % "
-                      "against the local pool, whose time includes its start-up)")
+                from auvrac.runtime.dask_settings import COMPUTE_BOUND
+
+                for label, settings in (("Dask's defaults", {}), ("dask_settings.COMPUTE_BOUND", COMPUTE_BOUND)):
+                    with dask.config.set(settings), LocalCluster(
+                            n_workers=2, threads_per_worker=1, processes=True,
+                            dashboard_address=None) as cluster, Client(cluster) as client:
+                        run_campaign(_subset(name, 16), tmp / f"warm{label}", client=client, lyapunov=False)
+                        on_dask = _timed(run_campaign, c, tmp / f"{name}-dask{label}", client=client,
+                                         lyapunov=False)
+                    print(f"  Dask LocalCluster, 2 workers, {label}: {c.size / on_dask:.1f} runs/s "
+                          f"({100 * (on_dask / two - 1):+.0f} % against the local pool, whose time includes its "
+                          "start-up)")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
