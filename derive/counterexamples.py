@@ -29,6 +29,7 @@ import sympy as sp
 from .claims import PlantSymbols
 from .controllers import ControllerLaw
 from .matrices import declared_matrices
+from .numeric import numpy_function
 from .signs import Facts
 
 __all__ = ["Sampler", "SearchResult", "search"]
@@ -83,6 +84,13 @@ class Sampler:
         self.kind = {sym: "positive" if (sym.is_positive or sym in facts.positive) else
                      "nonnegative" if (sym.is_nonnegative or sym in facts.nonnegative) else "real"
                      for sym in symbols}
+        # The symbols realize() builds from the parametrisation: never drawn or perturbed as scalars.
+        upper = lambda M: {M[i, j] for i in range(M.shape[0]) for j in range(i, M.shape[0])}  # noqa: E731
+        derived = set().union(*[upper(M) for M, _ in self.declared], upper(plant.M_Delta), upper(plant.M_Delta_dot))
+        derived |= {plant.alpha1, plant.alpha2, plant.alpha, law.sig.t, *plant.Delta, *plant.eta_dd}
+        if law.projection is not None:
+            derived |= set(plant.Theta)
+        self.free = [s for s in symbols if s not in derived]
         self.M0_symbols = sorted(law.sig.M0.free_symbols, key=lambda s: s.name)
         # One function for all of M0 (a lambdify per entry costs ~40 ms each).
         entries = [law.sig.M0[i, j] for i in range(law.sig.n) for j in range(law.sig.n)]
@@ -107,7 +115,7 @@ class Sampler:
                # points Theta_hat near the box's faces, where the projection acts.
                "box_u": rng.uniform(-1, 1, (N, self.law.sig.p)),
                "box_v": np.where(rng.uniform(size=(N, 1)) < 0.5, rng.uniform(-1.6, 1.6, (N, self.law.sig.p)), np.nan)}
-        for s in self.symbols:
+        for s in self.free:
             raw["scalars"][s] = self._scalar(s, rng, N)
         return raw
 
@@ -125,8 +133,8 @@ class Sampler:
         def jitter(a):                              # noise drawn for the moved points only
             out = a.copy()
             sub = a[idx]
-            out[idx] = sub * (1 + scale * rng.standard_normal(sub.shape)) + 0.01 * scale * rng.standard_normal(
-                sub.shape)
+            # relative steps, and absolute ones of 0.01 scale that move entries off zero (one draw for both)
+            out[idx] = sub + scale * rng.standard_normal(sub.shape) * (np.abs(sub) + 0.01)
             return out
 
         out = {"declared": [jitter(a) for a in raw["declared"]], "M_eta": jitter(raw["M_eta"]), "near": raw["near"],
@@ -156,7 +164,7 @@ class Sampler:
         eye = np.eye(n)
         for (M, _), A in zip(self.declared, raw["declared"], strict=True):
             k = M.shape[0]
-            P = np.einsum("nij,nkj->nik", A, A) + 0.05 * np.abs(A).mean(axis=(1, 2))[:, None, None] * np.eye(k)
+            P = A @ A.transpose(0, 2, 1) + 0.05 * np.abs(A).mean(axis=(1, 2))[:, None, None] * np.eye(k)
             for i in range(k):
                 for j in range(i, k):
                     values[M[i, j]] = P[:, i, j]
@@ -166,17 +174,21 @@ class Sampler:
             M0[:, k // n, k % n] = np.broadcast_to(np.asarray(entry, dtype=float), (N,))
         B = raw["M_eta"]
         M0s = (M0 + M0.transpose(0, 2, 1)) / 2
-        M_eta = np.einsum("nij,nkj->nik", B, B) + 0.05 * np.abs(B).mean(axis=(1, 2))[:, None, None] * eye
+        M_eta = B @ B.transpose(0, 2, 1) + 0.05 * np.abs(B).mean(axis=(1, 2))[:, None, None] * eye
         M_Delta = M_eta - M0s
-        near = np.flatnonzero(raw["near"] > 0)
-        if near.size:
+        is_near = raw["near"] > 0
+        near, far = np.flatnonzero(is_near), np.flatnonzero(~is_near)
+        norm1 = np.empty(N)
+        if near.size:                               # ||sym|| = 1, so ||M_Delta|| = near * lambda_min(M0)
             sym = (B[near] + B[near].transpose(0, 2, 1)) / 2
             sym /= np.maximum(np.abs(np.linalg.eigvalsh(sym)).max(axis=1), 1e-300)[:, None, None]
             lam = np.clip(np.linalg.eigvalsh(M0s[near]).min(axis=1), 0, None)
             M_Delta[near] = sym * (raw["near"][near] * lam)[:, None, None]
+            norm1[near] = raw["near"][near] * lam
+        if far.size:
+            norm1[far] = np.abs(np.linalg.eigvalsh(M_Delta[far])).max(axis=1)
         C = raw["M_Delta_dot"]
         M_dot = (C + C.transpose(0, 2, 1)) / 2
-        norm1 = np.abs(np.linalg.eigvalsh(M_Delta)).max(axis=1)
         norm2 = np.abs(np.linalg.eigvalsh(M_dot)).max(axis=1)
         alpha1 = norm1 * (1 + raw["slack"][:, 0])
         alpha2 = norm2 * (1 + raw["slack"][:, 1])
@@ -263,7 +275,7 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(plant.eta_dd) | {law.sig.t},
                      key=lambda s: s.name)
     # One function for both (they share the bound's subexpressions; one CSE pass instead of two).
-    fg = sp.lambdify(symbols, [f_expr, scale_expr], "numpy", cse=True)
+    fg = numpy_function(symbols, [f_expr, scale_expr])
     f = lambda *args: fg(*args)[0]  # noqa: E731
     sampler = Sampler(law, plant, [s for s in symbols], facts)
     rng = np.random.default_rng(seed)
