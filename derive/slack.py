@@ -13,6 +13,7 @@ there: the residual plus the template must vanish identically.
 
 from __future__ import annotations
 
+import random
 from dataclasses import dataclass
 
 import sympy as sp
@@ -22,7 +23,7 @@ from .controllers import ControllerLaw
 from .matrices import declared_matrices
 from .signs import Facts, decide
 
-__all__ = ["SlackTemplate", "recognize_slack", "natural_vectors"]
+__all__ = ["SlackTemplate", "recognize_slack", "natural_vectors", "homogeneous_quadratic"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,40 @@ def natural_vectors(law: ControllerLaw, plant: PlantSymbols) -> dict[str, sp.Mat
     return {"S": sig.e_dot + sig.e, "e": sig.e, "e_dot": sig.e_dot, "Theta_tilde": plant.Theta - sig.Theta_hat}
 
 
+def homogeneous_quadratic(expr: sp.Expr, state: set, seed: int = 0, digits: int = 50) -> bool:
+    """False if ``expr`` is shown not to be homogeneous of degree 2 in ``state``; True otherwise.
+
+    A sum of quadratic forms -v^T Q v with Q free of the state satisfies R(2 x) = 4 R(x) for
+    every state x and every value of the other symbols. This evaluates both sides at one
+    random rational point (the other symbols of their declared signs) to ``digits`` digits: a
+    difference far above that precision is a proof that the identity fails there, and
+    therefore everywhere as an identity. A point where ``expr`` is not finite proves nothing
+    (True: the caller goes on to the exact check).
+
+    Parameters
+    ----------
+    expr : Expr
+    state : set of Symbol
+    seed : int
+    digits : int
+        Working precision of the evaluation.
+    """
+    rng = random.Random(seed)
+
+    def value(s: sp.Symbol) -> sp.Rational:
+        v = sp.Rational(rng.randint(1, 10**6), 999_983)
+        return v if (s.is_positive or s.is_nonnegative or rng.random() < 0.5) else -v
+
+    point = {s: value(s) for s in sorted(expr.free_symbols, key=lambda s: s.name)}
+    doubled = {s: (2 * v if s in state else v) for s, v in point.items()}
+    r1 = sp.N(expr.xreplace(point), digits)
+    r2 = sp.N(expr.xreplace(doubled), digits)
+    if not (r1.is_number and r2.is_number and r1.is_finite and r2.is_finite):
+        return True
+    gap = abs(r2 - 4 * r1)
+    return not gap > sp.Float(10, digits) ** (10 - digits) * (abs(r2) + 4 * abs(r1) + 1)
+
+
 def _prefix(M: sp.Matrix) -> str:
     return M[0, 0].name.rsplit("_", 2)[0]
 
@@ -93,10 +128,13 @@ def recognize_slack(residual: sp.Expr, law: ControllerLaw, plant: PlantSymbols, 
     th = sp.Matrix(sp.symbols(f"slackTh0:{p}", real=True))
     coords = {sig.e_dot[i]: S[i] - sig.e[i] for i in range(n)}
     coords |= {sig.Theta_hat[k]: plant.Theta[k] - th[k] for k in range(p)}
-    R = sp.cancel(sp.together(residual.xreplace(coords)))
-    num, den = sp.fraction(R)
+    in_coords = residual.xreplace(coords)
     groups = {"S": S, "e": sig.e, "Theta_tilde": th}
     state = set(S) | set(sig.e) | set(th)
+    if not homogeneous_quadratic(in_coords, state):  # cheap, before the costly cancel
+        return None, "the residual is not a quadratic form in the errors (R(2 x) != 4 R(x) at a point)"
+    R = sp.cancel(sp.together(in_coords))
+    num, den = sp.fraction(R)
     if den.free_symbols & state:
         return None, "the residual is not a polynomial in the errors"
     R = sp.expand(num / den)

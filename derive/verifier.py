@@ -72,6 +72,9 @@ SYMBOLIC_UP_TO = 1
 CHAIN_RULE_UP_TO = 2
 #: Bumped when the verifier's verdicts may change; part of a certificate's cache key.
 VERIFIER_VERSION = "4"
+#: Operations up to which a non-zero residual is cancelled for its description (theorem 1's
+#: erratum S_r has 565 at n = 1, its other errata fewer than 130).
+CANCEL_TEXT_UP_TO = 300
 
 
 @dataclass
@@ -569,10 +572,14 @@ def _residual_text(rest: sp.Expr, law: ControllerLaw) -> str:
     sig = law.sig
     S_sym = sp.Matrix(sp.symbols(f"S0:{sig.n}", real=True))
     in_S = rest.xreplace({sig.e_dot[i]: S_sym[i] - sig.e[i] for i in range(sig.n)})
-    if sp.count_ops(in_S) < 3000:
-        in_S = sp.cancel(in_S)
-    in_S = sp.expand(in_S)
-    terms = sp.Add.make_args(in_S)
+    # A small residual is cancelled (its shortest form); a large one is shown as its numerator's
+    # terms over the common denominator (cancelling it costs up to 1 s, for the text alone).
+    if sp.count_ops(in_S) < CANCEL_TEXT_UP_TO:
+        num, den = sp.expand(sp.cancel(in_S)), sp.S.One
+    else:
+        num, den = sp.fraction(sp.together(in_S))
+    terms = sp.Add.make_args(sp.expand(num))
+    over = "" if den == 1 else f", over the common denominator {sp.sstr(den)[:200]}"
     rng = np.random.default_rng(1)
     values = {s: (rng.lognormal(0, 1) if (s.is_positive or s.is_nonnegative) else rng.standard_normal())
               for s in in_S.free_symbols}
@@ -585,8 +592,8 @@ def _residual_text(rest: sp.Expr, law: ControllerLaw) -> str:
     ordered = [t for _, t in sorted(zip(sizes, terms, strict=True), key=lambda x: -x[0])]
     text = " + ".join(sp.sstr(t) for t in ordered[:8]).replace("+ -", "- ")
     more = f" (+ {len(ordered) - 8} more terms)" if len(ordered) > 8 else ""
-    return (f"V_dot - bound - sum(remainders) is not 0; with e_dot = S - e it is {text[:500]}{more}, the largest "
-            "term first")
+    return (f"V_dot - bound - sum(remainders) is not 0; with e_dot = S - e it is {text[:500]}{more}{over}, the "
+            "largest term first")
 
 
 def _merge(name: str, errata, sizes: list[_Size], extra_steps: list[StepResult]) -> Certificate:
