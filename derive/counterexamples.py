@@ -95,6 +95,8 @@ class Sampler:
         # One function for all of M0 (a lambdify per entry costs ~40 ms each).
         entries = [law.sig.M0[i, j] for i in range(law.sig.n) for j in range(law.sig.n)]
         self.M0_entries = sp.lambdify(self.M0_symbols, entries, "numpy")
+        # A structurally diagonal M0 has its diagonal for eigenvalues (no eigvalsh for it).
+        self.M0_diagonal = all(law.sig.M0[i, j] == 0 for i in range(law.sig.n) for j in range(law.sig.n) if i != j)
 
     def draw(self, rng: np.random.Generator, N: int) -> dict:
         """Raw parameters of N points."""
@@ -182,7 +184,8 @@ class Sampler:
         if near.size:                               # ||sym|| = 1, so ||M_Delta|| = near * lambda_min(M0)
             sym = (B[near] + B[near].transpose(0, 2, 1)) / 2
             sym /= np.maximum(np.abs(np.linalg.eigvalsh(sym)).max(axis=1), 1e-300)[:, None, None]
-            lam = np.clip(np.linalg.eigvalsh(M0s[near]).min(axis=1), 0, None)
+            lam = np.clip((np.diagonal(M0s[near], axis1=1, axis2=2).min(axis=1) if self.M0_diagonal else
+                           np.linalg.eigvalsh(M0s[near]).min(axis=1)), 0, None)
             M_Delta[near] = sym * (raw["near"][near] * lam)[:, None, None]
             norm1[near] = raw["near"][near] * lam
         if far.size:
