@@ -3,7 +3,7 @@ exact check would reject, so every homogeneous quadratic (the only residuals a s
 
 import sympy as sp
 
-from auvrac.derive.controllers import declare, signals
+from auvrac.derive.controllers import declare
 from auvrac.derive.slack import homogeneous_quadratic
 
 S0, S1, e0, th0 = sp.symbols("S0 S1 e0 th0", real=True)
