@@ -322,11 +322,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
     actuators, sat = _actuators(vehicle, p, u, x) if actuated else (None, sp.S.Zero)
-    theta_true = p_true.add("theta_true", _col("theta_true", sig.p), "SI", "the plant's Theta_p")
-    M_plant = p_true.add("M_plant", matrix_symbols("M_plant", 6, 6), "kg...", "the plant's (perturbed) M",
-                         packing="matrix")
-    alpha = p_true.add("alpha", sp.Matrix([_sym("alpha")]), "kg...", "max(alpha1, alpha2) over the run")[0]
-    beta = p_true.add("beta", sp.Matrix([_sym("beta")]), "N", "max ||Delta|| over the run")[0]
+    theta_true, M_plant, alpha, beta = _truth(p_true, sig.p)
 
     t_int = _sym("t_int")
     t_run = t_int + t_offset
@@ -350,8 +346,6 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
                                      ref.eta_des_dot, ref.eta_des_ddot, tau_eta_sym, bind)
     to_rel = dict(zip(nu, nu_r_sym, strict=True))
     hydro = plant_b.C_A.xreplace(to_rel) * nu_r_sym + plant_b.D.xreplace(to_rel) * nu_r_sym
-    w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
-    w_alpha = law.dead_zone_alpha if law.dead_zone_alpha is not None else sp.S.One
     lets = (
         Let(sp.Matrix([sig.t]), value=sp.Matrix([t_run])),
         Let(eta_dot_sym, value=J * nu),
@@ -374,7 +368,32 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     M_eta_true, M_eta_dot_true, eta_dd = _true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
     # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
-    outputs = (
+    outputs = _output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
+    diagnostics = _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
+
+    lyapunov, lyapunov_lets = _lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
+                                              Delta, alpha, beta)
+    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
+                   lyapunov_lets)
+    return parts, law, reg
+
+
+def _truth(p_true: LayoutBuilder, n_adapted: int):
+    """The plant's true values, for the outputs that check the proof along a run: Theta_p, M, alpha, beta."""
+    theta_true = p_true.add("theta_true", _col("theta_true", n_adapted), "SI", "the plant's Theta_p")
+    M_plant = p_true.add("M_plant", matrix_symbols("M_plant", 6, 6), "kg...", "the plant's (perturbed) M",
+                         packing="matrix")
+    alpha = p_true.add("alpha", sp.Matrix([_sym("alpha")]), "kg...", "max(alpha1, alpha2) over the run")[0]
+    beta = p_true.add("beta", sp.Matrix([_sym("beta")]), "N", "max ||Delta|| over the run")[0]
+    return theta_true, M_plant, alpha, beta
+
+
+def _output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators) -> tuple:
+    """The outputs a run records: forces, errors, reference, disturbance, current, the law's weights."""
+    sig = law.sig
+    w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
+    w_alpha = law.dead_zone_alpha if law.dead_zone_alpha is not None else sp.S.One
+    return (
         Port("tau", tau_plant, TAU_UNITS, "body-frame force on the plant (achieved by the actuators)"),
         Port("tau_cmd", tau_sym, TAU_UNITS, "body-frame force the law commands, J^T tau_eta"),
         Port("tau_eta", tau_eta_sym, TAU_UNITS + " (earth frame)", "paper eq. 6"),
@@ -394,7 +413,11 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         Port("thrust", actuators.force, "N (N m for moment axes)", "actuator forces acting"),
         Port("B", actuators.B, "m and -", "allocation matrix, tau = B f"),
     ))
-    diagnostics = (
+
+
+def _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta) -> tuple:
+    """The diagnostic outputs: accelerations, the true M_eta and its rate, Delta (eq. 21), zeta."""
+    return (
         Port("eta_dd", eta_dd, ACCELERATIONS, "earth-frame acceleration"),
         Port("nu_dot", nu_dot_sym, ACCELERATIONS, "body acceleration"),
         Port("M_eta", M_eta_true, "mixed", "true M_eta = J^-T M J^-1"),
@@ -402,12 +425,6 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         Port("Delta", Delta, TAU_UNITS, "lumped uncertainty H_Delta - d (eq. 21); d = -Delta in eq. 5"),
         Port("zeta", sig.zeta, "per unit of Theta_p", "regressor"),
     )
-
-    lyapunov, lyapunov_lets = _lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
-                                              Delta, alpha, beta)
-    parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
-                   lyapunov_lets)
-    return parts, law, reg
 
 
 def _true_inertia(plant_b: BodyModel, plant, M_plant: sp.Matrix, eta_dot: sp.Matrix, nu_dot: sp.Matrix):
