@@ -295,7 +295,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_check(sub)
+    _add_generate(sub, law_names())
+    _add_simulate(sub)
+    _add_reproduce(sub)
+    _add_verify(sub, law_names())
+    _add_export(sub, law_names())
+    _add_campaign(sub)
+    return parser
 
+
+def _add_check(sub) -> None:
+    """The ``check`` subcommand's arguments."""
     check = sub.add_parser("check", help="derive a vehicle's model and run its structural checks")
     check.add_argument("vehicle", nargs="?", help="shipped vehicle name or path to a .toml file")
     check.add_argument("--points", type=_positive_int, default=200, help="random points per numeric check")
@@ -303,6 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--list", action="store_true", help="list the shipped vehicles")
     check.set_defaults(run=_cmd_check)
 
+
+def _add_generate(sub, law_names: list) -> None:
+    """The ``generate`` subcommand's arguments."""
     gen = sub.add_parser("generate", help="generate and compile a vehicle's C code (idempotent)")
     gen.add_argument("vehicle", nargs="*", help="shipped vehicle names or .toml paths")
     gen.add_argument("--all", action="store_true",
@@ -315,9 +329,12 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--actuated", action="store_true",
                      help="the closed loops with the vehicle's [actuators] (limits, allocation, lag)")
     gen.add_argument("--controller", action="append", default=[], metavar="LAW",
-                     help=f"also generate the closed loop under LAW ({', '.join(law_names())})")
+                     help=f"also generate the closed loop under LAW ({', '.join(law_names)})")
     gen.set_defaults(run=_cmd_generate)
 
+
+def _add_simulate(sub) -> None:
+    """The ``simulate`` subcommand's arguments."""
     sim = sub.add_parser("simulate", help="simulate a scenario (regenerating what is stale)")
     sim.add_argument("scenario", help="shipped scenario name or path to a .toml file")
     sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
@@ -329,6 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "(default: exported now from the scenario)")
     sim.set_defaults(run=_cmd_simulate)
 
+
+def _add_reproduce(sub) -> None:
+    """The ``reproduce`` subcommand's arguments."""
     rep = sub.add_parser("reproduce", help="reproduce the paper's simulation study (figures, summary)")
     rep.add_argument("--out", default="reproduction", help="output folder (default reproduction/)")
     rep.add_argument("--cache", help="cache folder for compiled libraries")
@@ -339,8 +359,11 @@ def build_parser() -> argparse.ArgumentParser:
                      "the verifier), saturation, pe, baselines, campaigns (default: all)")
     rep.set_defaults(run=_cmd_reproduce)
 
+
+def _add_verify(sub, law_names: list) -> None:
+    """The ``verify`` subcommand's arguments."""
     ver = sub.add_parser("verify", help="verify the controllers' Lyapunov bounds symbolically")
-    ver.add_argument("--controller", choices=law_names(), help="one controller (default: the paper's three)")
+    ver.add_argument("--controller", choices=law_names, help="one controller (default: the paper's three)")
     ver.add_argument("--as-printed", action="store_true",
                      help="also check each printed erratum of the paper (each must be rejected)")
     ver.add_argument("--json", help="write the certificates as JSON")
@@ -353,9 +376,12 @@ def build_parser() -> argparse.ArgumentParser:
     ver.add_argument("--seed", type=int, default=0)
     ver.set_defaults(run=_cmd_verify)
 
+
+def _add_export(sub, law_names: list) -> None:
+    """The ``export`` subcommand's arguments."""
     exp = sub.add_parser("export", help="export a law as a standalone C99 package for the vehicle's computer")
     exp.add_argument("vehicle", nargs="?", help="shipped vehicle name or .toml path")
-    exp.add_argument("--law", choices=law_names(), help="the controller law")
+    exp.add_argument("--law", choices=law_names, help="the controller law")
     exp.add_argument("--out", help="folder for the package")
     exp.add_argument("--rate", type=float, default=100.0, help="sampling rate of the example, Hz (default 100)")
     exp.add_argument("--name", help="C prefix (default <vehicle>_<law>)")
@@ -364,6 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--check", metavar="DIR", help="whether an exported package still matches its vehicle and law")
     exp.set_defaults(run=_cmd_export)
 
+
+def _add_campaign(sub) -> None:
+    """The ``campaign`` subcommand's arguments."""
     cam = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo on local cores or a Dask cluster")
     cam.add_argument("campaign", nargs="?", help="campaign file (.toml) or shipped name")
     cam.add_argument("--workers", type=_positive_int, help="local worker processes (default: the cores)")
@@ -376,7 +405,6 @@ def build_parser() -> argparse.ArgumentParser:
     cam.add_argument("--cache", help="cache folder for compiled libraries")
     cam.add_argument("--summary", metavar="DIR", help="print the table and draw the figures of a finished campaign")
     cam.set_defaults(run=_cmd_campaign)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
