@@ -215,6 +215,54 @@ def _gamma(scenario: Scenario, vehicle: Vehicle, n_p: int) -> np.ndarray:
     return np.diag(np.broadcast_to(np.array(diag), (n_p,)).astype(float))
 
 
+def _parameter_values(scenario: Scenario, vehicle, model, loop, p_plant, p_model, M_plant, M0, Gamma,
+                      nominal: dict, adapted: list) -> dict:
+    """The closed loop's parameter blocks by name (the layout packs them): plant, law, environment."""
+    ctl, dist, ref = scenario.controller, scenario.disturbance, scenario.reference
+    values = {
+        "plant": p_plant, "M_plant_inv": np.linalg.inv(M_plant), "model": p_model, "M0": M0, "K": ctl.K,
+        "Gamma": Gamma, "kappa_g": 1.0 if ctl.g_eta_in_H0 else 0.0,
+        **{f"gain.{g.key}": getattr(ctl, g.key) for g in GAINS},
+        "ref.omega": ref.omega, "ref.zeta": ref.zeta, **_multisine(scenario, loop),
+        "dist.bias": dist.bias, "dist.amplitude": dist.amplitude, "dist.phase": dist.phase,
+        "dist.omega": dist.omega, "current.velocity": dist.current, "current.amplitude": dist.current_amplitude,
+        "current.omega": dist.current_omega,
+        "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
+                  for e in loop.layout("p").block("guard").elements],
+        # The projection box (read by the laws with projection): nominal +- radius |nominal|.
+        "proj.center": np.array([nominal[a] for a in adapted]),
+        "proj.radius": ctl.projection_radius * np.maximum(np.abs([nominal[a] for a in adapted]), 1e-9),
+    }
+    if "K_lin" in loop.layout("p"):
+        # the LQR baseline: its gain from the nominal model linearised at the first set-point
+        values["K_lin"] = lqr_feedback(model, model.parameter_vector("p", nominal), ref.setpoints[0],
+                                       np.array(ctl.lqr_Q), np.array(ctl.lqr_R))
+    return values
+
+
+def _check_inside_box(scenario: Scenario, adapted: list, theta_true, center, radius) -> None:
+    """A law with projection assumes Theta_p inside its box: refuse a scenario whose plant is outside."""
+    outside = np.abs(theta_true - center) > radius
+    if np.any(outside):
+        k = int(np.flatnonzero(outside)[0])
+        raise ScenarioError(scenario.path, "controller.projection_radius",
+                            f"the plant's {adapted[k]} = {theta_true[k]:.6g} lies outside the projection box "
+                            f"{center[k]:.6g} +- {radius[k]:.6g}: the law's proof "
+                            "assumes Theta_p inside it", "widen projection_radius (a fraction of |nominal|)")
+
+
+def _theta_hat0(scenario: Scenario, vehicle, adapted: list, theta_nominal) -> np.ndarray:
+    """The initial estimates: the nominal values, or the scenario's (one per adapted parameter)."""
+    ctl = scenario.controller
+    if ctl.theta_hat0 == "nominal":
+        return theta_nominal
+    theta0 = np.array(ctl.theta_hat0)
+    if theta0.size != len(adapted):
+        raise ScenarioError(scenario.path, "controller.theta_hat0", f"has {theta0.size} values, "
+                            f"{vehicle.name} adapts {len(adapted)}", f"give {len(adapted)} values or \"nominal\"")
+    return theta0
+
+
 def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None) -> ClosedLoop:
     """Load the compiled code for ``scenario`` and assemble its numbers.
 
@@ -238,7 +286,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     vehicle = load_vehicle(scenario.vehicle)
     model = load_model(vehicle, cache)
     loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated)
-    ctl, dist, ref = scenario.controller, scenario.disturbance, scenario.reference
+    ctl = scenario.controller
     plant_values = _plant_values(scenario, vehicle)
     nominal = vehicle.nominal_values()
     adapted = list(vehicle.controller.adapted)
@@ -252,24 +300,8 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     M0 = np.array(model.function("M_eta_model")(np.r_[0.0, 0.0, 0.0, ctl.M0_attitude], p_model))
     M0 = (M0 + M0.T) / 2
     Gamma = _gamma(scenario, vehicle, len(adapted))
-    values = {
-        "plant": p_plant, "M_plant_inv": np.linalg.inv(M_plant), "model": p_model, "M0": M0, "K": ctl.K,
-        "Gamma": Gamma, "kappa_g": 1.0 if ctl.g_eta_in_H0 else 0.0,
-        **{f"gain.{g.key}": getattr(ctl, g.key) for g in GAINS},
-        "ref.omega": ref.omega, "ref.zeta": ref.zeta, **_multisine(scenario, loop),
-        "dist.bias": dist.bias, "dist.amplitude": dist.amplitude, "dist.phase": dist.phase,
-        "dist.omega": dist.omega, "current.velocity": dist.current, "current.amplitude": dist.current_amplitude,
-        "current.omega": dist.current_omega,
-        "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
-                  for e in loop.layout("p").block("guard").elements],
-        # The projection box (read by the laws with projection): nominal +- radius |nominal|.
-        "proj.center": np.array([nominal[a] for a in adapted]),
-        "proj.radius": ctl.projection_radius * np.maximum(np.abs([nominal[a] for a in adapted]), 1e-9),
-    }
-    if "K_lin" in loop.layout("p"):
-        # the LQR baseline: its gain from the nominal model linearised at the first set-point
-        values["K_lin"] = lqr_feedback(model, model.parameter_vector("p", nominal), ref.setpoints[0],
-                                       np.array(ctl.lqr_Q), np.array(ctl.lqr_R))
+    values = _parameter_values(scenario, vehicle, model, loop, p_plant, p_model, M_plant, M0, Gamma, nominal,
+                               adapted)
     allocator = None
     if scenario.actuated:
         values.update(_actuator_values(vehicle))
@@ -278,20 +310,8 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     theta_true = np.array([plant_values[a] for a in adapted])
     theta_nominal = np.array([nominal[a] for a in adapted])
     if loop.manifest["metadata"]["law"].get("projection"):
-        outside = np.abs(theta_true - values["proj.center"]) > values["proj.radius"]
-        if np.any(outside):
-            k = int(np.flatnonzero(outside)[0])
-            raise ScenarioError(scenario.path, "controller.projection_radius",
-                                f"the plant's {adapted[k]} = {theta_true[k]:.6g} lies outside the projection box "
-                                f"{values['proj.center'][k]:.6g} +- {values['proj.radius'][k]:.6g}: the law's proof "
-                                "assumes Theta_p inside it", "widen projection_radius (a fraction of |nominal|)")
-    if ctl.theta_hat0 == "nominal":
-        theta0 = theta_nominal
-    else:
-        theta0 = np.array(ctl.theta_hat0)
-        if theta0.size != len(adapted):
-            raise ScenarioError(scenario.path, "controller.theta_hat0", f"has {theta0.size} values, "
-                                f"{vehicle.name} adapts {len(adapted)}", f"give {len(adapted)} values or \"nominal\"")
+        _check_inside_box(scenario, adapted, theta_true, values["proj.center"], values["proj.radius"])
+    theta0 = _theta_hat0(scenario, vehicle, adapted, theta_nominal)
     initial = {
         "eta": scenario.eta0, "nu": scenario.nu0, "theta_hat": theta0, "alpha_hat": ctl.alpha_hat0,
         "beta_hat": ctl.beta_hat0, "filter": scenario.eta0, "filter_dot": np.zeros(6),
