@@ -87,3 +87,14 @@ def test_a_scenario_and_its_parts_are_immutable_values():
         name = dataclasses.fields(part)[0].name
         with pytest.raises(dataclasses.FrozenInstanceError):
             setattr(part, name, getattr(part, name))
+
+
+def test_initial_estimates_of_the_wrong_size_are_refused(cache_dir):
+    import dataclasses
+
+    from auvrac.runtime.closed_loop import build_closed_loop
+
+    s = load_scenario("case2")
+    wrong = dataclasses.replace(s, controller=dataclasses.replace(s.controller, theta_hat0=[1.0, 2.0]))
+    with pytest.raises(ScenarioError, match=r"theta_hat0.*has 2 values, nps-auv2 adapts 12"):
+        build_closed_loop(wrong, cache_dir)
