@@ -124,6 +124,33 @@ def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: C
     return M_inv, own, binding, kappa_g
 
 
+def controller_law(vehicle: Vehicle, law_name: str):
+    """The controller's model of ``vehicle`` and the law declared over it.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    law_name : str
+
+    Returns
+    -------
+    model_b : BodyModel
+        The controller's (nominal) model in the body frame.
+    model : EarthModel
+        The same in the earth frame (M_eta, C_eta, D_eta, g_eta).
+    reg : Regressor
+        zeta over the vehicle's adapted parameters.
+    sig0 : Signals
+        The abstract signals the law is declared over (n = 6, p = the adapted count).
+    law : ControllerLaw
+    """
+    model_b = body_model(vehicle, "controller")
+    model = earth_model(model_b)
+    reg = regressor(model, vehicle.controller.adapted)
+    sig0 = signals(6, len(reg.adapted))
+    return model_b, model, reg, sig0, declare(law_name, sig0)
+
+
 def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     """The parameter blocks the law reads: the nominal model's vector, M0, K, Gamma, gains, kappa_g.
 
@@ -306,11 +333,7 @@ def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBu
 def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
     plant_b = body_model(vehicle, "plant")
     plant = earth_model(plant_b)
-    model_b = body_model(vehicle, "controller")
-    model = earth_model(model_b)
-    reg = regressor(model, vehicle.controller.adapted)
-    sig0 = signals(6, len(reg.adapted))
-    law = declare(law_name, sig0)
+    model_b, model, reg, sig0, law = controller_law(vehicle, law_name)
     sig = law.sig
     x, p, s, u, p_true = (LayoutBuilder(v) for v in ("x", "p", "s", "u", "p_true"))
     eta, nu, x_f, x_f_dot, x_f_ddot = _state(x, plant_b, law, reg)

@@ -28,14 +28,11 @@ from auvrac.bundles import c_name
 from auvrac.laws import law_info
 from auvrac.vehicle import Vehicle
 
-from .closed_loop import law_lets, law_parameters
-from .controllers import declare, signals
+from .closed_loop import controller_law, law_lets, law_parameters
 from .functions import Bundle, FunctionSpec, Port
 from .layouts import LayoutBuilder
-from .model import body_model, earth_model
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import reference
-from .regressor import regressor
 
 __all__ = ["law_bundle", "export_prefix"]
 
@@ -79,11 +76,7 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     """
     info = law_info(law_name)
     prefix = prefix or export_prefix(vehicle.name, law_name)
-    model_b = body_model(vehicle, "controller")
-    model = earth_model(model_b)
-    reg = regressor(model, vehicle.controller.adapted)
-    sig0 = signals(6, len(reg.adapted))
-    law = declare(law_name, sig0)
+    model_b, model, reg, sig0, law = controller_law(vehicle, law_name)
     sig = law.sig
     p = LayoutBuilder("p")
     own, binding, kappa_g = law_parameters(p, model_b, law)
