@@ -37,7 +37,7 @@ class _Bar:
 def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, workers: int | None = None,
                  scheduler: str | None = None, resume: bool = False, cache: str | os.PathLike | None = None,
                  keep_every: int = 0, lyapunov: bool = True, log: Callable[[str], None] | None = None,
-                 progress: bool = False):
+                 progress: bool = False, connect_timeout: float = 10.0):
     """Run a campaign: a shipped name, a ``.toml`` path or a loaded Campaign.
 
     Parameters
@@ -51,6 +51,8 @@ def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, wo
         Local worker processes (without a client or scheduler).
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:port``); a client is opened on it.
+    connect_timeout : float
+        s to wait for ``scheduler`` before giving up (a clear error, before any run).
     resume : bool
         Skip the runs already in ``out``.
     cache : path, optional
@@ -89,7 +91,7 @@ def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, wo
         except ImportError:
             raise BadInputError("--scheduler needs Dask distributed", "pip install 'auvrac[campaign]'") from None
         try:
-            owned = client = Client(scheduler, timeout=10)
+            owned = client = Client(scheduler, timeout=connect_timeout)
         except (OSError, TimeoutError) as exc:
             raise BadInputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
                                 "start one with `dask scheduler` (and workers with `dask worker ADDRESS`), "

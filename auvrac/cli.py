@@ -282,7 +282,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     ds = run_campaign(args.campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                             resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
-                            lyapunov=not args.no_lyapunov, log=_stderr, progress=True)
+                            lyapunov=not args.no_lyapunov, log=_stderr, progress=True,
+                            connect_timeout=args.connect_timeout)
     failed = int((ds["status"].values != 0).sum())
     print(f"{ds.attrs['campaign']}: {ds.sizes['run']} runs, {failed} failed or stopped early; "
           f"wrote {ds.attrs['written_to']}")
@@ -397,6 +398,8 @@ def _add_campaign(sub) -> None:
     cam.add_argument("campaign", nargs="?", help="campaign file (.toml) or shipped name")
     cam.add_argument("--workers", type=_positive_int, help="local worker processes (default: the cores)")
     cam.add_argument("--scheduler", help="a Dask scheduler's address, tcp://host:port (from `dask scheduler`)")
+    cam.add_argument("--connect-timeout", type=_positive_float, default=10.0, metavar="S",
+                     help="seconds to wait for the scheduler (default 10)")
     cam.add_argument("--out", help="output folder (default campaigns/NAME)")
     cam.add_argument("--resume", action="store_true", help="skip the runs already done in --out")
     cam.add_argument("--keep-trajectories", type=_positive_int, metavar="K",

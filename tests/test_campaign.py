@@ -187,7 +187,7 @@ def test_bad_campaigns_fail_before_any_run(factor, words):
 
 def test_unreachable_scheduler_is_bad_input(small_file, cache_dir, tmp_path, capsys):
     code = main(["campaign", str(small_file), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
-                 "--cache", str(cache_dir)])
+                 "--connect-timeout", "1", "--cache", str(cache_dir)])
     assert code == 2 and "cannot reach the Dask scheduler" in capsys.readouterr().err
     assert not (tmp_path / "o" / "runs").exists() or not list((tmp_path / "o" / "runs").iterdir())
 
