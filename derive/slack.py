@@ -67,10 +67,10 @@ def homogeneous_quadratic(expr: sp.Expr, state: set, seed: int = 0, digits: int 
 
     A sum of quadratic forms -v^T Q v with Q free of the state satisfies R(2 x) = 4 R(x) for
     every state x and every value of the other symbols. This evaluates both sides at one
-    random rational point (the other symbols of their declared signs) to ``digits`` digits: a
-    difference far above that precision is a proof that the identity fails there, and
-    therefore everywhere as an identity. A point where ``expr`` is not finite proves nothing
-    (True: the caller goes on to the exact check).
+    random rational point (the other symbols of their declared signs) to ``digits`` digits and
+    again to twice as many: a difference far above that precision, the same at both, shows that
+    the identity fails there, and therefore as an identity. A point where ``expr`` is not finite
+    proves nothing (True: the caller goes on to the exact check).
 
     Parameters
     ----------
@@ -88,12 +88,17 @@ def homogeneous_quadratic(expr: sp.Expr, state: set, seed: int = 0, digits: int 
 
     point = {s: value(s) for s in sorted(expr.free_symbols, key=lambda s: s.name)}
     doubled = {s: (2 * v if s in state else v) for s, v in point.items()}
-    r1 = sp.N(expr.xreplace(point), digits)
-    r2 = sp.N(expr.xreplace(doubled), digits)
-    if not (r1.is_number and r2.is_number and r1.is_finite and r2.is_finite):
-        return True
-    gap = abs(r2 - 4 * r1)
-    return not gap > sp.Float(10, digits) ** (10 - digits) * (abs(r2) + 4 * abs(r1) + 1)
+    at, at_doubled = expr.xreplace(point), expr.xreplace(doubled)
+    gaps = []
+    for precision in (digits, 2 * digits):          # a gap that is real does not move with the precision
+        r1, r2 = sp.N(at, precision), sp.N(at_doubled, precision)
+        if not (r1.is_number and r2.is_number and r1.is_finite and r2.is_finite):
+            return True
+        gap = abs(r2 - 4 * r1)
+        if not gap > sp.Float(10, precision) ** (10 - digits) * (abs(r2) + 4 * abs(r1) + 1):
+            return True
+        gaps.append(gap)
+    return not abs(gaps[0] - gaps[1]) <= sp.Float("0.01") * gaps[1]
 
 
 def _prefix(M: sp.Matrix) -> str:
