@@ -6,7 +6,9 @@ repaired after the fact:
 - a declared positive-definite matrix P = A A^T + eps I;
 - the true inertia M_eta = B B^T + eps I (positive definite) and
   M_Delta = M_eta - M0, with alpha1 >= ||M_Delta||; M_Delta_dot symmetric
-  with alpha2 >= ||M_Delta_dot||, alpha = max(alpha1, alpha2);
+  with alpha2 >= ||M_Delta_dot||, alpha = max(alpha1, alpha2) (a third of
+  the points on the bounds, alpha = the spectral norm; the others above the
+  Frobenius norm);
 - Delta with ||Delta|| <= beta;
 - symbols by their assumptions (positive, non-negative: log-normal over
   decades; estimates proven non-negative as such);
@@ -188,11 +190,13 @@ class Sampler:
                            np.linalg.eigvalsh(M0s[near]).min(axis=1)), 0, None)
             M_Delta[near] = sym * (raw["near"][near] * lam)[:, None, None]
             norm1[near] = raw["near"][near] * lam
-        if far.size:
-            norm1[far] = np.abs(np.linalg.eigvalsh(M_Delta[far])).max(axis=1)
         C = raw["M_Delta_dot"]
         M_dot = (C + C.transpose(0, 2, 1)) / 2
-        norm2 = np.abs(np.linalg.eigvalsh(M_dot)).max(axis=1)
+        # The bounds alpha1, alpha2 must hold (alpha >= the spectral norm): exactly attained where the
+        # slack is 0, else over the Frobenius norm (>= the spectral norm, no eigenvalues needed).
+        if far.size:
+            norm1[far] = _norm_bound(M_Delta[far], raw["slack"][far, 0] == 0)
+        norm2 = _norm_bound(M_dot, raw["slack"][:, 1] == 0)
         alpha1 = norm1 * (1 + raw["slack"][:, 0])
         alpha2 = norm2 * (1 + raw["slack"][:, 1])
         for i in range(n):
@@ -325,6 +329,15 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     report["V_dot - bound"] = float(exact)
     return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
                         "in 30-digit arithmetic")
+
+
+def _norm_bound(A: np.ndarray, exact: np.ndarray) -> np.ndarray:
+    """An upper bound on the spectral norm of each symmetric A[k]: the norm itself where ``exact``,
+    the Frobenius norm elsewhere."""
+    out = np.sqrt((A * A).sum(axis=(1, 2)))
+    if exact.any():
+        out[exact] = np.abs(np.linalg.eigvalsh(A[exact])).max(axis=1)
+    return out
 
 
 def _take(raw: dict, idx: np.ndarray) -> dict:
