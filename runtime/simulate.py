@@ -32,6 +32,7 @@ from .evaluate import BatchEvaluator
 from .inputs import segments
 from .integration import METHODS, Integration, integrate, tolerances
 from .interrupt import interruptible
+from .norms import largest_spectral_norm
 from .result import Result
 from .scenario import Scenario
 
@@ -238,7 +239,7 @@ def _bounds(loop: ClosedLoop, t: np.ndarray, out: dict) -> dict:
     if t.size == 0:
         return {"alpha": 0.0, "alpha1": 0.0, "alpha2": 0.0, "beta": 0.0}
     M_eta, M_dot = out["M_eta"], out["M_eta_dot"]
-    alpha1 = float(np.abs(np.linalg.eigvalsh(M_eta - loop.M0)).max())
-    alpha2 = float(np.abs(np.linalg.eigvalsh((M_dot + M_dot.transpose(0, 2, 1)) / 2)).max())
+    alpha1 = largest_spectral_norm(M_eta - loop.M0)
+    alpha2 = largest_spectral_norm((M_dot + M_dot.transpose(0, 2, 1)) / 2)
     beta = float(np.max(np.linalg.norm(out["Delta"], axis=0)))
     return {"alpha": max(alpha1, alpha2), "alpha1": alpha1, "alpha2": alpha2, "beta": beta}
