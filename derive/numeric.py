@@ -1,14 +1,15 @@
 """SymPy expressions as vectorised NumPy functions, fast to build for large expressions.
 
-``sympy.lambdify(..., cse=True)`` spends most of its time on two things that a
-numeric evaluation does not need: the canonical ordering of the CSE (and its
-extra ``opt_cse`` pass over products and powers), and the printer sorting the
-terms of every sum. For the verifier's counterexample search (V_dot - bound at
-n = 6, ~2,000 operations) that made building the function cost 0.27-0.53 s
-against 0.11 s here, and evaluating it is as fast (measured on this project's
-2-core machine for the Theorem 2 erratum c_constant). The arithmetic is the
-same; results agree to rounding (the order of floating-point additions may
-differ).
+``sympy.lambdify(..., cse=True)`` spends much of its time on two things that a
+numeric evaluation does not need: the canonical ordering of the common
+subexpressions, and the printer sorting the terms of every sum. Here the CSE
+keeps the order in which it meets the subexpressions and runs no
+preprocessing optimizations, and the printer keeps each sum's stored order.
+For the verifier's counterexample search (V_dot - bound at n = 6, ~2,000
+operations) that made building the function cost 0.27-0.53 s against 0.11 s
+here, and evaluating it is as fast (measured on this project's 2-core machine
+for the Theorem 2 erratum c_constant). The arithmetic is the same; results
+agree to rounding (the order of floating-point additions may differ).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ __all__ = ["numpy_function"]
 
 
 def _cse(exprs):
-    # Common subexpressions in the order they are met, without the product/power pass.
+    # Common subexpressions in the order they are met, no preprocessing optimizations.
     return sp.cse(exprs, order="none", optimizations=None)
 
 
