@@ -62,6 +62,22 @@ def natural_vectors(law: ControllerLaw, plant: PlantSymbols) -> dict[str, sp.Mat
     return {"S": sig.e_dot + sig.e, "e": sig.e, "e_dot": sig.e_dot, "Theta_tilde": plant.Theta - sig.Theta_hat}
 
 
+def random_value(s: sp.Symbol, rng: random.Random) -> sp.Rational:
+    """A random non-zero rational of the sign ``s`` is declared with (either sign if none).
+
+    Parameters
+    ----------
+    s : Symbol
+    rng : random.Random
+    """
+    v = sp.Rational(rng.randint(1, 10**6), 999_983)
+    if s.is_positive or s.is_nonnegative:
+        return v
+    if s.is_negative or s.is_nonpositive:
+        return -v
+    return v if rng.random() < 0.5 else -v
+
+
 def homogeneous_quadratic(expr: sp.Expr, state: set, seed: int = 0, digits: int = 50) -> bool:
     """False if ``expr`` is shown not to be homogeneous of degree 2 in ``state``; True otherwise.
 
@@ -81,12 +97,7 @@ def homogeneous_quadratic(expr: sp.Expr, state: set, seed: int = 0, digits: int 
         Working precision of the evaluation.
     """
     rng = random.Random(seed)
-
-    def value(s: sp.Symbol) -> sp.Rational:
-        v = sp.Rational(rng.randint(1, 10**6), 999_983)
-        return v if (s.is_positive or s.is_nonnegative or rng.random() < 0.5) else -v
-
-    point = {s: value(s) for s in sorted(expr.free_symbols, key=lambda s: s.name)}
+    point = {s: random_value(s, rng) for s in sorted(expr.free_symbols, key=lambda s: s.name)}
     doubled = {s: (2 * v if s in state else v) for s, v in point.items()}
     at, at_doubled = expr.xreplace(point), expr.xreplace(doubled)
     gaps = []

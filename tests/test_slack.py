@@ -20,6 +20,21 @@ def test_homogeneous_quadratics_pass():
         assert homogeneous_quadratic(expr, STATE), expr
 
 
+def test_the_point_respects_declared_signs():
+    import random
+
+    from auvrac.derive.slack import random_value
+
+    rng = random.Random(0)
+    signs = {"p": sp.Symbol("p", positive=True), "q": sp.Symbol("q", nonnegative=True),
+             "m": sp.Symbol("m", negative=True), "w": sp.Symbol("w", nonpositive=True)}
+    for _ in range(200):
+        assert random_value(signs["p"], rng) > 0 and random_value(signs["q"], rng) > 0
+        assert random_value(signs["m"], rng) < 0 and random_value(signs["w"], rng) < 0
+    free = [random_value(a, rng) for _ in range(200)]
+    assert min(free) < 0 < max(free)
+
+
 def test_other_degrees_are_caught():
     for expr in (S0**3, S0 + S0**2, k, -k * S0**2 + 1e-3 * e0, sp.Abs(S0) * S0**2, sp.sqrt(S0**2 + 1) * S1**2):
         assert not homogeneous_quadratic(expr, STATE), expr
