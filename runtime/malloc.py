@@ -19,7 +19,7 @@ process, and only where the variable is set: a worker keeps at most
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
+import functools
 import os
 
 __all__ = ["relax_trimming", "MMAP_THRESHOLD", "TRIM_THRESHOLD"]
@@ -34,16 +34,9 @@ TRIM_THRESHOLD = 2 * MMAP_THRESHOLD
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
 
-_DONE: list[dict] = []
-
-
-def relax_trimming(environ: dict | None = None) -> dict | None:
+@functools.cache
+def relax_trimming() -> dict | None:
     """Raise glibc's trim and mmap thresholds if ``MALLOC_TRIM_THRESHOLD_`` fixed them; once per process.
-
-    Parameters
-    ----------
-    environ : dict, optional
-        The environment to read (default: ``os.environ``).
 
     Returns
     -------
@@ -51,25 +44,20 @@ def relax_trimming(environ: dict | None = None) -> dict | None:
         The thresholds set, in bytes (``{"M_MMAP_THRESHOLD": ..., "M_TRIM_THRESHOLD": ...}``), or
         None when nothing was changed: the variable is not set, or the C library is not glibc.
     """
-    if _DONE:
-        return _DONE[0] or None
-    env = os.environ if environ is None else environ
-    applied: dict = {}
-    if "MALLOC_TRIM_THRESHOLD_" in env:
-        libc = _glibc()
-        if libc is not None and libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1 \
-                and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1:
-            applied = {"M_MMAP_THRESHOLD": MMAP_THRESHOLD, "M_TRIM_THRESHOLD": TRIM_THRESHOLD}
-    _DONE.append(applied)
-    return applied or None
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return None
+    libc = _glibc()
+    if libc is not None and libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1 \
+            and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1:
+        return {"M_MMAP_THRESHOLD": MMAP_THRESHOLD, "M_TRIM_THRESHOLD": TRIM_THRESHOLD}
+    return None
 
 
 def _glibc():
-    """The process's glibc, or None (musl, macOS, Windows: no ``mallopt`` or other semantics)."""
-    name = ctypes.util.find_library("c")
+    """The C library this process runs on if it is glibc, else None (musl, macOS, Windows)."""
     try:
-        libc = ctypes.CDLL(name)
-        version = libc.gnu_get_libc_version
+        libc = ctypes.CDLL(None)                 # the symbols already loaded: the process's own libc
+        version, _ = libc.gnu_get_libc_version, libc.mallopt
     except (OSError, AttributeError, TypeError):
         return None
     version.restype = ctypes.c_char_p
