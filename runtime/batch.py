@@ -1,5 +1,8 @@
 """Many independent runs on the machine's cores: a process pool of :func:`simulate` calls.
 
+:func:`forked_map` is the pool itself (forked workers that inherit the work, results in
+order); the study's figures are drawn with it too (:func:`auvrac.runtime.plots.save_figures`).
+
 The study's runs (the paper's cases, the actuator and excitation runs, the baselines
 and their Monte Carlo) do not depend on one another. :func:`simulate_many` runs
 them in forked worker processes, each loading the compiled bundles it needs once
@@ -10,21 +13,55 @@ of Case II) or, with ``reduce``, only what the caller keeps of it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
 from auvrac.cores import worker_count
 
-__all__ = ["simulate_many"]
+__all__ = ["simulate_many", "forked_map"]
+
+#: The work of the running :func:`forked_map`, which its forked workers inherit (nothing is pickled
+#: on the way out but indices).
+_WORK: tuple | None = None
 
 
-def _run(job: tuple):
-    from .simulate import simulate
+def _apply(k: int):
+    function, items = _WORK
+    return function(items[k])
 
-    scenario, cache, reduce = job
-    result = simulate(scenario, cache=cache)
-    return result if reduce is None else reduce(result)
+
+def forked_map(function: Callable, items: Sequence, workers: int | None = None) -> list:
+    """``[function(item) for item in items]`` on up to ``workers`` forked processes, in order.
+
+    The workers inherit ``function`` and ``items`` through fork (a closure or a lambda will
+    do), so only the indices go out and only the return values, pickled, come back.
+
+    Parameters
+    ----------
+    function : callable
+    items : sequence
+    workers : int, optional
+        Processes (default: the cores, at most 2); 1 runs them here, one after the other.
+
+    Returns
+    -------
+    list
+        The values, in the order of ``items``. An exception of an item is raised here.
+    """
+    global _WORK
+    items = list(items)
+    workers = worker_count(workers, len(items))
+    if workers <= 1:
+        return [function(item) for item in items]
+    _WORK = (function, items)
+    try:
+        # fork: the workers start with this process's imports, loaded modules and _WORK; no thread
+        # of this process is running here (the compilers' threads have finished)
+        with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
+            return list(pool.map(_apply, range(len(items))))
+    finally:
+        _WORK = None
 
 
 def simulate_many(scenarios: Mapping[str, object], cache=None, workers: int | None = None,
@@ -40,20 +77,18 @@ def simulate_many(scenarios: Mapping[str, object], cache=None, workers: int | No
     workers : int, optional
         Processes (default: the cores, at most 2); 1 runs them here, one after the other.
     reduce : callable, optional
-        ``reduce(result)``, applied in the worker: only its value comes back. A function
-        of a module (it is sent to the worker by name).
+        ``reduce(result)``, applied in the worker: only its value comes back.
 
     Returns
     -------
     dict
         name -> Result (or ``reduce(Result)``). An exception of a run is raised here.
     """
+    from .simulate import simulate
+
+    def run(scenario):
+        result = simulate(scenario, cache=cache)
+        return result if reduce is None else reduce(result)
+
     names = list(scenarios)
-    workers = worker_count(workers, len(names))
-    jobs = [(scenarios[n], None if cache is None else str(cache), reduce) for n in names]
-    if workers <= 1:
-        return {n: _run(job) for n, job in zip(names, jobs, strict=True)}
-    # fork: the workers start with this process's imports and loaded modules; no thread of
-    # this process is running here (the compilers' threads have finished)
-    with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-        return dict(zip(names, pool.map(_run, jobs), strict=True))
+    return dict(zip(names, forked_map(run, [scenarios[n] for n in names], workers), strict=True))

@@ -12,8 +12,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from auvrac.cores import worker_count  # noqa: E402
-
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
@@ -44,21 +42,13 @@ def save_figure(fig, path: Path) -> Path:
     return path
 
 
-#: What the workers of :func:`save_figures` draw (inherited through fork, not pickled).
-_JOBS: list = []
-
-
-def _draw(k: int) -> Path:
-    path, (make, args) = _JOBS[k]
-    return save_figure(make(*args), path)
-
-
 def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     """Draw and save several figures, on up to ``workers`` forked processes.
 
     Drawing (the layout and the rasterisation) costs about a second per figure of
     the study; the figures are independent, so they are drawn side by side. The
-    workers inherit the data through fork, so nothing is pickled but the paths.
+    workers inherit the data through fork (:func:`~auvrac.runtime.batch.forked_map`),
+    so nothing is pickled but the paths.
 
     Parameters
     ----------
@@ -72,19 +62,9 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     list of Path
         The files, in the order of ``jobs``.
     """
-    import multiprocessing
+    from .batch import forked_map
 
-    global _JOBS
-    items = list(jobs.items())
-    workers = worker_count(workers, len(items))
-    if workers <= 1:
-        return [save_figure(make(*args), path) for path, (make, args) in items]
-    _JOBS = items
-    try:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            return pool.map(_draw, range(len(items)), chunksize=1)
-    finally:
-        _JOBS = []
+    return forked_map(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), workers)
 
 
 def fig_noise(result: Result, title: str):
