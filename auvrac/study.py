@@ -295,6 +295,8 @@ def _saturation(r: Result, study: SaturationStudy) -> dict:
             "error_from_s": float(r.t[k][0]),
             "max_abs_error_after_recovery": float(np.abs(r["e"][axis, k]).max()),
             "along_run_margin_min": float(r["bound_left"].min()),
+            "allocation": r.metadata["actuators"]["allocation"],
+            "allocation_residual_max": float(r.metadata["actuators"]["max_residual"]),
             "status": r.message}
 
 
@@ -405,7 +407,9 @@ def _saturation_lines(data: dict) -> list[str]:
         first = next(iter(runs.values()))
         axis, unit = first["axis"], first["unit"]
         err_unit = "m" if unit == "N" else "rad"
-        lines += [f"{study}.", "",
+        where = ("inside the right-hand side" if first["allocation"] == "in-loop"
+                 else "at every output time, held over the interval")
+        lines += [f"{study}. The thrust allocation runs {where} (README, \"Actuators\").", "",
                   f"| run | command unattainable | peak {axis} commanded | peak {axis} achieved | "
                   f"max thrust / limit | max alpha_hat | max beta_hat | max {axis} error from "
                   f"t = {first['error_from_s']:g} s | "

@@ -53,7 +53,7 @@ from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
 from auvrac.laws import GAINS, law_info
 from auvrac.vehicle import Vehicle
 
-from .actuators import actuator_model, allocation_matrix
+from .actuators import actuator_model, allocation_matrix, in_loop_allocation
 from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, declare, signals
 from .environment import current, disturbance
@@ -307,8 +307,11 @@ def _segment(s: LayoutBuilder):
     return t_offset, gate0, gate_rate, setpoint
 
 
-def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBuilder):
-    """Parameter, input and state blocks of the actuators, and their model (see derive/actuators.py)."""
+def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBuilder, tau: sp.Matrix):
+    """Parameter, input and state blocks of the actuators; their model and allocation (derive/actuators.py).
+
+    Returns the actuator model, the allocation of ``tau`` and the saturation indicator the laws read.
+    """
     act = vehicle.actuators
     m = act.count
     if act.kind == "thrusters":
@@ -319,15 +322,27 @@ def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBu
         B = allocation_matrix(positions, directions)
     else:
         B = sp.eye(6)
+    unit = "N (N m for moment axes)"
+    forward = p.add("act.forward", _col("act.forward", m, positive=True), unit, "largest forward force",
+                    elements=list(act.names))
+    reverse = p.add("act.reverse", _col("act.reverse", m, positive=True), unit,
+                    "largest reverse force (magnitude)", elements=list(act.names))
+    deadband = p.add("act.deadband", _col("act.deadband", m, nonnegative=True), unit,
+                     "commands of smaller magnitude are zeroed", elements=list(act.names))
     lag = p.add("act.lag", sp.Matrix([_sym("act.lag")]), "-", "1: first-order lag; 0: force = command")[0]
     rate = p.add("act.rate", sp.Matrix([_sym("act.rate")]), "1/s", "1 / time constant")[0]
-    command = u.add("command", _col("act.command", m), "N (N m for moment axes)",
-                    "allocated actuator commands, held over the output interval", elements=list(act.names))
-    sat = u.add("saturation", sp.Matrix([_sym("act.saturation")]), "-",
-                "1 while the allocation cannot produce the commanded force (saturated), else 0")[0]
-    state = x.add("thrust_lag", _col("act.force", m), "N (N m for moment axes)", "actuator forces (lag states)",
+    held = p.add("act.held", sp.Matrix([_sym("act.held")]), "-",
+                 "1: the commands are the input u, held over each output interval; 0: allocated in the loop")[0]
+    u_command = u.add("command", _col("act.command", m), unit,
+                      "actuator commands held over the output interval (act.held = 1)", elements=list(act.names))
+    u_sat = u.add("saturation", sp.Matrix([_sym("act.saturation")]), "-",
+                  "1 while the held commands do not meet the commanded force (act.held = 1)")[0]
+    allocation = in_loop_allocation(B, tau, forward, reverse, deadband, per_axis=act.kind != "thrusters")
+    command = held * u_command + (1 - held) * allocation.command
+    sat = held * u_sat + (1 - held) * allocation.saturation
+    state = x.add("thrust_lag", _col("act.force", m), unit, "actuator forces (lag states)",
                   elements=[f"thrust_lag[{n}]" for n in act.names])
-    return actuator_model(B, command, state, lag, rate), sat
+    return actuator_model(B, command, state, lag, rate), allocation, command, sat
 
 
 def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
@@ -344,7 +359,9 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
                   elements=[f"guard.{g}" for g, _, _ in GUARDS])
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
-    actuators, sat = _actuators(vehicle, p, u, x) if actuated else (None, sp.S.Zero)
+    tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
+    actuators, allocation, command, sat = (_actuators(vehicle, p, u, x, tau_sym) if actuated
+                                           else (None, None, None, sp.S.Zero))
     theta_true, M_plant, alpha, beta = _truth(p_true, sig.p)
 
     t_int = _sym("t_int")
@@ -364,7 +381,6 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     eta_dot_sym = _col("eta_dot", 6)
     nu_r_sym = _col("nu_r", 6)
     d_sym = _col("d_eta", 6)
-    tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
     law_signals, H0_total = law_lets(law, reg, model.g_eta, own, kappa_g, eta, eta_dot_sym, ref.eta_des,
                                      ref.eta_des_dot, ref.eta_des_ddot, tau_eta_sym, bind)
     to_rel = dict(zip(nu, nu_r_sym, strict=True))
@@ -376,7 +392,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
         Let(d_sym, value=d.d_eta),
         *law_signals,
         Let(tau_sym, value=J.T * tau_eta_sym),                           # tau = J^T tau_eta
-    )
+    ) + (() if allocation is None else allocation.lets)
     # The force on the plant: the command itself, or what the actuators make of it.
     tau_plant = tau_sym if actuators is None else actuators.tau
     lets += (Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
@@ -392,6 +408,8 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
     outputs = _output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
+    if actuators is not None:
+        outputs += _allocation_ports(allocation, command, sat)
     diagnostics = _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
 
     lyapunov, lyapunov_lets = _lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
@@ -436,6 +454,17 @@ def _output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_et
         Port("thrust", actuators.force, "N (N m for moment axes)", "actuator forces acting"),
         Port("B", actuators.B, "m and -", "allocation matrix, tau = B f"),
     ))
+
+
+def _allocation_ports(allocation, command: sp.Matrix, sat: sp.Expr) -> tuple:
+    """The outputs of the allocation: the commands, which actuators are at a limit, attainability."""
+    return (
+        Port("command", command, "N (N m for moment axes)", "actuator commands (allocated, or held)"),
+        Port("saturated", allocation.saturated, "-", "1 for an actuator whose command is at a limit"),
+        Port("attainable", sp.Matrix([1 - sat]), "-", "1 where the actuators meet the commanded force"),
+        Port("allocation_residual", sp.Matrix([allocation.residual]), "- (scaled)",
+             "optimality residual of the in-loop allocation (0 at its solution)"),
+    )
 
 
 def _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta) -> tuple:
@@ -488,9 +517,7 @@ def _lyapunov_ports(law: ControllerLaw, lets: tuple, bind, theta_true: sp.Matrix
         Port("supply", sp.Matrix([bind(claim.supply)]), "W", "its supply term"),
         Port("extra", sp.Matrix([bind(claim.extra)]), "W", "its dead-zone terms"),
     )
-    lyapunov_lets = tuple(Let(let.symbols, value=let.value.applyfunc(bind)) if let.value is not None else
-                          Let(let.symbols, solve=tuple(m.applyfunc(bind) for m in let.solve))
-                          for let in lyapunov_lets)
+    lyapunov_lets = tuple(let.with_operands(lambda m: m.applyfunc(bind)) for let in lyapunov_lets)
     return lyapunov, lyapunov_lets
 
 

@@ -47,9 +47,13 @@ class Port:
 class Let:
     """Bind new symbols to a value inside a function, evaluated in order.
 
-    Exactly one of ``value`` and ``solve`` is given: ``symbols = value``, or
-    ``symbols = A^-1 b`` for ``solve = (A, b)``, which the generated code
-    computes by a linear solve instead of a symbolic inverse.
+    Exactly one of ``value``, ``solve`` and ``allocate`` is given: ``symbols =
+    value``; ``symbols = A^-1 b`` for ``solve = (A, b)``, which the generated
+    code computes by a linear solve instead of a symbolic inverse; or ``symbols
+    = f*``, the solution of the box-constrained least-squares problem of
+    :mod:`auvrac.derive.projected_newton` for ``allocate = (B_s, t_s, lo, hi)``,
+    which the generated code computes by a fixed number of active-set passes
+    (the thrust allocation).
 
     Attributes
     ----------
@@ -58,15 +62,33 @@ class Let:
     value : sympy.Matrix, optional
     solve : tuple of sympy.Matrix, optional
         (A, b) with A square.
+    allocate : tuple of sympy.Matrix, optional
+        (B_s (6, m), t_s (6, 1), lo (m, 1), hi (m, 1)), scaled units.
     """
 
     symbols: sp.Matrix
     value: sp.Matrix | None = None
     solve: tuple[sp.Matrix, sp.Matrix] | None = None
+    allocate: tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix] | None = None
 
     def __post_init__(self) -> None:
-        if (self.value is None) == (self.solve is None):
-            raise ValueError("a Let takes exactly one of value= and solve=")
+        if sum(v is not None for v in (self.value, self.solve, self.allocate)) != 1:
+            raise ValueError("a Let takes exactly one of value=, solve= and allocate=")
+
+    @property
+    def kind(self) -> str:
+        """``"value"``, ``"solve"`` or ``"allocate"``."""
+        return "value" if self.value is not None else "solve" if self.solve is not None else "allocate"
+
+    @property
+    def operands(self) -> tuple:
+        """The matrices the let's symbols are computed from."""
+        return (self.value,) if self.value is not None else tuple(self.solve or self.allocate)
+
+    def with_operands(self, transform) -> Let:
+        """The same let with ``transform`` applied to each operand matrix."""
+        new = tuple(transform(m) for m in self.operands)
+        return Let(self.symbols, **{self.kind: new[0] if self.kind == "value" else new})
 
 
 @dataclass(frozen=True)
@@ -127,9 +149,11 @@ class FunctionSpec:
                 out = f(*[values[a] for a in args])
                 if kind == "value":
                     new = np.ravel(np.array(out, dtype=float))
-                else:
+                elif kind == "solve":
                     A, b = out
                     new = np.linalg.solve(np.array(A, dtype=float), np.ravel(np.array(b, dtype=float)))
+                else:
+                    new = _bvls_allocation(*(np.array(o, dtype=float) for o in out))
                 values.update(zip(let.symbols, new, strict=True))
             return [np.array(o, dtype=float).reshape(port.shape)
                     for o, port in zip(outputs(*[values[a] for a in free]), self.outputs, strict=True)]
@@ -146,13 +170,26 @@ def _lambdified_let(let: Let) -> tuple:
     hit = _LET_CACHE.get(key)
     if hit is not None and hit[0] is let:
         return hit[1]
-    exprs = let.value if let.value is not None else list(let.solve)
+    exprs = let.value if let.value is not None else list(let.operands)
     free = sorted(set().union(*[sp.sympify(e).free_symbols for e in
                                 (exprs if isinstance(exprs, list) else [exprs])]), key=str)
     f = sp.lambdify(free, exprs, "numpy", cse=True, dummify=True)
-    entry = ("value" if let.value is not None else "solve", f, free)
+    entry = (let.kind, f, free)
     _LET_CACHE[key] = (let, entry)
     return entry
+
+
+def _bvls_allocation(Bs, t, lo, hi):
+    """The allocation problem of :mod:`~auvrac.derive.projected_newton` by SciPy's BVLS (tests' reference)."""
+    import numpy as np
+    from scipy.optimize import lsq_linear
+
+    from .projected_newton import EPS
+
+    m = Bs.shape[1]
+    A = np.vstack([Bs, np.sqrt(EPS) * np.eye(m)])
+    b = np.concatenate([np.ravel(t), np.zeros(m)])
+    return lsq_linear(A, b, bounds=(np.ravel(lo), np.ravel(hi)), method="bvls", tol=1e-15).x
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ import sympy as sp
 
 from auvrac import __version__
 
+from . import projected_newton
 from .functions import Bundle, FunctionSpec
 from .to_casadi import SympyToCasadi
 
@@ -98,14 +99,18 @@ def casadi_function(spec: FunctionSpec) -> ca.Function:
             symbol_map[sym] = sx[k]
     translate = SympyToCasadi(symbol_map)
     for let in spec.lets:
-        if let.value is not None:
+        if let.kind == "value":
             value = translate.matrix(let.value)
-        else:
+        elif let.kind == "solve":
             A, b = let.solve
             value = ca.solve(translate.matrix(A), translate.matrix(b))
+        else:
+            Bs, t, lo, hi = (translate.matrix(m) for m in let.allocate)
+            value = projected_newton.allocate(Bs, t, lo, hi, projected_newton.passes_for(Bs.shape[1]))
         bound = {sym: value[k] for k, sym in enumerate(let.symbols)}
         translate = SympyToCasadi({**translate._memo, **bound})
-    sx_outputs = [ca.cse(translate.matrix(port.expr)) for port in spec.outputs]
+    # One CSE over all outputs: per output, it would rebuild (and so duplicate) what they share.
+    sx_outputs = ca.cse([translate.matrix(port.expr) for port in spec.outputs])
     return ca.Function(spec.name, sx_inputs, sx_outputs,
                        [p.name for p in spec.inputs], [p.name for p in spec.outputs])
 

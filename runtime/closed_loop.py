@@ -139,10 +139,31 @@ class ClosedLoop:
     functions: dict = field(default_factory=dict, repr=False)
     """Integrators and mapped functions built for this loop, reused across runs."""
     allocator: Allocator | None = None
-    """The allocation with limits, for a scenario with actuators (``[plant] actuators = true``)."""
+    """The exact allocation with limits (two-stage, offline), for a scenario with actuators
+    (``[plant] actuators = true``). The runs allocate inside the generated right-hand side; this
+    one serves the held mode below and checks."""
     commander: object = None
     """Optional ``commander(t, x) -> Allocation``: actuator commands from elsewhere (an exported
-    controller, :mod:`~auvrac.runtime.sil`), held over each output interval like the allocation's."""
+    controller, :mod:`~auvrac.runtime.sil`), held over each output interval (needs :attr:`held`)."""
+    held: bool = False
+    """Hold the actuator commands over each output interval instead of allocating in the loop: from
+    :attr:`commander`, or from :attr:`allocator` at each output time (a digital allocator at the
+    output rate). Set it with :meth:`hold`."""
+
+    def hold(self, commander=None) -> None:
+        """Switch to held commands (``act.held = 1``), from ``commander`` or the allocator.
+
+        Parameters
+        ----------
+        commander : callable, optional
+            ``commander(t, x) -> Allocation``; without it, :attr:`allocator` allocates the law's
+            command at each output time.
+        """
+        if self.allocator is None:
+            raise ValueError("held actuator commands need a scenario with actuators ([plant] actuators = true)")
+        self.p = self.p.copy()
+        self.p[self.loop.layout("p").slice("act.held")] = 1.0
+        self.held, self.commander = True, commander
 
     @property
     def law(self) -> dict:
@@ -317,11 +338,14 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         "beta_hat": ctl.beta_hat0, "filter": scenario.eta0, "filter_dot": np.zeros(6),
         "filter_ddot": np.zeros(6)}
     if allocator is not None:
-        initial["thrust_lag"] = np.zeros(allocator.B.shape[1])   # set from the first allocation
+        initial["thrust_lag"] = np.zeros(allocator.B.shape[1])   # set from the first command (integration.py)
     x0 = loop.layout("x").pack(initial)
     p_true = loop.layout("p_true").pack({"theta_true": theta_true, "M_plant": M_plant, "alpha": 0.0, "beta": 0.0})
-    return ClosedLoop(scenario, vehicle, model, loop, p, p_true, x0, theta_true, theta_nominal, adapted,
-                      M0, ctl.K, Gamma, M_plant, allocator=allocator)
+    closed = ClosedLoop(scenario, vehicle, model, loop, p, p_true, x0, theta_true, theta_nominal, adapted,
+                        M0, ctl.K, Gamma, M_plant, allocator=allocator)
+    if scenario.actuated and scenario.allocation == "held":
+        closed.hold()
+    return closed
 
 
 def _require_actuators(vehicle: Vehicle):
@@ -333,10 +357,12 @@ def _require_actuators(vehicle: Vehicle):
 
 
 def _actuator_values(vehicle: Vehicle) -> dict[str, object]:
-    """The ``act.*`` blocks of p: thruster geometry, and the lag (derive/actuators.py)."""
+    """The ``act.*`` blocks of p: thruster geometry, limits, deadband and lag (derive/actuators.py)."""
     act = _require_actuators(vehicle)
     values: dict[str, object] = {"act.lag": 0.0 if act.time_constant is None else 1.0,
-                                 "act.rate": 0.0 if act.time_constant is None else 1.0 / act.time_constant}
+                                 "act.rate": 0.0 if act.time_constant is None else 1.0 / act.time_constant,
+                                 "act.forward": act.forward, "act.reverse": act.reverse,
+                                 "act.deadband": act.deadband, "act.held": 0.0}
     if act.kind == "thrusters":
         values["act.position"] = vehicle.thrusters.positions
         values["act.direction"] = vehicle.thrusters.directions

@@ -31,13 +31,16 @@ choice depends on step counts only, never on wall time, so a run is
 reproducible. A scenario may fix the method (``[simulation] method``).
 Measured in the README, "Speed".
 
-With actuators (``[plant] actuators = true``) the allocation runs at every
-output time, as a digital allocator does: the law's commanded force at t_k
-(the bundle's ``command`` function) is allocated within the limits
-(:mod:`~auvrac.runtime.allocation`), and the actuator commands and the
-saturation indicator are held over (t_k, t_k+1]. The input then jumps at
-every output, the integrator is called interval by interval, with BDF unless
-the scenario fixes the method.
+With actuators (``[plant] actuators = true``) the allocation runs inside the
+generated right-hand side (derive/actuators.py), so a run integrates as one
+without them. Held commands (:meth:`ClosedLoop.hold`: software in the loop,
+or a digital allocator at the output rate) are allocated at every output
+time instead: the law's commanded force at t_k (the bundle's ``command``
+function) goes to the exact allocation (:mod:`~auvrac.runtime.allocation`)
+or to the commander, and the actuator commands and the saturation indicator
+are held over (t_k, t_k+1]. The input then jumps at every output, and the
+integrator is called interval by interval, with BDF unless the scenario
+fixes the method.
 """
 
 from __future__ import annotations
@@ -178,9 +181,6 @@ class Integration:
             u = loop.loop.layout("u")
             noise, self.U = self.U, np.zeros((u.size, self.grid.size))
             self.U[u.slice("noise")] = noise
-            m = loop.allocator.B.shape[1]
-            self.saturated = np.zeros((m, self.grid.size), bool)
-            self.attainable = np.ones(self.grid.size, bool)
         self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
         self.reached = 0
         self.status, self.message = 0, REACHED_END
@@ -191,6 +191,16 @@ class Integration:
         self._bdf_rate = float("inf")
         self.choices: list[dict] = [] if self.method is None else [
             {"t": 0.0, "method": self.method, "reason": "set in the scenario"}]
+        if loop.allocator is not None and not loop.held:
+            self._start_actuators()
+
+    def _start_actuators(self) -> None:
+        """The actuators start at the first in-loop command (no start-up transient)."""
+        seg = segments(self.loop.scenario, self.grid)[0]
+        f = self.loop.loop.function("outputs")
+        out = f(t=0.0, x=self.X[:, 0], p=self.loop.p, s=self._segment(seg, 0), u=self.U[:, 0],
+                p_true=self.loop.p_true)
+        self.X[self.loop.loop.layout("x").slice("thrust_lag"), 0] = np.asarray(out["command"]).ravel()
 
     def _segment(self, seg: Segment, k0: int) -> np.ndarray:
         """The segment parameters s for integrating from output k0 (time offset t_k0, gate there)."""
@@ -298,13 +308,11 @@ class Integration:
             self.U[u.slice("saturation"), c] = 0.0 if a.attainable else 1.0
         if k == 0:                      # the actuators start at the first command (no start-up transient)
             self.X[x.slice("thrust_lag"), 0] = a.force
-        self.saturated[:, k] = a.saturated
-        self.attainable[k] = a.attainable
 
     def _call_actuated(self, seg: Segment, k0: int, k1: int) -> bool:
         method = self.method or "bdf"
         if not self.choices:
-            self._note(k0, method, "actuators: the allocation runs at every output, the input jumps there")
+            self._note(k0, method, "held actuator commands: the input jumps at every output")
         for k in range(k0, k1):
             if self.flag.set:
                 return self._interrupted()
@@ -329,9 +337,9 @@ class Integration:
         output (white noise), the method that does less work on a probe, Adams in
         windows of :data:`WINDOW` outputs, probed again when its work per output
         exceeds BDF's. An Adams call that exhausts its step budget continues with BDF.
-        With actuators, interval by interval after the allocation (:meth:`allocate`).
+        With held actuator commands, interval by interval after the allocation (:meth:`allocate`).
         """
-        if self.loop.allocator is not None:
+        if self.loop.held:
             return self._call_actuated(seg, k0, k1)
         k = k0
         while k < k1 and not self.status:

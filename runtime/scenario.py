@@ -31,6 +31,8 @@ MAX_OUTPUT_POINTS = 500_000
 #: Tightest relative tolerance accepted: CVODES cannot do better than ~100 machine epsilons.
 MIN_RTOL = 1e-13
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+#: Where a run allocates its actuator commands (Scenario.allocation).
+ALLOCATIONS = ("in-loop", "held")
 
 
 @dataclass(frozen=True)
@@ -249,6 +251,10 @@ class Scenario:
     actuated : bool
         ``[plant] actuators = true``: the vehicle's ``[actuators]`` (limits,
         allocation, lag) stand between the law and the plant.
+    allocation : str
+        ``[plant] allocation``: ``"in-loop"`` (default), the allocation inside the
+        right-hand side (continuous); ``"held"``, a digital allocator at the output
+        rate whose commands are held over each output interval.
     """
 
     name: str
@@ -264,6 +270,7 @@ class Scenario:
     run: RunSettings
     document: dict = field(repr=False, default_factory=dict)
     actuated: bool = False
+    allocation: str = "in-loop"
 
     def replace_run(self, **changes) -> Scenario:
         """A copy with some run settings changed (e.g. a shorter duration), checked again.
@@ -591,6 +598,10 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
     vehicle = plant.string("vehicle", "shipped vehicle name or path to a vehicle file")
     actuated = bool(plant.boolean("actuators", "the vehicle's [actuators] between the law and the plant",
                                   required=False))
+    allocation = plant.string("allocation", "where the thrust allocation runs", required=False,
+                              choices=ALLOCATIONS) or "in-loop"
+    if allocation != "in-loop" and not actuated:
+        raise plant.fail("allocation", "is set but the plant has no actuators", "add `actuators = true` or remove it")
     plant.finish()
     if vehicle.endswith(".toml") and not Path(vehicle).is_absolute() and path != "<string>":
         vehicle = str(Path(path).parent / vehicle)
@@ -607,4 +618,4 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
                             "kinematics T_zyx is singular at +-90 deg)", "start with |pitch| below the limit")
     _check_run(run, path, disturbance, reference)
     return Scenario(name, description, path, vehicle, settings, uncertainty, disturbance, reference,
-                    eta0, nu0, run, doc, actuated)
+                    eta0, nu0, run, doc, actuated, allocation)

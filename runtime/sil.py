@@ -84,7 +84,7 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
         f = B_pinv @ out["tau"]                 # B f = tau exactly (B has full rank 6)
         return Allocation(f, B @ f, np.zeros(f.size, bool), True)
 
-    loop.commander = commander
+    loop.hold(commander)
     result = simulate(sc, closed_loop=loop)
     n = result.t.size
     est = np.array(estimates[:n]).T if estimates else np.zeros((controller.n_theta, 0))

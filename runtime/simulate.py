@@ -11,15 +11,17 @@ Every output is checked, whatever path the run took: a non-finite value,
 moment or velocity beyond a physical sanity bound for the vehicle ends the
 run at the first output past the limit, with that status; nothing past it is
 kept. With actuators, ``command`` (the allocated commands), ``saturated``
-(per actuator, 1 at a limit) and ``attainable`` (1 where the allocation met
-the command) join the signals. An integrator failure is located to the output interval where it
-happened; Ctrl-C ends the run at the last output reached, marked interrupted.
+(per actuator, 1 at a limit), ``attainable`` (1 where the allocation met
+the command) and ``allocation_residual`` join the signals. An integrator
+failure is located to the output interval where it happened; Ctrl-C ends the
+run at the last output reached, marked interrupted.
 """
 
 from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Callable
 
 import casadi as ca
@@ -79,6 +81,23 @@ def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.n
         loop.functions[key] = BatchEvaluator(loop.loop.function(name), N, {"p", "p_true"},
                                              list(wanted) if wanted is not None else None)
     return loop.functions[key](t=t, x=X, p=loop.p, s=S, u=U, p_true=p_true)
+
+
+#: Above this optimality residual (scaled units) at an output, the in-loop allocation did not reach its
+#: solution in its passes (derive/projected_newton.py): the run warns.
+ALLOCATION_RESIDUAL = 1e-6
+
+
+def _allocation_residual(signals: dict) -> float:
+    """The largest optimality residual of the in-loop allocation over the outputs; warns past the bound."""
+    r = signals.get("allocation_residual")
+    worst = float(np.nanmax(r)) if r is not None and r.size else 0.0
+    if worst > ALLOCATION_RESIDUAL:
+        warnings.warn(f"the in-loop thrust allocation did not converge at some outputs (optimality residual "
+                      f"{worst:.2g} > {ALLOCATION_RESIDUAL:g}, scaled units): the thrust there is feasible but "
+                      "not the closest to the command; report the vehicle's thruster layout", RuntimeWarning,
+                      stacklevel=3)
+    return worst
 
 
 def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[int, int, str]:
@@ -152,13 +171,16 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
             run.stop(-2, f"Interrupted (Ctrl-C) at t = {run.grid[run.reached]:.6g} s; the results up to there "
                          "are kept.")
     keep = run.reached + 1
-    if loop.allocator is not None:         # the allocation at the last output, for the record
+    if loop.held:                          # the held allocation at the last output, for the record
         last = next(seg for seg in segments(scenario, run.grid) if seg.k0 <= run.reached <= seg.k1)
         run.allocate(last, run.reached)
     t, X = run.grid[:keep], run.X[:, :keep]
     S = _segment_matrix(loop, run.grid, keep)
     U, U_left = _noise_at_outputs(run.U, keep)
     signals = _evaluate(loop, "outputs", t, X, S, U, loop.p_true)
+    for name in ("attainable", "allocation_residual"):     # one number per output, like the scalar states
+        if name in signals:
+            signals[name] = signals[name].reshape(-1)
     first, code, text = _guard(loop, X, signals, keep)
     if code:
         keep = first + 1
@@ -170,10 +192,6 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     layout = loop.loop.layout("x")
     for block in layout.names:
         signals[block] = layout.get(X, block)
-    if loop.allocator is not None:
-        signals["command"] = loop.loop.layout("u").get(U, "command")
-        signals["saturated"] = run.saturated[:, :keep].astype(float)
-        signals["attainable"] = run.attainable[:keep].astype(float)
     signals["theta_true"], signals["theta_nominal"] = loop.theta_true, loop.theta_nominal
     metadata = {
         "scenario": {"name": scenario.name, "path": scenario.path, "description": scenario.description,
@@ -191,7 +209,9 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "adapted": loop.adapted, "law": loop.law,
     }
     if loop.allocator is not None:      # the limits that ``thrust`` and ``command`` respect, N (N m per axis)
-        metadata["actuators"] = {"forward": loop.allocator.hi.tolist(), "reverse": (-loop.allocator.lo).tolist()}
+        metadata["actuators"] = {"forward": loop.allocator.hi.tolist(), "reverse": (-loop.allocator.lo).tolist(),
+                                 "allocation": "held" if loop.held else "in-loop",
+                                 "max_residual": _allocation_residual(signals)}
     stats = {**run.stats, "wall_time": time.perf_counter() - wall}
     result = Result(t, X, run.status, run.message, signals, stats, metadata, loop.state_names(), failure)
     _attach_lazy(result, loop, S, U, U_left)

@@ -10,6 +10,7 @@ import dataclasses
 import re
 import textwrap
 
+import casadi as ca
 import numpy as np
 import pytest
 import qpsolvers  # in the test extras: the independent reference for the allocation
@@ -171,6 +172,25 @@ def bluerov2_runs(ensured_module):
             for name in ("bluerov2-saturated", "bluerov2-saturated-aw")}
 
 
+def _estimate_rates(r) -> dict:
+    """alpha_hat_dot and beta_hat_dot from the generated right-hand side at each output of run ``r``."""
+    from auvrac.runtime.inputs import segments
+
+    scenario = load_scenario(r.metadata["scenario"]["name"])
+    loop = build_closed_loop(scenario)
+    dae, x_layout = loop.loop.function("dae"), loop.loop.layout("x")
+    u = np.zeros(loop.loop.layout("u").size)
+    rates = {"alpha_hat": np.empty(r.t.size), "beta_hat": np.empty(r.t.size)}
+    for seg in segments(scenario, r.t):
+        for k in range(seg.k0, seg.k1 + (seg.k1 == r.t.size - 1)):
+            s = loop.segment_vector(r.t[k], seg.gate + seg.gate_rate * (r.t[k] - r.t[seg.k0]), seg.gate_rate,
+                                    seg.setpoint)
+            ode = np.array(dae(0.0, r.y[:, k], ca.DM(0, 1), np.r_[loop.p, s], u)[0]).ravel()
+            for key in rates:
+                rates[key][k] = x_layout.get(ode, key)
+    return rates
+
+
 # Surge capacity of the four horizontal T200s along body x, by hand: two push forward (51.5 N) and two
 # reverse (40.2 N), each at 45 deg: 2 cos45 (51.5 + 40.2) = 129.7 N. The plant's drag 211.5 u|u| + 13.7 u
 # (X_u|u| scaled by 1.5) equals it at u = 0.75 m/s; the current reaches 1.0 m/s.
@@ -189,20 +209,28 @@ def test_bluerov2_thrusters_stay_within_their_limits(bluerov2_runs):
         assert 0.3 < 1 - r["attainable"].mean() < 1, name                       # saturated for a good part
         assert r["saturated"].any(axis=0).mean() > 0.3, name
     plain = bluerov2_runs["bluerov2-saturated"]
-    assert np.abs(plain["tau_cmd"][0]).max() > 5 * SURGE_CAPACITY             # the wound-up command
+    # the allocation cannot meet the command: the achieved force misses it by tens of N (surge and
+    # heave compete for the vertical and horizontal thrusters' room)
+    assert np.abs(plain["tau_cmd"] - plain["tau"]).max() > 20.0
 
 
 @pytest.mark.slow
 def test_bluerov2_anti_windup_freezes_the_estimates_and_recovers(bluerov2_runs):
     plain, aw = bluerov2_runs["bluerov2-saturated"], bluerov2_runs["bluerov2-saturated-aw"]
-    frozen = aw["attainable"][:-1] == 0
+    # The allocation is in the loop, so the indicator switches between output times: the freeze is
+    # checked where it acts, on the right-hand side, at every output where the command is unattainable.
+    rates = _estimate_rates(aw)
+    frozen = aw["attainable"] == 0
+    assert frozen.mean() > 0.3
     for key in ("alpha_hat", "beta_hat"):
-        assert np.abs(np.diff(aw[key])[frozen]).max() <= 1e-9 * max(1.0, aw[key].max()), key
-        assert plain[key].max() > 5 * aw[key].max(), key
-    # after the current's peak (1.0 m/s at t = 7.9 s; 0.75 m/s again at 13.8 s) only the anti-windup law
-    # brings the vehicle back: it is within 0.4 m of the set-point from t = 25 s, the plain law 2 m off
+        assert np.all(rates[key][frozen] == 0.0), key
+        assert np.abs(rates[key][~frozen]).max() > 0, key
+        assert plain[key].max() > 2 * aw[key].max(), key                   # measured 3.6x and 3.4x
+    # after the current's peak (1.0 m/s at t = 7.9 s; 0.75 m/s again at 13.8 s) both laws bring the
+    # vehicle back with the allocation in the loop (measured 0.17 m and 0.34 m from t = 25 s); the
+    # plain law's wound-up estimates do not cost it the recovery here (README, "Actuators")
     late = aw.t >= 25.0
-    assert np.abs(aw["e"][:3, late]).max() < 0.4 < 2.0 < np.abs(plain["e"][:3, late]).max()
+    assert np.abs(aw["e"][:3, late]).max() < 0.5 and np.abs(plain["e"][:3, late]).max() < 0.5
     # Honest about the bound: with the plant getting the achieved, not the commanded, force the
     # law's Lyapunov inequality fails along both runs
     assert plain["bound_left"].min() < 0 and aw["bound_left"].min() < 0

@@ -1,0 +1,165 @@
+"""The in-loop thrust allocation: a box-constrained least-squares problem solved inside the right-hand side.
+
+With the allocation matrix B (6 x m), actuator limits lo <= f <= hi and a
+commanded generalized force tau, all in the scaled units of
+:mod:`auvrac.runtime.allocation` (each force by its largest limit, each axis
+of tau by the actuators' capacity along it: B_s, t_s), the allocation is
+
+    f* = argmin_{lo <= f <= hi}  ||B_s f - t_s||^2 + eps ||f||^2        (1)
+
+a strictly convex quadratic program (Fossen 2021 sec. 11.2.3, constrained
+control allocation; eps = :data:`EPS`). Its achieved force B f* is the point
+of the attainable set nearest to tau in the scaled Euclidean norm
+||diag(1/c)(B f - tau)|| up to O(eps), and among the forces that achieve it,
+the one of least ||diag(1/fmax) f||: the weighted pseudo-inverse
+(eps -> 0 of (B_s^T B_s + eps I)^-1 B_s^T t_s) when no limit is active, with
+the saturated actuators clipped and the rest redistributed when some are.
+
+It is solved by a fixed number of passes of the projected Newton method
+(Bertsekas 1982, "Projected Newton methods for optimization problems with
+simple constraints", SIAM J. Control Optim. 20(2)): at each pass the
+actuators at a limit that the gradient pushes outward are held there, the
+others take a Newton step on the quadratic, and the step is projected back
+onto the box with an Armijo backtracking along the projection arc. Passes
+after convergence change nothing. Every branch is an ``if_else`` over
+comparisons, so the expression is straight-line code for the generated C.
+
+Derivatives: the passes only decide which actuators are at which limit
+(comparisons, whose derivatives are 0). The returned forces are one more
+solve of (1) with that active set held, so the Jacobian CVODES uses is the
+exact derivative of the solution, D B_s^T-type, and costs one solve.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+__all__ = ["EPS", "passes_for", "allocate", "kkt_residual"]
+
+#: Weight of the least-effort term in (1), scaled units: the achieved force misses the
+#: closest attainable one by O(EPS) relative, and (1) is well posed for m > 6 actuators.
+EPS = 1e-6
+#: A pass is at the free set's minimiser when no force moves by more than this (scaled units); above
+#: the solve's rounding (~1e-10 for the conditioning EPS gives), below any physical resolution.
+STATIONARY = 1e-9
+#: Guards of the ratio test (their branches are evaluated but not taken).
+TINY, BIG = 1e-300, 1e300
+
+
+def passes_for(m: int) -> int:
+    """The number of active-set passes for m actuators: m + 6.
+
+    Each pass adds one actuator to the held set or releases one. Measured
+    (tests/benchmarks/bench_allocation.py, 20,000 random commands from 1 % to
+    30 times the capacity): the shipped eight-thruster layout needs at most
+    12 passes, 99 % need 5 or fewer. A command that needs more gets a feasible
+    but not optimal force, its optimality residual shows it in the run's
+    ``allocation_residual`` and the run warns.
+
+    Parameters
+    ----------
+    m : int
+        Number of actuators.
+    """
+    return m + 6
+
+
+def _clip(f: ca.SX, lo: ca.SX, hi: ca.SX) -> ca.SX:
+    return ca.fmin(ca.fmax(f, lo), hi)
+
+
+def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """x = A^-1 b for a symmetric positive definite A, by LDL^T without pivoting (Golub & Van Loan alg. 4.1.2).
+
+    Backward stable for SPD matrices, and about 40 % of the instructions of ``casadi.solve``'s
+    general QR for 6 x 6.
+    """
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    D = [None] * n
+    for j in range(n):
+        D[j] = A[j, j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))) / D[j]
+    y = [None] * n
+    for i in range(n):                                    # L y = b
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [None] * n
+    for i in reversed(range(n)):                          # D L^T x = y
+        x[i] = y[i] / D[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+def _free_minimiser(Bs: ca.SX, t: ca.SX, bound: ca.SX, free: ca.SX) -> ca.SX:
+    """The minimiser of (1) over the free actuators, the others held at ``bound`` (0 on the free set).
+
+    min ||B_F f_F - r||^2 + eps ||f_F||^2, r = t_s - B_s bound, is f_F = B_F^T (B_F B_F^T + eps I)^-1 r
+    (the push-through identity): a 6 x 6 solve whatever m is. Its matrix is singular but for eps when
+    fewer than six free columns span, and the solve's error then lies in the null space of B_F^T,
+    which the product with B_F^T removes (the m x m normal equations would amplify it by 1/eps).
+    """
+    B_free = Bs * ca.repmat(free.T, Bs.shape[0], 1)
+    y = _spd_solve(B_free @ B_free.T + EPS * ca.SX.eye(Bs.shape[0]), t - Bs @ bound)
+    return B_free.T @ y
+
+
+def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
+    """The solution f* of (1) as an SX expression, scaled units.
+
+    Parameters
+    ----------
+    Bs : SX (6, m)
+        Scaled allocation matrix.
+    t : SX (6, 1)
+        Scaled commanded force.
+    lo, hi : SX (m, 1)
+        Scaled limits, lo <= 0 <= hi, hi > lo.
+    passes : int
+        Active-set passes (:func:`passes_for`).
+
+    Returns
+    -------
+    SX (m, 1)
+        The forces, within [lo, hi].
+    """
+    m = Bs.shape[1]
+    index = ca.SX(ca.DM(range(m)))
+    f = _clip(_free_minimiser(Bs, t, ca.SX.zeros(m, 1), ca.SX.ones(m, 1)), lo, hi)  # pseudo-inverse, clipped
+    held = ca.logic_or(f <= lo, f >= hi)
+    for _ in range(passes):
+        free = 1 - held
+        d = free * (_free_minimiser(Bs, t, held * f, free) - f)
+        # (a) not yet at the minimiser on the free set: step towards it until an actuator meets a limit
+        ratio = ca.if_else(free * (d < 0), (lo - f) / ca.fmin(d, -TINY),
+                           ca.if_else(free * (d > 0), (hi - f) / ca.fmax(d, TINY), BIG))
+        alpha = ca.fmin(1.0, ca.mmin(ratio))
+        blocking = ratio <= alpha
+        f_step = ca.if_else(blocking * (alpha < 1.0), ca.if_else(d < 0, lo, hi), _clip(f + alpha * d, lo, hi))
+        held_step = ca.logic_or(held, blocking * (alpha < 1.0))
+        # (b) at it: release the held actuator whose gradient points inward most (its multiplier's sign)
+        g = Bs.T @ (Bs @ f - t) + EPS * f
+        pull = held * ca.if_else(f <= lo, -g, g)         # > 0: the objective decreases inward
+        best = ca.mmax(pull)
+        first = ca.mmin(ca.if_else(pull >= best, index, m))     # one actuator, the first of the best
+        held_release = ca.logic_and(held, ca.logic_or(best <= 0, index != first))
+        at_minimiser = ca.mmax(ca.fabs(d)) <= STATIONARY
+        f = ca.if_else(at_minimiser, f, f_step)
+        held = ca.if_else(at_minimiser, held_release, held_step)
+    # The active set of the last pass, held; the free forces from one more solve (its derivative is
+    # the solution's: the comparisons above have none).
+    bound = held * ca.if_else(f <= lo, lo, hi)
+    return _clip(bound + _free_minimiser(Bs, t, bound, 1 - held), lo, hi)
+
+
+def kkt_residual(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, f: ca.SX) -> ca.SX:
+    """max_i |f_i - clip(f_i - g_i)|, g the gradient of (1): 0 exactly at its solution, scaled units.
+
+    Parameters
+    ----------
+    Bs, t, lo, hi : SX
+        As for :func:`allocate`.
+    f : SX (m, 1)
+        Forces within [lo, hi].
+    """
+    g = Bs.T @ (Bs @ f - t) + EPS * f
+    return ca.mmax(ca.fabs(f - _clip(f - g, lo, hi)))
