@@ -47,12 +47,12 @@ TINY, BIG = 1e-300, 1e300
 
 
 def passes_for(m: int) -> int:
-    """The number of active-set passes for m actuators: m + 6.
+    """The number of active-set passes for m actuators: m + 4.
 
     Each pass adds one actuator to the held set or releases one. Measured
     (tests/benchmarks/bench_allocation.py, 20,000 random commands from 1 % to
     30 times the capacity): the shipped eight-thruster layout needs at most
-    12 passes, 99 % need 5 or fewer. A command that needs more gets a feasible
+    12 passes, 99 % need 6 or fewer. A command that needs more gets a feasible
     but not optimal force, its optimality residual shows it in the run's
     ``allocation_residual`` and the run warns.
 
@@ -61,26 +61,26 @@ def passes_for(m: int) -> int:
     m : int
         Number of actuators.
     """
-    return m + 6
+    return m + 4
 
 
 def _clip(f: ca.SX, lo: ca.SX, hi: ca.SX) -> ca.SX:
     return ca.fmin(ca.fmax(f, lo), hi)
 
 
-def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+def _spd_solve(A: list, b: ca.SX) -> ca.SX:
     """x = A^-1 b for a symmetric positive definite A, by LDL^T without pivoting (Golub & Van Loan alg. 4.1.2).
 
     Backward stable for SPD matrices, and about 40 % of the instructions of ``casadi.solve``'s
-    general QR for 6 x 6.
+    general QR for 6 x 6. ``A[i][j]`` is read for j <= i only.
     """
-    n = A.shape[0]
+    n = len(A)
     L = [[None] * n for _ in range(n)]
     D = [None] * n
     for j in range(n):
-        D[j] = A[j, j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))
+        D[j] = A[j][j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))
         for i in range(j + 1, n):
-            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))) / D[j]
+            L[i][j] = (A[i][j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), ca.SX(0))) / D[j]
     y = [None] * n
     for i in range(n):                                    # L y = b
         y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
@@ -90,17 +90,27 @@ def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def _free_minimiser(Bs: ca.SX, t: ca.SX, bound: ca.SX, free: ca.SX) -> ca.SX:
+class _FreeMinimiser:
     """The minimiser of (1) over the free actuators, the others held at ``bound`` (0 on the free set).
 
     min ||B_F f_F - r||^2 + eps ||f_F||^2, r = t_s - B_s bound, is f_F = B_F^T (B_F B_F^T + eps I)^-1 r
     (the push-through identity): a 6 x 6 solve whatever m is. Its matrix is singular but for eps when
     fewer than six free columns span, and the solve's error then lies in the null space of B_F^T,
     which the product with B_F^T removes (the m x m normal equations would amplify it by 1/eps).
+    The products B_ik B_jk (i >= j) are formed once; each pass sums them over the free set.
     """
-    B_free = Bs * ca.repmat(free.T, Bs.shape[0], 1)
-    y = _spd_solve(B_free @ B_free.T + EPS * ca.SX.eye(Bs.shape[0]), t - Bs @ bound)
-    return B_free.T @ y
+
+    def __init__(self, Bs: ca.SX) -> None:
+        self.Bs = Bs
+        n = Bs.shape[0]
+        self.outer = [[Bs[i, :].T * Bs[j, :].T for j in range(i + 1)] for i in range(n)]
+
+    def __call__(self, t: ca.SX, bound: ca.SX, free: ca.SX) -> ca.SX:
+        n = self.Bs.shape[0]
+        gram = [[ca.dot(self.outer[i][j], free) + (EPS if i == j else 0.0) for j in range(i + 1)]
+                for i in range(n)]
+        y = _spd_solve(gram, t - self.Bs @ bound)
+        return free * (self.Bs.T @ y)
 
 
 def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
@@ -124,11 +134,12 @@ def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
     """
     m = Bs.shape[1]
     index = ca.SX(ca.DM(range(m)))
-    f = _clip(_free_minimiser(Bs, t, ca.SX.zeros(m, 1), ca.SX.ones(m, 1)), lo, hi)  # pseudo-inverse, clipped
+    minimiser = _FreeMinimiser(Bs)
+    f = _clip(minimiser(t, ca.SX.zeros(m, 1), ca.SX.ones(m, 1)), lo, hi)  # pseudo-inverse, clipped
     held = ca.logic_or(f <= lo, f >= hi)
     for _ in range(passes):
         free = 1 - held
-        d = free * (_free_minimiser(Bs, t, held * f, free) - f)
+        d = free * (minimiser(t, held * f, free) - f)
         # (a) not yet at the minimiser on the free set: step towards it until an actuator meets a limit
         ratio = ca.if_else(free * (d < 0), (lo - f) / ca.fmin(d, -TINY),
                            ca.if_else(free * (d > 0), (hi - f) / ca.fmax(d, TINY), BIG))
@@ -148,7 +159,7 @@ def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
     # The active set of the last pass, held; the free forces from one more solve (its derivative is
     # the solution's: the comparisons above have none).
     bound = held * ca.if_else(f <= lo, lo, hi)
-    return _clip(bound + _free_minimiser(Bs, t, bound, 1 - held), lo, hi)
+    return _clip(bound + minimiser(t, bound, 1 - held), lo, hi)
 
 
 def kkt_residual(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, f: ca.SX) -> ca.SX:

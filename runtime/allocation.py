@@ -20,9 +20,13 @@ backtracking line search, which terminates at the exact solution of a
 piecewise-linear equation. For an unattainable command the target lies on the
 attainable set's boundary, where that dual has no maximiser; stage 2 is then a
 second BVLS with the constraint as a penalty (weight PENALTY, so B f misses
-the target by a relative 1e-10 or less). The allocation runs at the output
-rate of a run and is held over each interval, as a digital allocator does
-(derive/actuators.py).
+the target by a relative 1e-10 or less).
+
+Runs allocate inside the generated right-hand side (derive/actuators.py,
+derive/projected_newton.py), which solves a single-stage version of the same
+problem; this exact allocation is the reference it is tested against, and the
+allocator of runs with held commands (``[plant] allocation = "held"``: at
+every output time, held over the interval, as a digital allocator does).
 """
 
 from __future__ import annotations
