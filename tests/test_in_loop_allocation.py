@@ -130,3 +130,20 @@ def test_allocation_key_is_checked():
         parse_scenario(_scenario_text('allocation = "held"', actuators="false"))
     assert parse_scenario(_scenario_text('allocation = "held"')).allocation == "held"
     assert parse_scenario(_scenario_text("")).allocation == "in-loop"
+
+
+def test_per_axis_clip_deadband_and_flags_by_hand():
+    import sympy as sp
+
+    from auvrac.derive.actuators import in_loop_allocation
+
+    tau = sp.Matrix(sp.symbols("t0:6", real=True))
+    a = in_loop_allocation(sp.eye(6), tau, sp.Matrix([10] * 6), sp.Matrix([5] * 6), sp.Matrix([1] * 6),
+                           per_axis=True)
+    f = sp.lambdify(list(tau), [a.command, a.saturation, a.saturated])
+    command, saturation, saturated = f(0.5, -3.0, 12.0, -8.0, 0.0, 10.0)
+    # 0.5 is inside the 1 N deadband; 12 and -8 are clipped to 10 and -5; 10 sits at its limit
+    np.testing.assert_allclose(np.ravel(command), [0.0, -3.0, 10.0, -5.0, 0.0, 10.0])
+    np.testing.assert_array_equal(np.ravel(saturated), [0, 0, 1, 1, 0, 1])
+    assert saturation == 1
+    assert f(0.5, -3.0, 9.0, -4.0, 0.0, 10.0)[1] == 0            # at a limit is still attainable
