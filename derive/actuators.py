@@ -10,7 +10,7 @@ Each actuator follows its command with a first-order lag, T f_dot = f_cmd - f,
 or at once (f = f_cmd). The command comes from the allocation inside the
 right-hand side (:func:`in_loop_allocation`): per axis a clip to the limits,
 for thrusters the box-constrained least-squares problem of
-:mod:`~auvrac.derive.projected_newton`, so the solver sees the actuators'
+:mod:`~auvrac.derive.active_set`, so the solver sees the actuators'
 limits continuously and is not restarted. With ``act.held = 1`` the commands
 come instead from the input u, held over each output interval (a digital
 allocator at the output rate, or an exported controller in the loop).
@@ -22,15 +22,15 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .active_set import EPS
 from .functions import Let
-from .projected_newton import EPS
 
 #: The command counts as not attainable (the saturation indicator is 1) when the allocation misses
 #: it by more than this on some axis, in units of the actuators' capacity on that axis. Above the
-#: miss of the least-effort term of projected_newton (~1e-6), below what a vehicle notices.
+#: miss of the least-effort term of active_set (~1e-6), below what a vehicle notices.
 SATURATION_MISS = 1e-4
 
-__all__ = ["allocation_matrix", "ActuatorModel", "actuator_model", "Allocation", "in_loop_allocation",
+__all__ = ["allocation_matrix", "ActuatorModel", "actuator_model", "InLoopAllocation", "in_loop_allocation",
            "SATURATION_MISS"]
 
 
@@ -95,7 +95,7 @@ def actuator_model(B: sp.Matrix, command: sp.Matrix, state: sp.Matrix, lag: sp.S
 
 
 @dataclass(frozen=True)
-class Allocation:
+class InLoopAllocation:
     """The in-loop allocation's symbols.
 
     Attributes
@@ -139,14 +139,14 @@ def _indicator(condition) -> sp.Expr:
 
 
 def in_loop_allocation(B: sp.Matrix, tau: sp.Matrix, forward: sp.Matrix, reverse: sp.Matrix,
-                       deadband: sp.Matrix, per_axis: bool, prefix: str = "act") -> Allocation:
+                       deadband: sp.Matrix, per_axis: bool) -> InLoopAllocation:
     """The allocation of a commanded body force ``tau`` inside the right-hand side.
 
     Per axis (B = I): f_j = clip(tau_j, -reverse_j, forward_j), the closest
     attainable force in any norm. Thrusters: in the units of
     :mod:`auvrac.runtime.allocation` (each force by its largest limit fmax_i,
     each axis by the capacity c_j = sum_i |B_ji| fmax_i), the solution of
-    :mod:`~auvrac.derive.projected_newton`'s problem (1): the attainable force
+    :mod:`~auvrac.derive.active_set`'s problem (1): the attainable force
     closest to tau in ||diag(1/c)(B f - tau)||, then the least
     ||diag(1/fmax) f|| (both up to O(EPS)). A command below an actuator's
     deadband is zeroed.
@@ -162,8 +162,6 @@ def in_loop_allocation(B: sp.Matrix, tau: sp.Matrix, forward: sp.Matrix, reverse
         N (N m).
     per_axis : bool
         B is the identity (one actuator per axis).
-    prefix : str
-        Prefix of the new symbols' names.
     """
     m = B.shape[1]
     if per_axis:
@@ -178,9 +176,9 @@ def in_loop_allocation(B: sp.Matrix, tau: sp.Matrix, forward: sp.Matrix, reverse
         t_s = sp.Matrix([tau[j] / capacity[j] for j in range(6)])
         lo = sp.Matrix([-reverse[i] / scale[i] for i in range(m)])
         hi = sp.Matrix([forward[i] / scale[i] for i in range(m)])
-        f_s = sp.Matrix([sp.Symbol(f"{prefix}.f_s[{i}]", real=True) for i in range(m)])
-        miss = sp.Matrix([sp.Symbol(f"{prefix}.miss[{j}]", real=True) for j in range(6)])
-        g = sp.Matrix([sp.Symbol(f"{prefix}.gradient[{i}]", real=True) for i in range(m)])
+        f_s = sp.Matrix([sp.Symbol(f"act.f_s[{i}]", real=True) for i in range(m)])
+        miss = sp.Matrix([sp.Symbol(f"act.miss[{j}]", real=True) for j in range(6)])
+        g = sp.Matrix([sp.Symbol(f"act.gradient[{i}]", real=True) for i in range(m)])
         lets = (Let(f_s, allocate=(Bs, t_s, lo, hi)),
                 Let(miss, value=Bs * f_s - t_s),
                 Let(g, value=Bs.T * miss + EPS * f_s))          # gradient of problem (1), halved
@@ -191,4 +189,4 @@ def in_loop_allocation(B: sp.Matrix, tau: sp.Matrix, forward: sp.Matrix, reverse
     tol = 1e-9
     saturated = sp.Matrix([_indicator(sp.Or(raw[i] >= forward[i] * (1 - tol), raw[i] <= -reverse[i] * (1 - tol)))
                            for i in range(m)])
-    return Allocation(lets, command, saturation, saturated, residual)
+    return InLoopAllocation(lets, command, saturation, saturated, residual)

@@ -51,7 +51,7 @@ class Let:
     value``; ``symbols = A^-1 b`` for ``solve = (A, b)``, which the generated
     code computes by a linear solve instead of a symbolic inverse; or ``symbols
     = f*``, the solution of the box-constrained least-squares problem of
-    :mod:`auvrac.derive.projected_newton` for ``allocate = (B_s, t_s, lo, hi)``,
+    :mod:`auvrac.derive.active_set` for ``allocate = (B_s, t_s, lo, hi)``,
     which the generated code computes by a fixed number of active-set passes
     (the thrust allocation).
 
@@ -180,11 +180,11 @@ def _lambdified_let(let: Let) -> tuple:
 
 
 def _bvls_allocation(Bs, t, lo, hi):
-    """The allocation problem of :mod:`~auvrac.derive.projected_newton` by SciPy's BVLS (tests' reference)."""
+    """The allocation problem of :mod:`~auvrac.derive.active_set` by SciPy's BVLS (tests' reference)."""
     import numpy as np
     from scipy.optimize import lsq_linear
 
-    from .projected_newton import EPS
+    from .active_set import EPS
 
     m = Bs.shape[1]
     A = np.vstack([Bs, np.sqrt(EPS) * np.eye(m)])

@@ -25,7 +25,7 @@ import sympy as sp
 
 from auvrac import __version__
 
-from . import projected_newton
+from . import active_set
 from .functions import Bundle, FunctionSpec
 from .to_casadi import SympyToCasadi
 
@@ -106,7 +106,7 @@ def casadi_function(spec: FunctionSpec) -> ca.Function:
             value = ca.solve(translate.matrix(A), translate.matrix(b))
         else:
             Bs, t, lo, hi = (translate.matrix(m) for m in let.allocate)
-            value = projected_newton.allocate(Bs, t, lo, hi, projected_newton.passes_for(Bs.shape[1]))
+            value = active_set.allocate(Bs, t, lo, hi, active_set.passes_for(Bs.shape[1]))
         bound = {sym: value[k] for k, sym in enumerate(let.symbols)}
         translate = SympyToCasadi({**translate._memo, **bound})
     # One CSE over all outputs: per output, it would rebuild (and so duplicate) what they share.

@@ -23,7 +23,7 @@ second BVLS with the constraint as a penalty (weight PENALTY, so B f misses
 the target by a relative 1e-10 or less).
 
 Runs allocate inside the generated right-hand side (derive/actuators.py,
-derive/projected_newton.py), which solves a single-stage version of the same
+derive/active_set.py), which solves a single-stage version of the same
 problem; this exact allocation is the reference it is tested against, and the
 allocator of runs with held commands (``[plant] allocation = "held"``: at
 every output time, held over the interval, as a digital allocator does).

@@ -84,7 +84,7 @@ def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.n
 
 
 #: Above this optimality residual (scaled units) at an output, the in-loop allocation did not reach its
-#: solution in its passes (derive/projected_newton.py): the run warns.
+#: solution in its passes (derive/active_set.py): the run warns.
 ALLOCATION_RESIDUAL = 1e-6
 
 

@@ -174,21 +174,15 @@ def bluerov2_runs(ensured_module):
 
 def _estimate_rates(r) -> dict:
     """alpha_hat_dot and beta_hat_dot from the generated right-hand side at each output of run ``r``."""
-    from auvrac.runtime.inputs import segments
+    from auvrac.runtime.simulate import _segment_matrix  # the segment parameters of the outputs
 
-    scenario = load_scenario(r.metadata["scenario"]["name"])
-    loop = build_closed_loop(scenario)
+    loop = build_closed_loop(load_scenario(r.metadata["scenario"]["name"]))
     dae, x_layout = loop.loop.function("dae"), loop.loop.layout("x")
+    S = _segment_matrix(loop, r.t, r.t.size)                # for the run's own time (offset 0)
     u = np.zeros(loop.loop.layout("u").size)
-    rates = {"alpha_hat": np.empty(r.t.size), "beta_hat": np.empty(r.t.size)}
-    for seg in segments(scenario, r.t):
-        for k in range(seg.k0, seg.k1 + (seg.k1 == r.t.size - 1)):
-            s = loop.segment_vector(r.t[k], seg.gate + seg.gate_rate * (r.t[k] - r.t[seg.k0]), seg.gate_rate,
-                                    seg.setpoint)
-            ode = np.array(dae(0.0, r.y[:, k], ca.DM(0, 1), np.r_[loop.p, s], u)[0]).ravel()
-            for key in rates:
-                rates[key][k] = x_layout.get(ode, key)
-    return rates
+    ode = np.column_stack([np.array(dae(r.t[k], r.y[:, k], ca.DM(0, 1), np.r_[loop.p, S[:, k]], u)[0]).ravel()
+                           for k in range(r.t.size)])
+    return {key: x_layout.get(ode, key) for key in ("alpha_hat", "beta_hat")}
 
 
 # Surge capacity of the four horizontal T200s along body x, by hand: two push forward (51.5 N) and two

@@ -1,4 +1,4 @@
-"""The thrust allocation inside the generated right-hand side (derive/projected_newton.py).
+"""The thrust allocation inside the generated right-hand side (derive/active_set.py).
 
 Three references, each independent of the active-set code under test:
 
@@ -22,8 +22,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from auvrac.derive.active_set import EPS, allocate, kkt_residual, passes_for
 from auvrac.derive.functions import _bvls_allocation
-from auvrac.derive.projected_newton import EPS, allocate, kkt_residual, passes_for
 from auvrac.errors import ScenarioError
 from auvrac.runtime.allocation import Allocator
 from auvrac.runtime.closed_loop import allocator_for, build_closed_loop

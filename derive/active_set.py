@@ -15,14 +15,15 @@ the one of least ||diag(1/fmax) f||: the weighted pseudo-inverse
 (eps -> 0 of (B_s^T B_s + eps I)^-1 B_s^T t_s) when no limit is active, with
 the saturated actuators clipped and the rest redistributed when some are.
 
-It is solved by a fixed number of passes of the projected Newton method
-(Bertsekas 1982, "Projected Newton methods for optimization problems with
-simple constraints", SIAM J. Control Optim. 20(2)): at each pass the
-actuators at a limit that the gradient pushes outward are held there, the
-others take a Newton step on the quadratic, and the step is projected back
-onto the box with an Armijo backtracking along the projection arc. Passes
-after convergence change nothing. Every branch is an ``if_else`` over
-comparisons, so the expression is straight-line code for the generated C.
+It is solved by a fixed number of passes of a primal active-set method
+(Nocedal & Wright 2006, "Numerical Optimization", alg. 16.3), from the
+clipped pseudo-inverse with the actuators at a limit held there. Each pass
+either steps towards the minimiser over the free actuators until one meets a
+limit (the ratio test; that one is then held), or, once at that minimiser,
+releases the held actuator whose multiplier has the wrong sign (the objective
+decreases inward). Passes after convergence change nothing. Every branch is
+an ``if_else`` over comparisons, so the expression is straight-line code for
+the generated C.
 
 Derivatives: the passes only decide which actuators are at which limit
 (comparisons, whose derivatives are 0). The returned forces are one more
@@ -34,7 +35,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["EPS", "passes_for", "allocate", "kkt_residual"]
+__all__ = ["EPS", "passes_for", "allocate", "passes_taken", "kkt_residual"]
 
 #: Weight of the least-effort term in (1), scaled units: the achieved force misses the
 #: closest attainable one by O(EPS) relative, and (1) is well posed for m > 6 actuators.
@@ -132,11 +133,30 @@ def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
     SX (m, 1)
         The forces, within [lo, hi].
     """
+    return _solve(Bs, t, lo, hi, passes)[0]
+
+
+def passes_taken(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
+    """How many of ``passes`` changed the iterate or the held set (the passes a command needs).
+
+    Parameters
+    ----------
+    Bs, t, lo, hi : SX
+        As for :func:`allocate`.
+    passes : int
+        Passes to run; a result equal to it means they did not suffice.
+    """
+    return _solve(Bs, t, lo, hi, passes)[1]
+
+
+def _solve(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> tuple[ca.SX, ca.SX]:
+    """The forces after ``passes`` active-set passes, and the number of passes that changed something."""
     m = Bs.shape[1]
     index = ca.SX(ca.DM(range(m)))
     minimiser = _FreeMinimiser(Bs)
     f = _clip(minimiser(t, ca.SX.zeros(m, 1), ca.SX.ones(m, 1)), lo, hi)  # pseudo-inverse, clipped
     held = ca.logic_or(f <= lo, f >= hi)
+    changed = ca.SX(0)
     for _ in range(passes):
         free = 1 - held
         d = free * (minimiser(t, held * f, free) - f)
@@ -154,12 +174,14 @@ def allocate(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, passes: int) -> ca.SX:
         first = ca.mmin(ca.if_else(pull >= best, index, m))     # one actuator, the first of the best
         held_release = ca.logic_and(held, ca.logic_or(best <= 0, index != first))
         at_minimiser = ca.mmax(ca.fabs(d)) <= STATIONARY
+        # (only the counter reads this; the generated functions do not contain it)
+        changed += ca.logic_not(at_minimiser) + at_minimiser * (best > 0)
         f = ca.if_else(at_minimiser, f, f_step)
         held = ca.if_else(at_minimiser, held_release, held_step)
     # The active set of the last pass, held; the free forces from one more solve (its derivative is
     # the solution's: the comparisons above have none).
     bound = held * ca.if_else(f <= lo, lo, hi)
-    return _clip(bound + minimiser(t, bound, 1 - held), lo, hi)
+    return _clip(bound + minimiser(t, bound, 1 - held), lo, hi), changed
 
 
 def kkt_residual(Bs: ca.SX, t: ca.SX, lo: ca.SX, hi: ca.SX, f: ca.SX) -> ca.SX:
