@@ -113,6 +113,9 @@ class FunctionSpec:
     integrator_jacobian : bool
         Also generate ``jacF``, d ode / d x with its sparsity, the function CasADi's
         CVODES interface asks the DAE for by that name (only one per library).
+    optimised : bool
+        Compiled in the optimised translation unit (``generate.UNITS["hot"]``); False
+        for a function evaluated once per output time, not at every integrator step.
     """
 
     name: str
@@ -124,6 +127,7 @@ class FunctionSpec:
     forward: bool = False
     dae: bool = False
     integrator_jacobian: bool = False
+    optimised: bool = True
 
     def lambdify(self):
         """A NumPy evaluation of this spec straight from SymPy (the reference for tests).

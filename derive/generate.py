@@ -12,6 +12,13 @@ build stage's (:mod:`auvrac.runtime.build`). What it returns:
 - a manifest: functions, inputs and outputs with shapes and units, parameter
   vector orders, the structure the code was generated from, versions, the
   compiler flags, and the content hash that names the files.
+
+The C file holds one or two translation units (:data:`UNITS`): the functions
+evaluated at every integrator step (``FunctionSpec.optimised``, the closed
+loop's right-hand side) are optimised; ``jacF`` and the functions evaluated
+once per output time (outputs, diagnostics, Lyapunov) are compiled without
+optimisation. Each unit sits between ``#if defined(<its macro>)`` guards of the
+one file; the manifest's ``units`` say how to compile and link them.
 """
 
 from __future__ import annotations
@@ -29,17 +36,25 @@ from . import active_set
 from .functions import Bundle, FunctionSpec
 from .to_casadi import SympyToCasadi
 
-__all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "MANIFEST_FORMAT", "GeneratedCode",
+__all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "UNITS", "MANIFEST_FORMAT", "GeneratedCode",
            "casadi_function", "integrator_jacobian", "generate"]
 
 #: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "5"
+GENERATOR_VERSION = "6"
 #: Version of the manifest's layout, checked by the runtime.
-MANIFEST_FORMAT = 2
-#: Flags for cached artefacts: no -march=native or -ffast-math (portable, exact IEEE).
-#: -O1, measured: the nps-auv2 Theorem 2 closed loop (Jacobian included) compiles in
-#: 3.0 s at -O1 against 12.4 s at -O2, and a 100 s CVODES run takes the same 37 ms.
-COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
+MANIFEST_FORMAT = 3
+#: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
+COMPILER_FLAGS = ("-fPIC",)
+#: The translation units, by role: (macro that selects it in the C file, its flags).
+#: "hot" is the integrator's right-hand side, evaluated at every step; "cold" is the
+#: rest, evaluated per Jacobian update or per output time. Measured on the
+#: BlueROV2 Heavy thruster loop (tests/benchmarks/bench_codegen.py): all at -O1
+#: compiles in 39 s, the right-hand side at -O1 and the rest at -O0 in 16 s, and
+#: its 20 s run takes the same 0.14 s (all at -O0: 0.26 s). -O1 against -O2 for the
+#: right-hand side: nps-auv2 Theorem 2 compiled in 3.0 s against 12.4 s, and a 100 s
+#: CVODES run took the same 37 ms. A bundle with nothing cold (an exported law) is one
+#: "hot" unit without guards.
+UNITS = {"hot": ("AUVRAC_UNIT_HOT", ("-O1",)), "cold": ("AUVRAC_UNIT_COLD", ("-O0",))}
 
 
 @dataclass(frozen=True)
@@ -141,6 +156,19 @@ def _port_doc(port) -> dict:
             "description": port.description}
 
 
+def _join_units(units: list[dict], sources: list[str]) -> str:
+    """One C file of the units' sources, each between the guards of its macro (none for one unit)."""
+    if len(units) == 1:
+        return sources[0]
+    parts = ["/* Translation units of one file: compile it once per unit, with -D<macro> and the\n"
+             "   unit's flags, and link the objects (the manifest's \"units\"). */\n"]
+    for k, (unit, source) in enumerate(zip(units, sources, strict=True)):
+        parts.append(f"{'#if' if k == 0 else '#elif'} defined({unit['define']})\n{source}")
+    macros = ", ".join(f"-D{u['define']}" for u in units)
+    parts.append(f"#else\n#error \"compile this file once per unit, with {macros} (see its manifest)\"\n#endif\n")
+    return "".join(parts)
+
+
 def generate(bundle: Bundle) -> GeneratedCode:
     """Generate C source, serialised functions and the manifest of ``bundle``.
 
@@ -163,20 +191,31 @@ def generate(bundle: Bundle) -> GeneratedCode:
     if sum(1 for spec in bundle.functions if spec.integrator_jacobian) > 1:
         raise ValueError(f"{bundle.name}: only one function per library can provide jacF")
     functions = [casadi_function(spec) for spec in bundle.functions]
-    cg = ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})
+    # jacF is evaluated once per update of CVODES's Newton matrix, not at every step
+    split = any(not spec.optimised or spec.integrator_jacobian for spec in bundle.functions)
+    generators = {"hot": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
+    if split:
+        # its own name: the generator prefixes the symbols it exports with it
+        generators["cold"] = ca.CodeGenerator(f"{bundle.name}_cold.c", {"with_header": False})
+    members: dict[str, list[str]] = {role: [] for role in generators}
+
+    def add(hot: bool, f: ca.Function) -> None:
+        role = "hot" if hot or not split else "cold"
+        generators[role].add(f)
+        members[role].append(f.name())
+
     entries = []
     for spec, f in zip(bundle.functions, functions, strict=True):
-        cg.add(f)
+        add(spec.optimised, f)
         derivatives = []
         if spec.jacobian:
-            cg.add(f.jacobian())
+            add(spec.optimised, f.jacobian())
             derivatives.append(f"jac_{spec.name}")
         if spec.forward:
-            cg.add(f.forward(1))
+            add(spec.optimised, f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
         if spec.integrator_jacobian:
-            jac_f = integrator_jacobian(f)
-            cg.add(jac_f)
+            add(False, integrator_jacobian(f))
             derivatives.append("jacF")
         entries.append({
             "name": spec.name, "description": spec.description, "dae": spec.dae,
@@ -184,10 +223,12 @@ def generate(bundle: Bundle) -> GeneratedCode:
             "outputs": [_port_doc(p) for p in spec.outputs],
             "derivatives": derivatives, "n_instructions": int(f.n_instructions()),
         })
-    c_source = cg.dump()
+    units = [{"role": role, "define": UNITS[role][0] if split else None, "flags": list(UNITS[role][1]),
+              "functions": members[role]} for role in generators]
+    c_source = _join_units(units, [generators[u["role"]].dump() for u in units])
     serialized = json.dumps({f.name(): f.serialize() for f in functions}, sort_keys=True)
     defining = json.dumps({
-        "generator": GENERATOR_VERSION, "casadi": ca.__version__, "flags": list(COMPILER_FLAGS),
+        "generator": GENERATOR_VERSION, "casadi": ca.__version__, "flags": list(COMPILER_FLAGS), "units": units,
         "source_sha256": hashlib.sha256(c_source.encode()).hexdigest(),
         "structure": bundle.structure, "layouts": layouts, "metadata": bundle.metadata,
     }, sort_keys=True)
@@ -205,6 +246,7 @@ def generate(bundle: Bundle) -> GeneratedCode:
         "versions": {"auvrac": __version__, "generator": GENERATOR_VERSION, "casadi": ca.__version__,
                      "sympy": sp.__version__},
         "compiler_flags": list(COMPILER_FLAGS),
+        "units": units,
         "structure": bundle.structure,
         "layouts": layouts,
         "metadata": bundle.metadata,

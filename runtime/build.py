@@ -314,22 +314,57 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
         cc = compiler or find_compiler()
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
         os.close(fd)
+        # the objects are temporaries too (".*.tmp": removed when a killed build left them)
+        objects = [f"{tmp[:-len('.tmp')]}.unit{k}.tmp" for k in range(len(manifest["units"]))]
         try:
-            proc = subprocess.run([cc, *manifest["compiler_flags"], str(source), "-o", tmp, "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise BuildError(f"compiling {source.name} with {cc} failed (exit {proc.returncode}):\n"
-                                 f"{proc.stderr.strip()}", "report this with the compiler's message")
+            _compile_units(cc, source, manifest, objects)
+            _run_compiler([cc, "-shared", *manifest["compiler_flags"], *objects, "-o", tmp, "-lm"], source)
             os.chmod(tmp, file_mode(executable=True))
             problem = _load_check(Path(tmp), manifest)
             if problem:
                 raise BuildError(f"the library compiled from {source.name} does not load: {problem}",
                                  "check the compiler (CC) and report this")
             record = {"size": Path(tmp).stat().st_size, "sha256": _sha256(Path(tmp)),
-                      "c_sha256": manifest["c_sha256"], "compiler": cc, "flags": manifest["compiler_flags"]}
+                      "c_sha256": manifest["c_sha256"], "compiler": cc, "flags": manifest["compiler_flags"],
+                      "units": [{"define": u["define"], "flags": u["flags"]} for u in manifest["units"]]}
             _record_path(target).unlink(missing_ok=True)
             os.replace(tmp, target)
             atomic_write(_record_path(target), json.dumps(record, indent=1) + "\n")
         finally:
-            Path(tmp).unlink(missing_ok=True)
+            for path in (tmp, *objects):
+                Path(path).unlink(missing_ok=True)
     return target, True
+
+
+def _unit_command(cc: str, source: Path, manifest: dict, unit: dict, obj: str) -> list[str]:
+    define = [f"-D{unit['define']}"] if unit["define"] else []
+    return [cc, "-c", *manifest["compiler_flags"], *unit["flags"], *define, str(source), "-o", obj]
+
+
+def _compile_units(cc: str, source: Path, manifest: dict, objects: list[str]) -> None:
+    """Compile the manifest's translation units of ``source`` to ``objects``, all at once."""
+    procs = [subprocess.Popen(_unit_command(cc, source, manifest, unit, obj), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+             for unit, obj in zip(manifest["units"], objects, strict=True)]
+    failures = []
+    try:
+        for proc in procs:
+            _, err = proc.communicate()
+            if proc.returncode != 0:
+                failures.append((proc.returncode, err.strip()))
+    finally:  # interrupted: no compiler is left writing into the cache
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    if failures:
+        code, err = failures[0]
+        raise BuildError(f"compiling {source.name} with {cc} failed (exit {code}):\n{err}",
+                         "report this with the compiler's message")
+
+
+def _run_compiler(command: list[str], source: Path) -> None:
+    proc = subprocess.run(command, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"linking {source.name} with {command[0]} failed (exit {proc.returncode}):\n"
+                         f"{proc.stderr.strip()}", "report this with the compiler's message")

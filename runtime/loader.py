@@ -37,11 +37,11 @@ __all__ = ["LoadedBundle", "SlowFallbackWarning", "warn_slow_fallback", "find_ma
            "structure_diff", "MANIFEST_FORMAT", "FALLBACK_COST"]
 
 #: Manifest layout this runtime reads.
-MANIFEST_FORMAT = 2
+MANIFEST_FORMAT = 3
 #: Measured slowdown of CasADi's VM against compiled C (closed-loop RHS, see README).
 FALLBACK_COST = "about 5 to 10 times slower"
 _REQUIRED_KEYS = ("manifest_format", "bundle", "hash", "c_source", "c_sha256", "serialized",
-                  "serialized_sha256", "library", "versions", "compiler_flags", "structure", "layouts",
+                  "serialized_sha256", "library", "versions", "compiler_flags", "units", "structure", "layouts",
                   "functions")
 
 

@@ -169,3 +169,41 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(gen.ca, "__version__", "0.0.0")
         assert gen.generate(base).hash != reference, "casadi version"
+
+
+def test_the_right_hand_side_is_its_own_optimised_unit(tmp_path):
+    # generate.UNITS: the integrator's right-hand side at -O1, everything else of the bundle at -O0,
+    # two translation units of one C file selected by a macro; without one the file refuses to compile
+    import subprocess
+
+    from auvrac.derive.generate import UNITS
+    from auvrac.runtime.build import find_compiler
+
+    folder = package_generated_dir() / "nps_auv2_theorem1"
+    manifest = json.loads((folder / "manifest.json").read_text())
+    hot, cold = manifest["units"]
+    dae = [e["name"] for e in manifest["functions"] if e["dae"]]
+    assert (hot["define"], tuple(hot["flags"]), hot["functions"]) == (*UNITS["hot"], dae)
+    assert (cold["define"], tuple(cold["flags"])) == UNITS["cold"]
+    exported = [e["name"] for e in manifest["functions"]] + ["jacF"]
+    assert sorted(hot["functions"] + cold["functions"]) == sorted(exported)
+    source = folder / manifest["c_source"]
+    proc = subprocess.run([find_compiler(), "-E", str(source)], capture_output=True, text=True)
+    assert proc.returncode != 0 and "compile this file once per unit" in proc.stderr
+    for unit in (hot, cold):
+        text = subprocess.run([find_compiler(), "-E", f"-D{unit['define']}", str(source)], capture_output=True,
+                              text=True, check=True).stdout
+        for name in exported:
+            assert (f" int {name}(const " in text) == (name in unit["functions"]), (unit, name)
+
+
+def test_a_bundle_without_a_right_hand_side_is_one_unit():
+    # (an exported law's bundle: its C file is compiled as it is, by the user's Makefile)
+    import dataclasses
+
+    spec = model_spec("remus100")
+    code = generate(dataclasses.replace(spec, functions=[f for f in spec.functions if not f.dae]))
+    (unit,) = code.manifest["units"]
+    assert unit["define"] is None and "#if defined(AUVRAC_UNIT" not in code.c_source
+    entries = code.manifest["functions"]
+    assert unit["functions"] == [n for e in entries for n in [e["name"], *e["derivatives"]]]

@@ -6,7 +6,11 @@
   (target <= 10 s, aim < 5 s), in a fresh process each time;
 - each generated function's instruction count;
 - one forward-dynamics evaluation in C over a batch of 1e5 states
-  (Function.map, so Python call overhead is excluded; target <= 2 us).
+  (Function.map, so Python call overhead is excluded; target <= 2 us);
+- the translation units (derive/generate.py UNITS): each shipped thruster and
+  Case II closed loop compiled as its manifest says (right-hand side at -O1, the
+  rest at -O0, both units at once) against everything at -O1, and the wall time
+  of a run of its scenario with each library (median of 3).
 """
 
 from __future__ import annotations
@@ -57,6 +61,33 @@ def forward_dynamics_batch(n: int = 100_000) -> float:
     return best / n
 
 
+def compile_units(bundle: str, scenario: str, runs: int = 3) -> dict:
+    """Compile time and a run's wall time: the manifest's units against every unit at -O1."""
+    import copy
+    import json
+
+    from auvrac.runtime.build import compile_library
+    from auvrac.runtime.cache import package_generated_dir
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.runtime.simulate import simulate
+
+    folder = package_generated_dir() / bundle
+    shipped = json.loads((folder / "manifest.json").read_text())
+    all_o1 = copy.deepcopy(shipped)
+    for unit in all_o1["units"]:
+        unit["flags"] = ["-O1"]
+    figures = {}
+    with tempfile.TemporaryDirectory() as root:
+        for label, manifest in (("as shipped", shipped), ("all at -O1", all_o1)):
+            cache = f"{root}/{label.replace(' ', '_')}"
+            t = time.perf_counter()
+            compile_library(folder, manifest, cache)  # the library's name is the bundle's: the runs load it
+            compiled = time.perf_counter() - t
+            walls = [simulate(load_scenario(scenario), cache=cache).stats["wall_time"] for _ in range(runs)]
+            figures[label] = (compiled, statistics.median(walls))
+    return figures
+
+
 def _timed(fn) -> float:
     t = time.perf_counter()
     fn()
@@ -69,3 +100,8 @@ if __name__ == "__main__":
           f"median {statistics.median(times):.2f} s, runs {', '.join(f'{t:.2f}' for t in times)}")
     per_eval = forward_dynamics_batch()
     print(f"forward dynamics in C, batch of 1e5 via map: {per_eval * 1e6:.3f} us per state")
+    for bundle, scenario in (("bluerov2_heavy_theorem2_actuated", "bluerov2-saturated"),
+                             ("nps_auv2_remark5_actuated", "case2-saturated"), ("nps_auv2_remark5", "case2")):
+        for label, (compiled, wall) in compile_units(bundle, scenario).items():
+            print(f"{bundle} {label}: compile {compiled:.1f} s (library and load check); "
+                  f"{scenario} {wall * 1e3:.0f} ms (median of 3)")

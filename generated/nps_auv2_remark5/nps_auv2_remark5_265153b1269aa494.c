@@ -1,3 +1,6 @@
+/* Translation units of one file: compile it once per unit, with -D<macro> and the
+   unit's flags, and link the objects (the manifest's "units"). */
+#if defined(AUVRAC_UNIT_HOT)
 /* How to prefix internal symbols */
 #ifdef CASADI_CODEGEN_PREFIX
   #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
@@ -19,27 +22,12 @@
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
-#define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_f3 CASADI_PREFIX(f3)
-#define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
-#define casadi_s13 CASADI_PREFIX(s13)
-#define casadi_s14 CASADI_PREFIX(s14)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
-#define casadi_s6 CASADI_PREFIX(s6)
-#define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
-#define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -68,8 +56,6 @@ casadi_real casadi_fabs(casadi_real x) {
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
-
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void nps_auv2_remark5_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -84,16 +70,6 @@ static const casadi_int casadi_s1[3] = {44, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {391, 1, 1};
 static const casadi_int casadi_s4[3] = {6, 1, 1};
-static const casadi_int casadi_s5[3] = {44, 44, 1};
-static const casadi_int casadi_s6[3] = {0, 44, 1};
-static const casadi_int casadi_s7[3] = {44, 0, 1};
-static const casadi_int casadi_s8[3] = {0, 0, 1};
-static const casadi_int casadi_s9[3] = {382, 1, 1};
-static const casadi_int casadi_s10[3] = {9, 1, 1};
-static const casadi_int casadi_s11[3] = {50, 1, 1};
-static const casadi_int casadi_s12[3] = {3, 1, 1};
-static const casadi_int casadi_s13[3] = {6, 6, 1};
-static const casadi_int casadi_s14[3] = {6, 12, 1};
 
 /* nps_auv2_remark5_dae:(t,x[44],z[0],p[391],u[6])->(ode[44],alg[0],quad[0],zero[0]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -3894,8 +3870,106 @@ CASADI_SYMBOL_EXPORT int nps_auv2_remark5_dae_work_bytes(casadi_int *sz_arg, cas
   return 0;
 }
 
+
+#elif defined(AUVRAC_UNIT_COLD)
+/* How to prefix internal symbols */
+#ifdef CASADI_CODEGEN_PREFIX
+  #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
+  #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
+  #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
+#else
+  #define CASADI_PREFIX(ID) nps_auv2_remark5_cold_ ## ID
+#endif
+
+#include <math.h>
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+/* Add prefix to internal symbols */
+#define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_fabs CASADI_PREFIX(fabs)
+#define casadi_s0 CASADI_PREFIX(s0)
+#define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
+#define casadi_s12 CASADI_PREFIX(s12)
+#define casadi_s13 CASADI_PREFIX(s13)
+#define casadi_s14 CASADI_PREFIX(s14)
+#define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
+#define casadi_sign CASADI_PREFIX(sign)
+#define casadi_sq CASADI_PREFIX(sq)
+
+/* Symbol visibility in DLLs */
+#ifndef CASADI_SYMBOL_EXPORT
+  #if defined(_WIN32) || defined(__WIN32__) || defined(__CYGWIN__)
+    #if defined(STATIC_LINKED)
+      #define CASADI_SYMBOL_EXPORT
+    #else
+      #define CASADI_SYMBOL_EXPORT __declspec(dllexport)
+    #endif
+  #elif defined(__GNUC__) && defined(GCC_HASCLASSVISIBILITY)
+    #define CASADI_SYMBOL_EXPORT __attribute__ ((visibility ("default")))
+  #else
+    #define CASADI_SYMBOL_EXPORT
+  #endif
+#endif
+
+casadi_real casadi_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabs(x);
+#endif
+}
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+
+/* Configuration this file was compiled with */
+CASADI_SYMBOL_EXPORT void nps_auv2_remark5_cold_casadi_version(int* major, int* minor, int* patch) {
+  *major = 3;
+  *minor = 8;
+  *patch = 2;
+}
+CASADI_SYMBOL_EXPORT int nps_auv2_remark5_cold_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+CASADI_SYMBOL_EXPORT int nps_auv2_remark5_cold_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+
+static const casadi_int casadi_s0[3] = {1, 1, 1};
+static const casadi_int casadi_s1[3] = {44, 1, 1};
+static const casadi_int casadi_s2[3] = {0, 1, 1};
+static const casadi_int casadi_s3[3] = {391, 1, 1};
+static const casadi_int casadi_s4[3] = {6, 1, 1};
+static const casadi_int casadi_s5[3] = {44, 44, 1};
+static const casadi_int casadi_s6[3] = {0, 44, 1};
+static const casadi_int casadi_s7[3] = {44, 0, 1};
+static const casadi_int casadi_s8[3] = {0, 0, 1};
+static const casadi_int casadi_s9[3] = {382, 1, 1};
+static const casadi_int casadi_s10[3] = {9, 1, 1};
+static const casadi_int casadi_s11[3] = {50, 1, 1};
+static const casadi_int casadi_s12[3] = {3, 1, 1};
+static const casadi_int casadi_s13[3] = {6, 6, 1};
+static const casadi_int casadi_s14[3] = {6, 12, 1};
+
 /* jacF:(t,x[44],z[0],p[391],u[6])->(jac_ode_x[44x44],jac_alg_x[0x44],jac_ode_z[44x0],jac_alg_z[]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -28250,7 +28324,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int jacF(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
+  return casadi_f0(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jacF_checkout(void) {
@@ -28335,7 +28409,7 @@ CASADI_SYMBOL_EXPORT int jacF_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 }
 
 /* nps_auv2_remark5_outputs:(t,x[44],p[382],s[9],u[6],p_true[50])->(tau[6],tau_cmd[6],tau_eta[6],e[6],e_dot[6],S[6],S_r[6],eta_des[6],eta_des_dot[6],eta_des_ddot[6],d[6],v_c[3],w_alpha,w_beta,c) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -30043,7 +30117,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_outputs_checkout(void) {
@@ -30152,7 +30226,7 @@ CASADI_SYMBOL_EXPORT int nps_auv2_remark5_outputs_work_bytes(casadi_int *sz_arg,
 }
 
 /* nps_auv2_remark5_diagnostics:(t,x[44],p[382],s[9],u[6],p_true[50])->(eta_dd[6],nu_dot[6],M_eta[6x6],M_eta_dot[6x6],Delta[6],zeta[6x12]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -33774,7 +33848,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_diagnostics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f2(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_diagnostics_checkout(void) {
@@ -33865,7 +33939,7 @@ CASADI_SYMBOL_EXPORT int nps_auv2_remark5_diagnostics_work_bytes(casadi_int *sz_
 }
 
 /* nps_auv2_remark5_lyapunov:(t,x[44],p[382],s[9],u[6],p_true[50])->(V,bound,dissipation,supply,extra) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -39223,7 +39297,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_lyapunov(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int nps_auv2_remark5_lyapunov_checkout(void) {
@@ -39312,3 +39386,6 @@ CASADI_SYMBOL_EXPORT int nps_auv2_remark5_lyapunov_work_bytes(casadi_int *sz_arg
 }
 
 
+#else
+#error "compile this file once per unit, with -DAUVRAC_UNIT_HOT, -DAUVRAC_UNIT_COLD (see its manifest)"
+#endif
