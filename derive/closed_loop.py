@@ -559,19 +559,17 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
                        integrator_jacobian=True)
     signature = (t_port, x_port, p_port, s_port, u_port, true_port)
     outputs = FunctionSpec(f"{name}_outputs", signature, parts.outputs,
-                           "closed-loop signals at an output time", lets=parts.lets, optimised=False)
+                           "closed-loop signals at an output time", lets=parts.lets)
     diagnostics = FunctionSpec(f"{name}_diagnostics", signature, parts.diagnostics,
                                "true inertia and its rate, lumped uncertainty, regressor, accelerations",
                                lets=parts.lets, optimised=False)
     lyapunov = FunctionSpec(f"{name}_lyapunov", signature, parts.lyapunov,
-                            "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets,
-                            optimised=False)
+                            "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets)
     functions = (dae, outputs, diagnostics, lyapunov)
     if actuated:
         functions += (FunctionSpec(f"{name}_command", (t_port, x_port, p_port, s_port, u_port),
                                    (Port("tau_cmd", parts.tau_cmd, TAU_UNITS, "commanded body force, J^T tau_eta"),),
-                                   "the force the law commands, for the allocation", lets=parts.lets,
-                                   optimised=False),)
+                                   "the force the law commands, for the allocation", lets=parts.lets),)
     metadata = {
         "name": law_name, "description": info.description, "uses_beta": law.uses_beta,
         "dead_zone_alpha": law.dead_zone_alpha is not None, "dead_zone_beta": law.dead_zone_beta is not None,

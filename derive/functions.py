@@ -115,7 +115,8 @@ class FunctionSpec:
         CVODES interface asks the DAE for by that name (only one per library).
     optimised : bool
         Compiled in the optimised translation unit (``generate.UNITS["hot"]``); False
-        for a function evaluated once per output time, not at every integrator step.
+        for a function that few runs evaluate (the closed loop's diagnostics, read
+        lazily from a Result), compiled without optimisation.
     """
 
     name: str

@@ -13,12 +13,12 @@ build stage's (:mod:`auvrac.runtime.build`). What it returns:
   vector orders, the structure the code was generated from, versions, the
   compiler flags, and the content hash that names the files.
 
-The C file holds one or two translation units (:data:`UNITS`): the functions
-evaluated at every integrator step (``FunctionSpec.optimised``, the closed
-loop's right-hand side) are optimised; ``jacF`` and the functions evaluated
-once per output time (outputs, diagnostics, Lyapunov) are compiled without
-optimisation. Each unit sits between ``#if defined(<its macro>)`` guards of the
-one file; the manifest's ``units`` say how to compile and link them.
+The C file holds one or two translation units (:data:`UNITS`): what every run
+evaluates (right-hand side, ``jacF``, outputs, Lyapunov function) is optimised;
+a function marked ``FunctionSpec.optimised = False`` (the closed loop's
+diagnostics, read lazily) is compiled without optimisation. Each unit sits
+between ``#if defined(<its macro>)`` guards of the one file; the manifest's
+``units`` say how to compile and link them (at once).
 """
 
 from __future__ import annotations
@@ -46,14 +46,12 @@ MANIFEST_FORMAT = 3
 #: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
 COMPILER_FLAGS = ("-fPIC",)
 #: The translation units, by role: (macro that selects it in the C file, its flags).
-#: "hot" is the integrator's right-hand side, evaluated at every step; "cold" is the
-#: rest, evaluated per Jacobian update or per output time. Measured on the
-#: BlueROV2 Heavy thruster loop (tests/benchmarks/bench_codegen.py): all at -O1
-#: compiles in 39 s, the right-hand side at -O1 and the rest at -O0 in 16 s, and
-#: its 20 s run takes the same 0.14 s (all at -O0: 0.26 s). -O1 against -O2 for the
-#: right-hand side: nps-auv2 Theorem 2 compiled in 3.0 s against 12.4 s, and a 100 s
-#: CVODES run took the same 37 ms. A bundle with nothing cold (an exported law) is one
-#: "hot" unit without guards.
+#: Measured (tests/benchmarks/bench_codegen.py): at -O0, jacF costs 4x, the outputs 2x
+#: and the Lyapunov function 3x their -O1 time per evaluation, which made a Case II run
+#: 10 % and a BlueROV2 thruster run 23 % slower; so only the lazily read diagnostics are
+#: "cold". -O1 against -O2: nps-auv2 Theorem 2 compiled in 3.0 s against 12.4 s, and a
+#: 100 s CVODES run took the same 37 ms. A bundle with nothing cold (an exported law)
+#: is one "hot" unit without guards.
 UNITS = {"hot": ("AUVRAC_UNIT_HOT", ("-O1",)), "cold": ("AUVRAC_UNIT_COLD", ("-O0",))}
 
 
@@ -191,8 +189,7 @@ def generate(bundle: Bundle) -> GeneratedCode:
     if sum(1 for spec in bundle.functions if spec.integrator_jacobian) > 1:
         raise ValueError(f"{bundle.name}: only one function per library can provide jacF")
     functions = [casadi_function(spec) for spec in bundle.functions]
-    # jacF is evaluated once per update of CVODES's Newton matrix, not at every step
-    split = any(not spec.optimised or spec.integrator_jacobian for spec in bundle.functions)
+    split = any(not spec.optimised for spec in bundle.functions)
     generators = {"hot": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
     if split:
         # its own name: the generator prefixes the symbols it exports with it
@@ -215,7 +212,7 @@ def generate(bundle: Bundle) -> GeneratedCode:
             add(spec.optimised, f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
         if spec.integrator_jacobian:
-            add(False, integrator_jacobian(f))
+            add(spec.optimised, integrator_jacobian(f))
             derivatives.append("jacF")
         entries.append({
             "name": spec.name, "description": spec.description, "dae": spec.dae,

@@ -306,7 +306,9 @@ def test_projection_keeps_theta_hat_in_its_box(ensured):
     # Adaptation 100 times faster than case2's: the estimates wind far out of a box of +-35 % around
     # the nominal values without projection; with it (remark5-awp) they stay within the box plus its
     # boundary layer (5 % of each half-width), as the verified law promises for a diagonal Gamma.
-    base = load_scenario("case2-saturated")
+    # The allocation in the loop (0.1 s a run; held at 20 Hz as case2-saturated ships, 2 s): both
+    # laws are anti-windup laws, which do not chatter there (README, "Actuators").
+    base = dataclasses.replace(load_scenario("case2-saturated"), allocation="in-loop")
     reach = {}
     for law in ("remark5-aw", "remark5-awp"):
         ctl = dataclasses.replace(base.controller, law=law, projection_radius=0.35, projection_width=0.05,

@@ -171,9 +171,9 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
         assert gen.generate(base).hash != reference, "casadi version"
 
 
-def test_the_right_hand_side_is_its_own_optimised_unit(tmp_path):
-    # generate.UNITS: the integrator's right-hand side at -O1, everything else of the bundle at -O0,
-    # two translation units of one C file selected by a macro; without one the file refuses to compile
+def test_the_lazy_diagnostics_are_their_own_unoptimised_unit(tmp_path):
+    # generate.UNITS: what every run evaluates at -O1, the diagnostics (read lazily) at -O0, two
+    # translation units of one C file selected by a macro; without one the file refuses to compile
     import subprocess
 
     from auvrac.derive.generate import UNITS
@@ -182,9 +182,9 @@ def test_the_right_hand_side_is_its_own_optimised_unit(tmp_path):
     folder = package_generated_dir() / "nps_auv2_theorem1"
     manifest = json.loads((folder / "manifest.json").read_text())
     hot, cold = manifest["units"]
-    dae = [e["name"] for e in manifest["functions"] if e["dae"]]
-    assert (hot["define"], tuple(hot["flags"]), hot["functions"]) == (*UNITS["hot"], dae)
-    assert (cold["define"], tuple(cold["flags"])) == UNITS["cold"]
+    assert (hot["define"], tuple(hot["flags"])) == UNITS["hot"] and "jacF" in hot["functions"]
+    assert (cold["define"], tuple(cold["flags"]), cold["functions"]) == (*UNITS["cold"],
+                                                                         ["nps_auv2_theorem1_diagnostics"])
     exported = [e["name"] for e in manifest["functions"]] + ["jacF"]
     assert sorted(hot["functions"] + cold["functions"]) == sorted(exported)
     source = folder / manifest["c_source"]
@@ -197,12 +197,9 @@ def test_the_right_hand_side_is_its_own_optimised_unit(tmp_path):
             assert (f" int {name}(const " in text) == (name in unit["functions"]), (unit, name)
 
 
-def test_a_bundle_without_a_right_hand_side_is_one_unit():
-    # (an exported law's bundle: its C file is compiled as it is, by the user's Makefile)
-    import dataclasses
-
-    spec = model_spec("remus100")
-    code = generate(dataclasses.replace(spec, functions=[f for f in spec.functions if not f.dae]))
+def test_a_bundle_with_nothing_unoptimised_is_one_unit():
+    # (a model's bundle, or an exported law's: its C file is compiled as it is)
+    code = generate(model_spec("remus100"))
     (unit,) = code.manifest["units"]
     assert unit["define"] is None and "#if defined(AUVRAC_UNIT" not in code.c_source
     entries = code.manifest["functions"]
