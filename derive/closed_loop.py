@@ -562,7 +562,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
                            "closed-loop signals at an output time", lets=parts.lets)
     diagnostics = FunctionSpec(f"{name}_diagnostics", signature, parts.diagnostics,
                                "true inertia and its rate, lumped uncertainty, regressor, accelerations",
-                               lets=parts.lets, optimised=False)
+                               lets=parts.lets)
     lyapunov = FunctionSpec(f"{name}_lyapunov", signature, parts.lyapunov,
                             "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets)
     functions = (dae, outputs, diagnostics, lyapunov)

@@ -113,10 +113,6 @@ class FunctionSpec:
     integrator_jacobian : bool
         Also generate ``jacF``, d ode / d x with its sparsity, the function CasADi's
         CVODES interface asks the DAE for by that name (only one per library).
-    optimised : bool
-        Compiled in the optimised translation unit (``generate.UNITS["hot"]``); False
-        for a function that few runs evaluate (the closed loop's diagnostics, read
-        lazily from a Result), compiled without optimisation.
     """
 
     name: str
@@ -128,7 +124,6 @@ class FunctionSpec:
     forward: bool = False
     dae: bool = False
     integrator_jacobian: bool = False
-    optimised: bool = True
 
     def lambdify(self):
         """A NumPy evaluation of this spec straight from SymPy (the reference for tests).

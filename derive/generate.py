@@ -13,12 +13,11 @@ build stage's (:mod:`auvrac.runtime.build`). What it returns:
   vector orders, the structure the code was generated from, versions, the
   compiler flags, and the content hash that names the files.
 
-The C file holds one or two translation units (:data:`UNITS`): what every run
-evaluates (right-hand side, ``jacF``, outputs, Lyapunov function) is optimised;
-a function marked ``FunctionSpec.optimised = False`` (the closed loop's
-diagnostics, read lazily) is compiled without optimisation. Each unit sits
-between ``#if defined(<its macro>)`` guards of the one file; the manifest's
-``units`` say how to compile and link them (at once).
+The C file holds one or two translation units (:data:`UNITS`): CVODES's
+Jacobian ``jacF`` apart from the rest, so that the two compile at once (a
+closed loop's ``jacF`` is about half of its code). Each unit sits between
+``#if defined(<its macro>)`` guards of the one file; the manifest's ``units``
+say how to compile and link them.
 """
 
 from __future__ import annotations
@@ -45,15 +44,13 @@ GENERATOR_VERSION = "6"
 MANIFEST_FORMAT = 3
 #: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
 COMPILER_FLAGS = ("-fPIC",)
-#: The translation units, by role: (macro that selects it in the C file, its flags).
-#: Measured (tests/benchmarks/bench_codegen.py): at -O0, jacF costs 4x, the outputs 2x
-#: and the Lyapunov function 3x their -O1 time per evaluation, which made a Case II run
-#: 10 % and a BlueROV2 thruster run 23 % slower; so only the lazily read diagnostics are
-#: "cold". -O1 against -O2: nps-auv2 Theorem 2 compiled in 3.0 s against 12.4 s, and a
-#: 100 s CVODES run took the same 37 ms. A bundle with nothing cold (an exported law)
-#: is one "hot" unit without guards.
-UNITS = {"hot": ("AUVRAC_UNIT_HOT", ("-O1",)), "cold": ("AUVRAC_UNIT_COLD", ("-O0",))}
-
+#: The translation units, by role: (macro that selects it in the C file, its flags). A
+#: bundle without jacF (an exported law) is one unit without guards. Every unit at -O1,
+#: by measurement (tests/benchmarks/bench_codegen.py): at -O0, jacF costs 4x, the
+#: outputs 2x and the Lyapunov function 3x their -O1 time per evaluation, which made a
+#: Case II run 10 % and a BlueROV2 thruster run 23 % slower. -O1 against -O2: nps-auv2
+#: Theorem 2 compiled in 3.0 s against 12.4 s, and a 100 s CVODES run took the same 37 ms.
+UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",))}
 
 @dataclass(frozen=True)
 class GeneratedCode:
@@ -189,30 +186,30 @@ def generate(bundle: Bundle) -> GeneratedCode:
     if sum(1 for spec in bundle.functions if spec.integrator_jacobian) > 1:
         raise ValueError(f"{bundle.name}: only one function per library can provide jacF")
     functions = [casadi_function(spec) for spec in bundle.functions]
-    split = any(not spec.optimised for spec in bundle.functions)
-    generators = {"hot": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
+    # jacF, CVODES's Jacobian, is about half of a closed loop's code: its own unit, compiled beside the rest
+    split = any(spec.integrator_jacobian for spec in bundle.functions)
+    generators = {"functions": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
     if split:
         # its own name: the generator prefixes the symbols it exports with it
-        generators["cold"] = ca.CodeGenerator(f"{bundle.name}_cold.c", {"with_header": False})
+        generators["jacobian"] = ca.CodeGenerator(f"{bundle.name}_jacobian.c", {"with_header": False})
     members: dict[str, list[str]] = {role: [] for role in generators}
 
-    def add(hot: bool, f: ca.Function) -> None:
-        role = "hot" if hot or not split else "cold"
+    def add(role: str, f: ca.Function) -> None:
         generators[role].add(f)
         members[role].append(f.name())
 
     entries = []
     for spec, f in zip(bundle.functions, functions, strict=True):
-        add(spec.optimised, f)
+        add("functions", f)
         derivatives = []
         if spec.jacobian:
-            add(spec.optimised, f.jacobian())
+            add("functions", f.jacobian())
             derivatives.append(f"jac_{spec.name}")
         if spec.forward:
-            add(spec.optimised, f.forward(1))
+            add("functions", f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
         if spec.integrator_jacobian:
-            add(spec.optimised, integrator_jacobian(f))
+            add("jacobian", integrator_jacobian(f))
             derivatives.append("jacF")
         entries.append({
             "name": spec.name, "description": spec.description, "dae": spec.dae,

@@ -148,12 +148,33 @@ def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str
     return folder
 
 
+#: SHA-256 of files already read, by what any write changes: (path, device, inode, size,
+#: mtime_ns, ctime_ns). A write, a truncation, a replacement or a touch gives another key
+#: (ctime moves with every change of the file, os.utime included), so the file is read
+#: again; a campaign's runs check the same sources without reading 9 MB each. File times
+#: are coarse (a clock tick), so a file changed within :data:`_RACY_NS` of its reading is
+#: never kept (git's "racily clean" rule): a write in the same tick cannot go unseen.
+_DIGESTS: dict[tuple, str] = {}
+_DIGESTS_KEEP = 256
+_RACY_NS = 2_000_000_000
+
+
 def _sha256(path: Path) -> str:
+    st = os.stat(path)
+    key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    known = _DIGESTS.get(key)
+    if known is not None:
+        return known
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
-    return digest.hexdigest()
+    value = digest.hexdigest()
+    if time.time_ns() - max(st.st_mtime_ns, st.st_ctime_ns) > _RACY_NS:
+        if len(_DIGESTS) >= _DIGESTS_KEEP:
+            _DIGESTS.clear()
+        _DIGESTS[key] = value
+    return value
 
 
 def verify_file(folder: Path, name: str, digest: str, hint: str = "auvrac generate VEHICLE") -> None:

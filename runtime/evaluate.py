@@ -9,10 +9,52 @@ so every array here is stored transposed.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+
 import casadi as ca
 import numpy as np
 
-__all__ = ["Bound", "BatchEvaluator"]
+__all__ = ["Bound", "BatchEvaluator", "mapped", "MAPPED_KEEP"]
+
+#: How many mapped functions :func:`mapped` keeps (the oldest used is dropped first).
+MAPPED_KEEP = 64
+_MAPPED: OrderedDict = OrderedDict()
+_MAPPED_LOCK = threading.Lock()
+
+
+def mapped(f: ca.Function, n: int, reduce_in: tuple[bool, ...], source: str | None = None) -> ca.Function:
+    """``f.map(n, reduce_in, ...)``, made once per ``source`` for runs of the same length.
+
+    Creating a map costs about 10 ms for a closed loop's outputs (measured: 21 ms of a
+    Case II run and its metrics, 45 ms, went into the maps of the outputs and the
+    diagnostics), more than evaluating it; a campaign's runs of one bundle and one
+    length share theirs. Each caller still binds its own buffers (:class:`Bound`).
+
+    Parameters
+    ----------
+    f : casadi.Function
+    n : int
+        Number of points.
+    reduce_in : tuple of bool
+        Inputs shared by every point.
+    source : str, optional
+        What identifies ``f``'s code (a compiled library's path, named by its content
+        hash); None: not kept.
+    """
+    if source is None:
+        return f.map(n, list(reduce_in), [False] * f.n_out())
+    key = (source, f.name(), n, tuple(reduce_in))
+    with _MAPPED_LOCK:
+        if key in _MAPPED:
+            _MAPPED.move_to_end(key)
+            return _MAPPED[key]
+    m = f.map(n, list(reduce_in), [False] * f.n_out())
+    with _MAPPED_LOCK:
+        _MAPPED[key] = m
+        while len(_MAPPED) > MAPPED_KEEP:
+            _MAPPED.popitem(last=False)
+    return m
 
 
 class Bound:
@@ -83,13 +125,16 @@ class BatchEvaluator:
         Inputs that are the same at every point.
     outputs : list of str, optional
         The outputs wanted.
+    source : str, optional
+        What identifies ``f``'s code, to reuse its map (:func:`mapped`).
     """
 
-    def __init__(self, f: ca.Function, n: int, shared: set[str], outputs: list[str] | None = None) -> None:
+    def __init__(self, f: ca.Function, n: int, shared: set[str], outputs: list[str] | None = None,
+                 source: str | None = None) -> None:
         self.n = n
         self.point = f
-        reduce_in = [f.name_in(i) in shared for i in range(f.n_in())]
-        self.bound = Bound(f.map(n, reduce_in, [False] * f.n_out()), outputs)
+        reduce_in = tuple(f.name_in(i) in shared for i in range(f.n_in()))
+        self.bound = Bound(mapped(f, n, reduce_in, source), outputs)
 
     def __call__(self, **inputs: np.ndarray) -> dict[str, np.ndarray]:
         """Evaluate at every point; inputs in CasADi's shape (rows, N) or (rows,) when shared.

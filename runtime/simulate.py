@@ -78,8 +78,10 @@ def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.n
     key = ("map", name, N, wanted)
     if key not in loop.functions:
         # p and p_true are the same at every output time; s, u, x and t are not.
-        loop.functions[key] = BatchEvaluator(loop.loop.function(name), N, {"p", "p_true"},
-                                             list(wanted) if wanted is not None else None)
+        bundle = loop.loop
+        source = str(bundle.library) if bundle.compiled else None  # the library's name carries its hash
+        loop.functions[key] = BatchEvaluator(bundle.function(name), N, {"p", "p_true"},
+                                             list(wanted) if wanted is not None else None, source)
     return loop.functions[key](t=t, x=X, p=loop.p, s=S, u=U, p_true=p_true)
 
 

@@ -266,3 +266,18 @@ def test_measured_alpha_is_the_largest_inertia_mismatch_and_rate(ensured):
     assert measured["alpha1"] == pytest.approx(alpha1, rel=1e-9)
     assert measured["alpha2"] == pytest.approx(alpha2, rel=1e-2)
     assert measured["alpha2"] > 1.0 and measured["alpha"] == max(measured["alpha1"], measured["alpha2"])
+
+
+def test_a_map_is_made_once_per_library_and_length():
+    # runtime/evaluate.mapped: runs of one bundle and one length share the map of a function
+    import casadi as ca
+
+    from auvrac.runtime.evaluate import mapped
+
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x, ca.SX.sym("p")], [2 * x])
+    a = mapped(f, 10, (False, True), "lib-a")
+    assert mapped(f, 10, (False, True), "lib-a") is a
+    assert mapped(f, 11, (False, True), "lib-a") is not a and mapped(f, 10, (False, True), "lib-b") is not a
+    assert mapped(f, 10, (False, True)) is not mapped(f, 10, (False, True))     # no source: not kept
+    np.testing.assert_allclose(np.array(a(np.arange(10.0)[None, :], 1.0)).ravel(), 2 * np.arange(10.0))

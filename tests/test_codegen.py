@@ -171,9 +171,9 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
         assert gen.generate(base).hash != reference, "casadi version"
 
 
-def test_the_lazy_diagnostics_are_their_own_unoptimised_unit(tmp_path):
-    # generate.UNITS: what every run evaluates at -O1, the diagnostics (read lazily) at -O0, two
-    # translation units of one C file selected by a macro; without one the file refuses to compile
+def test_the_jacobian_is_its_own_unit(tmp_path):
+    # generate.UNITS: jacF apart from the rest, two translation units of one C file selected by a
+    # macro and compiled at once; without a macro the file refuses to compile
     import subprocess
 
     from auvrac.derive.generate import UNITS
@@ -181,25 +181,27 @@ def test_the_lazy_diagnostics_are_their_own_unoptimised_unit(tmp_path):
 
     folder = package_generated_dir() / "nps_auv2_theorem1"
     manifest = json.loads((folder / "manifest.json").read_text())
-    hot, cold = manifest["units"]
-    assert (hot["define"], tuple(hot["flags"])) == UNITS["hot"] and "jacF" in hot["functions"]
-    assert (cold["define"], tuple(cold["flags"]), cold["functions"]) == (*UNITS["cold"],
-                                                                         ["nps_auv2_theorem1_diagnostics"])
+    rest, jacobian = manifest["units"]
+    assert (rest["define"], tuple(rest["flags"])) == UNITS["functions"]
+    assert (jacobian["define"], tuple(jacobian["flags"]), jacobian["functions"]) == (*UNITS["jacobian"], ["jacF"])
     exported = [e["name"] for e in manifest["functions"]] + ["jacF"]
-    assert sorted(hot["functions"] + cold["functions"]) == sorted(exported)
+    assert sorted(rest["functions"] + jacobian["functions"]) == sorted(exported)
     source = folder / manifest["c_source"]
     proc = subprocess.run([find_compiler(), "-E", str(source)], capture_output=True, text=True)
     assert proc.returncode != 0 and "compile this file once per unit" in proc.stderr
-    for unit in (hot, cold):
+    for unit in (rest, jacobian):
         text = subprocess.run([find_compiler(), "-E", f"-D{unit['define']}", str(source)], capture_output=True,
                               text=True, check=True).stdout
         for name in exported:
             assert (f" int {name}(const " in text) == (name in unit["functions"]), (unit, name)
 
 
-def test_a_bundle_with_nothing_unoptimised_is_one_unit():
-    # (a model's bundle, or an exported law's: its C file is compiled as it is)
-    code = generate(model_spec("remus100"))
+def test_a_bundle_without_jacF_is_one_unit():
+    # (an exported law's bundle: its C file is compiled as it is, by the user's Makefile)
+    import dataclasses
+
+    spec = model_spec("remus100")
+    code = generate(dataclasses.replace(spec, functions=[f for f in spec.functions if not f.integrator_jacobian]))
     (unit,) = code.manifest["units"]
     assert unit["define"] is None and "#if defined(AUVRAC_UNIT" not in code.c_source
     entries = code.manifest["functions"]

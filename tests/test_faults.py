@@ -114,8 +114,10 @@ def test_a_damaged_library_is_rebuilt_with_a_warning(private_cache, damage):
 
 
 def test_a_damaged_closed_loop_is_rebuilt_before_a_run(private_cache, tmp_path):
-    [library] = [p for p in libraries(private_cache) if p.name.startswith("libnps_auv2_remark5_")
-                 and "_aw_" not in p.name and "_actuated_" not in p.name]
+    from auvrac.runtime.cache import package_generated_dir
+
+    shipped = json.loads((package_generated_dir() / "nps_auv2_remark5" / "manifest.json").read_text())["library"]
+    [library] = [p for p in libraries(private_cache) if p.name == shipped]   # (the cache may hold older ones)
     DAMAGE["truncated"](library)
     proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out", cache=private_cache)
     assert proc.returncode == 0, proc.stderr
@@ -473,3 +475,27 @@ def test_ctrl_c_inside_simulate_keeps_the_run_up_to_there(ensured):
     assert STATUS[r.status] == "interrupted" and STATUS[0] == "success" and len(STATUS) == 7
     assert 0 < r.t[-1] < 40.0 and r.t[-1] == pytest.approx(calls[0])
     assert np.all(np.isfinite(r.y))
+
+
+def test_a_file_checked_before_is_read_again_whenever_it_changed(tmp_path, monkeypatch):
+    # build._sha256 keeps digests by (path, inode, size, mtime, ctime); a file changed within a clock
+    # tick of its reading (same size, same times) is never kept, so a damaged library is always seen
+    import auvrac.runtime.build as build
+
+    path = tmp_path / "lib.so"
+    path.write_bytes(b"a" * 1000)
+    first = build._sha256(path)
+    path.write_bytes(b"b" * 1000)                       # same size, at once: read again
+    assert build._sha256(path) == hashlib.sha256(b"b" * 1000).hexdigest() != first
+    monkeypatch.setattr(build, "_RACY_NS", -1)          # as if the file were old: kept
+    assert build._sha256(path) == hashlib.sha256(b"b" * 1000).hexdigest()
+    real_open = open
+    monkeypatch.setattr("builtins.open", lambda *a, **k: pytest.fail("read again"))
+    assert build._sha256(path) == hashlib.sha256(b"b" * 1000).hexdigest()   # from the digests kept
+    monkeypatch.setattr("builtins.open", real_open)
+    path.write_bytes(b"c" * 999)                        # another size
+    assert build._sha256(path) == hashlib.sha256(b"c" * 999).hexdigest()
+    replaced = tmp_path / "other.so"
+    replaced.write_bytes(b"e" * 999)
+    os.replace(replaced, path)                          # another inode
+    assert build._sha256(path) == hashlib.sha256(b"e" * 999).hexdigest()

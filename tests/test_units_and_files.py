@@ -177,8 +177,7 @@ def test_every_input_of_the_code_hash_changes_it(monkeypatch):
         "generator version": lambda: monkeypatch.setattr(gen, "GENERATOR_VERSION", "999"),
         "casadi version": lambda: monkeypatch.setattr(ca, "__version__", "0.0.0"),
         "compiler flags": lambda: monkeypatch.setattr(gen, "COMPILER_FLAGS", ("-O2", "-fPIC", "-shared")),
-        "a unit's flags": lambda: monkeypatch.setattr(gen, "UNITS", {**gen.UNITS, "hot": ("AUVRAC_UNIT_HOT", ("-O2",))
-                                                                      }),
+        "a unit's flags": lambda: monkeypatch.setattr(gen, "UNITS", {**gen.UNITS, "functions": ("F", ("-O2",))}),
     }
     for what, apply in changes.items():
         with monkeypatch.context() as m:

@@ -7,10 +7,9 @@
 - each generated function's instruction count;
 - one forward-dynamics evaluation in C over a batch of 1e5 states
   (Function.map, so Python call overhead is excluded; target <= 2 us);
-- the translation units (derive/generate.py UNITS): each shipped thruster and
-  Case II closed loop compiled as its manifest says (right-hand side at -O1, the
-  rest at -O0, both units at once) against everything at -O1, and the wall time
-  of a run of its scenario with each library (median of 3).
+- the translation units (derive/generate.py UNITS): the BlueROV2 Heavy thruster
+  loop and Case II's compiled as auvrac builds them (jacF and the rest at once)
+  against the same units one after the other.
 """
 
 from __future__ import annotations
@@ -61,31 +60,28 @@ def forward_dynamics_batch(n: int = 100_000) -> float:
     return best / n
 
 
-def compile_units(bundle: str, scenario: str, runs: int = 3) -> dict:
-    """Compile time and a run's wall time: the manifest's units against every unit at -O1."""
-    import copy
+def compile_units(bundle: str) -> dict:
+    """A shipped bundle's compile: its units at once (as auvrac builds it), and one after the other."""
     import json
+    import subprocess
 
-    from auvrac.runtime.build import compile_library
+    from auvrac.runtime.build import _unit_command, compile_library, find_compiler
     from auvrac.runtime.cache import package_generated_dir
-    from auvrac.runtime.scenario import load_scenario
-    from auvrac.runtime.simulate import simulate
 
     folder = package_generated_dir() / bundle
-    shipped = json.loads((folder / "manifest.json").read_text())
-    all_o1 = copy.deepcopy(shipped)
-    for unit in all_o1["units"]:
-        unit["flags"] = ["-O1"]
-    figures = {}
+    manifest = json.loads((folder / "manifest.json").read_text())
+    cc, source = find_compiler(), folder / manifest["c_source"]
     with tempfile.TemporaryDirectory() as root:
-        for label, manifest in (("as shipped", shipped), ("all at -O1", all_o1)):
-            cache = f"{root}/{label.replace(' ', '_')}"
+        t = time.perf_counter()
+        compile_library(folder, manifest, root)
+        together = time.perf_counter() - t
+        units = []
+        for k, unit in enumerate(manifest["units"]):
             t = time.perf_counter()
-            compile_library(folder, manifest, cache)  # the library's name is the bundle's: the runs load it
-            compiled = time.perf_counter() - t
-            walls = [simulate(load_scenario(scenario), cache=cache).stats["wall_time"] for _ in range(runs)]
-            figures[label] = (compiled, statistics.median(walls))
-    return figures
+            subprocess.run(_unit_command(cc, source, manifest, unit, f"{root}/{k}.o"), check=True)
+            units.append(time.perf_counter() - t)
+    return {"at once (library and load check)": together, "units one after the other": sum(units),
+            "each unit": units}
 
 
 def _timed(fn) -> float:
@@ -100,8 +96,7 @@ if __name__ == "__main__":
           f"median {statistics.median(times):.2f} s, runs {', '.join(f'{t:.2f}' for t in times)}")
     per_eval = forward_dynamics_batch()
     print(f"forward dynamics in C, batch of 1e5 via map: {per_eval * 1e6:.3f} us per state")
-    for bundle, scenario in (("bluerov2_heavy_theorem2_actuated", "bluerov2-saturated"),
-                             ("nps_auv2_remark5_actuated", "case2-saturated"), ("nps_auv2_remark5", "case2")):
-        for label, (compiled, wall) in compile_units(bundle, scenario).items():
-            print(f"{bundle} {label}: compile {compiled:.1f} s (library and load check); "
-                  f"{scenario} {wall * 1e3:.0f} ms (median of 3)")
+    for bundle in ("bluerov2_heavy_theorem2_actuated", "nps_auv2_remark5"):
+        figures = compile_units(bundle)
+        print(f"{bundle}: " + "; ".join(f"{k} {v:.1f} s" if isinstance(v, float)
+                                        else f"{k} {', '.join(f'{x:.1f}' for x in v)} s" for k, v in figures.items()))
