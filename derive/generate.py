@@ -46,10 +46,11 @@ MANIFEST_FORMAT = 3
 COMPILER_FLAGS = ("-fPIC",)
 #: The translation units, by role: (macro that selects it in the C file, its flags). A
 #: bundle without jacF (an exported law) is one unit without guards. Every unit at -O1,
-#: by measurement (tests/benchmarks/bench_codegen.py): at -O0, jacF costs 4x, the
+#: by measurement (the same C built at -O0 while choosing, 2026-12-19): at -O0, jacF costs 4x, the
 #: outputs 2x and the Lyapunov function 3x their -O1 time per evaluation, which made a
 #: Case II run 10 % and a BlueROV2 thruster run 23 % slower. -O1 against -O2: nps-auv2
 #: Theorem 2 compiled in 3.0 s against 12.4 s, and a 100 s CVODES run took the same 37 ms.
+#: Two units take the CPU time of one file and, where two cores are free, half its wall time.
 UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",))}
 
 @dataclass(frozen=True)
