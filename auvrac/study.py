@@ -165,13 +165,27 @@ def settle_time(t_end: float) -> float:
     return SETTLE_TIME if t_end >= 2 * SETTLE_TIME else t_end / 2
 
 
+#: Per axis: 1 for positions (m), 180/pi for angles (reported in deg).
+_REPORT_UNITS = np.r_[np.ones(3), np.full(3, 180 / np.pi)]
+
+
+def _after_settling(r: Result, settle: float) -> np.ndarray:
+    """Which outputs of ``r`` count as after settling (from ``settle``, or half a short run)."""
+    return r.t >= min(settle, settle_time(float(r.t[-1])))
+
+
+def _max_error_after_settling(r: Result, settle: float) -> dict:
+    """max |e| per axis after settling (m, deg)."""
+    k = _after_settling(r, settle)
+    return dict(zip(AXES, (np.abs(r["e"][:, k]).max(axis=1) * _REPORT_UNITS).tolist(), strict=True))
+
+
 def _metrics(r: Result, settle: float) -> dict:
     t, e, tau = r.t, r["e"], r["tau"]
-    settle = min(settle, settle_time(float(t[-1])))
-    k = t >= settle
+    k = _after_settling(r, settle)
     dt = np.gradient(t)
     force, moment = np.linalg.norm(tau[:3], axis=0), np.linalg.norm(tau[3:], axis=0)
-    angles = np.r_[np.ones(3), np.full(3, 180 / np.pi)]  # report angles in deg
+    angles = _REPORT_UNITS
     theta_err = np.abs(r["theta_hat"][:, -1] - r["theta_true"]) / np.abs(r["theta_true"])
     zeta = r["zeta"] * np.abs(r["theta_true"])[None, None, :]   # force units per relative change
     gram = np.einsum("nip,niq,n->pq", zeta, zeta, dt)
@@ -180,8 +194,7 @@ def _metrics(r: Result, settle: float) -> dict:
         "final_error": dict(zip(AXES, (e[:, -1] * angles).tolist(), strict=True)),
         "rms_error_after_settling": dict(zip(AXES, (np.sqrt((e[:, k] ** 2).mean(axis=1)) * angles).tolist(),
                                              strict=True)),
-        "max_abs_error_after_settling": dict(zip(AXES, (np.abs(e[:, k]).max(axis=1) * angles).tolist(),
-                                                 strict=True)),
+        "max_abs_error_after_settling": _max_error_after_settling(r, settle),
         # IAE over the whole run, trapezoidal (m s, deg s)
         "iae": dict(zip(AXES, (np.sum((np.abs(e[:, 1:]) + np.abs(e[:, :-1])) / 2 * np.diff(t), axis=1)
                                * angles).tolist(), strict=True)),
@@ -753,6 +766,12 @@ def _run_metrics(r: Result) -> dict:
     return {**_metrics(r, SETTLE_TIME), "message": r.message}
 
 
+def _run_errors(r: Result) -> dict:
+    """A run's max errors after :data:`SETTLE_TIME` and its message: what the Monte Carlo per law
+    keeps (without the diagnostics every other metric evaluates: 20 ms a run)."""
+    return {"max_abs_error_after_settling": _max_error_after_settling(r, SETTLE_TIME), "message": r.message}
+
+
 def _baselines(summary: dict, results: dict, scenarios: dict, out: Path, cache, log,
                workers: int | None = None) -> dict[str, Path]:
     """The baselines on Case I, Case II and the PE reference, against the paper's law: a table and Fig. 9."""
@@ -843,7 +862,7 @@ def _baseline_montecarlo(scenarios: dict, cache, log, workers: int | None = None
     draws = [dataclasses.replace(apply_overrides(campaign.base, campaign.overrides(k)), run=case2.run)
              for k in range(out["runs"])]
     runs = simulate_many({(law, k): drawn if law == case2.controller.law else baseline_scenario(drawn, law)
-                          for law in laws for k, drawn in enumerate(draws)}, cache, workers, _run_metrics)
+                          for law in laws for k, drawn in enumerate(draws)}, cache, workers, _run_errors)
     for law in laws:
         depth, failed = [], 0
         for k in range(len(draws)):
