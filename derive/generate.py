@@ -53,6 +53,7 @@ COMPILER_FLAGS = ("-fPIC",)
 #: Two units take the CPU time of one file and, where two cores are free, half its wall time.
 UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",))}
 
+
 @dataclass(frozen=True)
 class GeneratedCode:
     """Generated artefacts of one bundle, in memory.

@@ -339,7 +339,7 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
         objects = [f"{tmp[:-len('.tmp')]}.unit{k}.tmp" for k in range(len(manifest["units"]))]
         try:
             _compile_units(cc, source, manifest, objects)
-            _run_compiler([cc, "-shared", *manifest["compiler_flags"], *objects, "-o", tmp, "-lm"], source)
+            _link(cc, manifest, objects, tmp, source)
             os.chmod(tmp, file_mode(executable=True))
             problem = _load_check(Path(tmp), manifest)
             if problem:
@@ -384,8 +384,10 @@ def _compile_units(cc: str, source: Path, manifest: dict, objects: list[str]) ->
                          "report this with the compiler's message")
 
 
-def _run_compiler(command: list[str], source: Path) -> None:
-    proc = subprocess.run(command, capture_output=True, text=True)
+def _link(cc: str, manifest: dict, objects: list[str], library: str, source: Path) -> None:
+    """Link the compiled units of ``source`` into the shared library ``library``."""
+    proc = subprocess.run([cc, "-shared", *manifest["compiler_flags"], *objects, "-o", library, "-lm"],
+                          capture_output=True, text=True)
     if proc.returncode != 0:
-        raise BuildError(f"linking {source.name} with {command[0]} failed (exit {proc.returncode}):\n"
+        raise BuildError(f"linking {source.name} with {cc} failed (exit {proc.returncode}):\n"
                          f"{proc.stderr.strip()}", "report this with the compiler's message")

@@ -42,14 +42,15 @@ def mapped(f: ca.Function, n: int, reduce_in: tuple[bool, ...], source: str | No
         What identifies ``f``'s code (a compiled library's path, named by its content
         hash); None: not kept.
     """
-    if source is None:
-        return f.map(n, list(reduce_in), [False] * f.n_out())
     key = (source, f.name(), n, tuple(reduce_in))
-    with _MAPPED_LOCK:
-        if key in _MAPPED:
-            _MAPPED.move_to_end(key)
-            return _MAPPED[key]
+    if source is not None:
+        with _MAPPED_LOCK:
+            if key in _MAPPED:
+                _MAPPED.move_to_end(key)
+                return _MAPPED[key]
     m = f.map(n, list(reduce_in), [False] * f.n_out())
+    if source is None:
+        return m
     with _MAPPED_LOCK:
         _MAPPED[key] = m
         while len(_MAPPED) > MAPPED_KEEP:

@@ -197,11 +197,10 @@ def test_the_jacobian_is_its_own_unit(tmp_path):
 
 
 def test_a_bundle_without_jacF_is_one_unit():
-    # (an exported law's bundle: its C file is compiled as it is, by the user's Makefile)
-    import dataclasses
-
+    # (a vehicle model's bundle, or an exported law's: its C file is compiled as it is)
     spec = model_spec("remus100")
-    code = generate(dataclasses.replace(spec, functions=[f for f in spec.functions if not f.integrator_jacobian]))
+    assert not any(f.integrator_jacobian for f in spec.functions)
+    code = generate(spec)
     (unit,) = code.manifest["units"]
     assert unit["define"] is None and "#if defined(AUVRAC_UNIT" not in code.c_source
     entries = code.manifest["functions"]
