@@ -11,13 +11,16 @@ dimensional values only. Nothing missing is filled with a default.
 
 from __future__ import annotations
 
+import copy
 import importlib.resources
 import re
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from auvrac.file_identity import settled_identities
 from auvrac.strict_toml import TableReader, load_toml
 
 from .errors import VehicleFileError
@@ -334,7 +337,30 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         derivative, W and B far apart without ``allow_unbalanced = true``.
     """
     path = vehicle_path(name_or_path)
-    return parse_vehicle(vehicle_document(path), str(path))
+    key = str(path)
+    with _VEHICLES_LOCK:
+        kept = _VEHICLES.get(key)
+    if kept is not None and settled_identities(kept[0]) == kept[1]:
+        return copy.deepcopy(kept[2])
+    read: list[Path] = []
+    vehicle = parse_vehicle(_document(path, read), str(path))
+    identities = settled_identities(read)
+    if identities is not None:
+        with _VEHICLES_LOCK:
+            if len(_VEHICLES) >= _VEHICLES_KEEP:
+                _VEHICLES.clear()
+            _VEHICLES[key] = (read, identities, vehicle)
+        return copy.deepcopy(vehicle)
+    return vehicle
+
+
+#: Vehicles read before, by path: (the files read, extends included; their identities; the
+#: Vehicle). A file read again unchanged (auvrac.file_identity) is not parsed again: a campaign
+#: builds every run's closed loop, and parsing costs 1.7-1.9 ms against 0.1 ms for the copy each
+#: caller gets (so that no caller's change reaches another).
+_VEHICLES: dict[str, tuple] = {}
+_VEHICLES_KEEP = 64
+_VEHICLES_LOCK = threading.Lock()
 
 
 def vehicle_document(name_or_path: str | Path) -> dict:
@@ -345,11 +371,20 @@ def vehicle_document(name_or_path: str | Path) -> dict:
     name_or_path : str or Path
         A shipped vehicle name or a path.
     """
-    path = vehicle_path(name_or_path)
-    return _extended(load_toml(path, VehicleFileError), path, ())
+    return _document(vehicle_path(name_or_path), [])
 
 
-def _extended(document: dict, path: Path, seen: tuple[Path, ...]) -> dict:
+def _document(path: Path, read: list[Path]) -> dict:
+    """The document at ``path`` with ``extends`` resolved; every file read is appended to ``read``."""
+    return _extended(_read(path, read), path, (), read)
+
+
+def _read(path: Path, read: list[Path]) -> dict:
+    read.append(path)
+    return load_toml(path, VehicleFileError)
+
+
+def _extended(document: dict, path: Path, seen: tuple[Path, ...], read: list[Path]) -> dict:
     """A document with ``extends = "BASE"``: BASE's document with this one's tables merged into it.
 
     Tables merge key by key, recursively; any other value replaces BASE's. The file must name
@@ -367,7 +402,7 @@ def _extended(document: dict, path: Path, seen: tuple[Path, ...]) -> dict:
     if base_path.resolve() in (p.resolve() for p in (*seen, path)):
         raise VehicleFileError(str(path), "extends", f"{base_ref!r} extends this file again (a cycle)",
                                "let one file hold the data and the others extend it")
-    base = _extended(load_toml(base_path, VehicleFileError), base_path, (*seen, path))
+    base = _extended(_read(base_path, read), base_path, (*seen, path), read)
     for key in ("name", "description"):
         if key not in document or document[key] == base.get(key):
             raise VehicleFileError(str(path), key, f"is {'missing' if key not in document else 'the same as'} "

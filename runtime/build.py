@@ -24,11 +24,12 @@ import warnings
 from pathlib import Path
 
 from auvrac.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError
+from auvrac.file_identity import identity, settled
 
 from .cache import bundle_lock, file_mode, library_dir
 
 __all__ = ["atomic_write", "atomic_write_bytes", "write_bundle", "verify_file", "find_compiler",
-           "compile_library", "library_path", "library_is_intact", "RebuiltLibraryWarning",
+           "compile_library", "library_path", "record_path", "library_is_intact", "RebuiltLibraryWarning",
            "remove_stale_temporaries"]
 
 #: Temporary files older than this (s) are left-overs of killed processes.
@@ -148,20 +149,19 @@ def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str
     return folder
 
 
-#: SHA-256 of files already read, by what any write changes: (path, device, inode, size,
-#: mtime_ns, ctime_ns). A write, a truncation, a replacement or a touch gives another key
-#: (ctime moves with every change of the file, os.utime included), so the file is read
-#: again; a campaign's runs check the same sources without reading 9 MB each. File times
-#: are coarse (a clock tick), so a file changed within :data:`_RACY_NS` of its reading is
-#: never kept (git's "racily clean" rule): a write in the same tick cannot go unseen.
+#: SHA-256 of files already read, by path and identity (:mod:`auvrac.file_identity`: a write,
+#: a truncation, a replacement or a touch gives another identity, so the file is read again);
+#: a campaign's runs check the same sources without reading 9 MB each. A file changed too
+#: recently to be told apart by its times is never kept.
 _DIGESTS: dict[tuple, str] = {}
 _DIGESTS_KEEP = 256
-_RACY_NS = 2_000_000_000
 
 
 def _sha256(path: Path) -> str:
-    st = os.stat(path)
-    key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    ident = identity(path)
+    if ident is None:
+        raise FileNotFoundError(path)
+    key = (str(path), *ident)
     known = _DIGESTS.get(key)
     if known is not None:
         return known
@@ -170,7 +170,7 @@ def _sha256(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     value = digest.hexdigest()
-    if time.time_ns() - max(st.st_mtime_ns, st.st_ctime_ns) > _RACY_NS:
+    if settled(ident):
         if len(_DIGESTS) >= _DIGESTS_KEEP:
             _DIGESTS.clear()
         _DIGESTS[key] = value
@@ -241,7 +241,8 @@ def library_path(manifest: dict, cache: str | os.PathLike | None = None) -> Path
     return library_dir(cache) / manifest["library"]
 
 
-def _record_path(library: Path) -> Path:
+def record_path(library: Path) -> Path:
+    """The record of a compiled library (size, SHA-256, source hash, flags): beside it, ``.json`` added."""
     return library.with_name(library.name + ".json")
 
 
@@ -256,12 +257,12 @@ def library_is_intact(library: Path, manifest: dict) -> tuple[bool, str]:
     """
     if not library.exists():
         return False, "not built yet"
-    record_path = _record_path(library)
+    record_file = record_path(library)
     try:
-        record = json.loads(record_path.read_text())
+        record = json.loads(record_file.read_text())
         size, digest, source = int(record["size"]), record["sha256"], record["c_sha256"]
     except (OSError, ValueError, KeyError, TypeError):
-        return False, f"it has no valid record ({record_path.name})"
+        return False, f"it has no valid record ({record_file.name})"
     if source != manifest["c_sha256"]:
         return False, "its record names another source"
     try:
@@ -348,9 +349,9 @@ def compile_library(source_folder: Path, manifest: dict, cache: str | os.PathLik
             record = {"size": Path(tmp).stat().st_size, "sha256": _sha256(Path(tmp)),
                       "c_sha256": manifest["c_sha256"], "compiler": cc, "flags": manifest["compiler_flags"],
                       "units": [{"define": u["define"], "flags": u["flags"]} for u in manifest["units"]]}
-            _record_path(target).unlink(missing_ok=True)
+            record_path(target).unlink(missing_ok=True)
             os.replace(tmp, target)
-            atomic_write(_record_path(target), json.dumps(record, indent=1) + "\n")
+            atomic_write(record_path(target), json.dumps(record, indent=1) + "\n")
         finally:
             for path in (tmp, *objects):
                 Path(path).unlink(missing_ok=True)

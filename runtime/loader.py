@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 import warnings
+from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,10 +29,11 @@ import numpy as np
 
 from auvrac.bundles import model_bundle_name, model_structure
 from auvrac.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.file_identity import settled_identities
 from auvrac.layout import Layout
 from auvrac.vehicle import Vehicle
 
-from .build import compile_library, verify_file
+from .build import compile_library, library_path, record_path, verify_file
 from .cache import package_generated_dir, sources_dir
 
 __all__ = ["LoadedBundle", "SlowFallbackWarning", "warn_slow_fallback", "find_manifest", "load_bundle", "load_model",
@@ -43,6 +46,15 @@ FALLBACK_COST = "about 5 to 10 times slower"
 _REQUIRED_KEYS = ("manifest_format", "bundle", "hash", "c_source", "c_sha256", "serialized",
                   "serialized_sha256", "library", "versions", "compiler_flags", "units", "structure", "layouts",
                   "functions")
+
+
+#: How many loaded bundles :func:`load_bundle` keeps for the next call (the oldest used is dropped).
+LOADED_KEEP = 32
+#: Loaded bundles by what was asked for: (files read, their identities, the bundle). A later call
+#: for the same returns it as long as none of those files changed (auvrac.file_identity): loading
+#: anew costs about 4 ms (manifests, checks, 17 libraries opened), a fifth of a Case II run.
+_LOADED: OrderedDict = OrderedDict()
+_LOADED_LOCK = threading.Lock()
 
 
 class SlowFallbackWarning(RuntimeWarning):
@@ -167,10 +179,13 @@ def structure_diff(expected: object, found: object, path: str = "") -> list[str]
     return [] if expected == found else [f"{path}: {found!r} -> {expected!r}"]
 
 
+def _folders(bundle: str, cache, extra_dirs) -> list[Path]:
+    """Every folder a bundle's manifest may be in, in the order they are searched."""
+    return [*(Path(d) / bundle for d in extra_dirs), sources_dir(cache) / bundle, package_generated_dir() / bundle]
+
+
 def _candidates(bundle: str, cache, extra_dirs) -> list[Path]:
-    folders = [Path(d) / bundle for d in extra_dirs]
-    folders += [sources_dir(cache) / bundle, package_generated_dir() / bundle]
-    return [f for f in folders if (f / "manifest.json").is_file()]
+    return [f for f in _folders(bundle, cache, extra_dirs) if (f / "manifest.json").is_file()]
 
 
 def read_manifest(folder: Path) -> dict:
@@ -307,6 +322,12 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     SlowFallbackWarning
         When no C compiler is available and no intact compiled library is cached.
     """
+    key = (bundle, json.dumps(structure, sort_keys=True, default=str), str(sources_dir(cache)),
+           tuple(str(d) for d in extra_dirs), ca.__version__, MANIFEST_FORMAT)
+    with _LOADED_LOCK:
+        kept = _LOADED.get(key)
+    if kept is not None and settled_identities(kept[0]) == kept[1]:
+        return kept[2]
     folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
     verify_file(folder, manifest["c_source"], manifest["c_sha256"], regenerate_hint)
     verify_file(folder, manifest["serialized"], manifest["serialized_sha256"], regenerate_hint)
@@ -315,7 +336,19 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     except CompilerNotFoundError as exc:
         return _fallback(folder, manifest, exc)
     functions = {entry["name"]: ca.external(entry["name"], str(library)) for entry in manifest["functions"]}
-    return LoadedBundle(manifest, folder, functions, compiled=True, library=library)
+    loaded = LoadedBundle(manifest, folder, functions, compiled=True, library=library)
+    # Every file the choice and the checks above read: the manifests that could be chosen (one
+    # that appears counts), the sources, the library and its record.
+    files = [*(f / "manifest.json" for f in _folders(bundle, cache, extra_dirs)), folder / manifest["c_source"],
+             folder / manifest["serialized"], library_path(manifest, cache), record_path(library)]
+    identities = settled_identities(files)
+    if identities is not None:
+        with _LOADED_LOCK:
+            _LOADED[key] = (files, identities, loaded)
+            _LOADED.move_to_end(key)
+            while len(_LOADED) > LOADED_KEEP:
+                _LOADED.popitem(last=False)
+    return loaded
 
 
 def load_model(vehicle: Vehicle, cache: str | os.PathLike | None = None) -> LoadedBundle:

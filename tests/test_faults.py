@@ -480,6 +480,7 @@ def test_ctrl_c_inside_simulate_keeps_the_run_up_to_there(ensured):
 def test_a_file_checked_before_is_read_again_whenever_it_changed(tmp_path, monkeypatch):
     # build._sha256 keeps digests by (path, inode, size, mtime, ctime); a file changed within a clock
     # tick of its reading (same size, same times) is never kept, so a damaged library is always seen
+    import auvrac.file_identity as file_identity
     import auvrac.runtime.build as build
 
     path = tmp_path / "lib.so"
@@ -487,7 +488,7 @@ def test_a_file_checked_before_is_read_again_whenever_it_changed(tmp_path, monke
     first = build._sha256(path)
     path.write_bytes(b"b" * 1000)                       # same size, at once: read again
     assert build._sha256(path) == hashlib.sha256(b"b" * 1000).hexdigest() != first
-    monkeypatch.setattr(build, "_RACY_NS", -1)          # as if the file were old: kept
+    monkeypatch.setattr(file_identity, "RACY_NS", -1)   # as if the file were old: kept
     assert build._sha256(path) == hashlib.sha256(b"b" * 1000).hexdigest()
     real_open = open
     monkeypatch.setattr("builtins.open", lambda *a, **k: pytest.fail("read again"))
