@@ -69,10 +69,12 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
     -------
     GenerationReport
     """
-    from auvrac.derive.model_functions import model_bundle
+    def make():
+        from auvrac.derive.model_functions import model_bundle  # SymPy, only when generating
 
-    return _ensure(model_bundle_name(vehicle.name), model_structure(vehicle),
-                   lambda: model_bundle(vehicle), out, cache, force)
+        return model_bundle(vehicle)
+
+    return _ensure(model_bundle_name(vehicle.name), model_structure(vehicle), make, out, cache, force)
 
 
 def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None = None,
@@ -84,12 +86,14 @@ def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None
     :mod:`auvrac.laws`) and ``actuated`` (with the vehicle's ``[actuators]``
     between the law and the plant).
     """
-    from auvrac.derive.closed_loop import closed_loop_bundle
+    def make():
+        from auvrac.derive.closed_loop import closed_loop_bundle  # SymPy, only when generating
+
+        return closed_loop_bundle(vehicle, law, actuated)
 
     law_info(law)
     return _ensure(closed_loop_bundle_name(vehicle.name, law, actuated),
-                   closed_loop_structure(vehicle, law, actuated),
-                   lambda: closed_loop_bundle(vehicle, law, actuated), out, cache, force)
+                   closed_loop_structure(vehicle, law, actuated), make, out, cache, force)
 
 
 def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
@@ -178,7 +182,7 @@ def _compile(folder: Path, manifest: dict, cache, force: bool) -> tuple[Path | N
 
 
 def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: bool) -> GenerationReport:
-    from auvrac.derive.generate import GENERATOR_VERSION, generate
+    from auvrac.derive.version import GENERATOR_VERSION
 
     extra = (Path(out),) if out is not None else ()
     seconds: dict[str, float] = {}
@@ -197,6 +201,8 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
                 return GenerationReport(bundle, status, folder, library, seconds)
         except StaleCodeError:  # stale, foreign (edited or damaged) or missing: generate anew
             pass
+    from auvrac.derive.generate import generate
+
     t = time.perf_counter()
     spec = make()
     seconds["derive"] = time.perf_counter() - t

@@ -34,12 +34,11 @@ from auvrac import __version__
 from . import active_set
 from .functions import Bundle, FunctionSpec
 from .to_casadi import SympyToCasadi
+from .version import GENERATOR_VERSION
 
 __all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "UNITS", "MANIFEST_FORMAT", "GeneratedCode",
            "casadi_function", "integrator_jacobian", "generate"]
 
-#: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "6"
 #: Version of the manifest's layout, checked by the runtime.
 MANIFEST_FORMAT = 3
 #: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
