@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 __all__ = ["Allocation", "Allocator"]
 
@@ -44,6 +43,17 @@ ATTAINABLE = 1e-11
 PENALTY = 1e5
 #: Newton iterations before giving up (each is a 6 x 6 solve; a few suffice in practice).
 MAX_ITERATIONS = 200
+
+
+def _bvls(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """argmin ||A x - b|| over lo <= x <= hi, by scipy's bounded-variable least squares.
+
+    scipy.optimize is imported here, on the first held allocation: importing it costs 0.37 s,
+    which every run without one (and every ``auvrac simulate``) would otherwise pay.
+    """
+    from scipy.optimize import lsq_linear
+
+    return lsq_linear(A, b, bounds=(lo, hi), method="bvls", tol=1e-14).x
 
 
 @dataclass(frozen=True)
@@ -138,7 +148,7 @@ class Allocator:
         m = self.Bs.shape[1]
         A = np.vstack([PENALTY * self.Bs, np.eye(m)])
         b = np.concatenate([PENALTY * target, np.zeros(m)])
-        return lsq_linear(A, b, bounds=(self.lo_s, self.hi_s), method="bvls", tol=1e-14).x
+        return _bvls(A, b, self.lo_s, self.hi_s)
 
     def __call__(self, tau: np.ndarray) -> Allocation:
         """Allocate ``tau`` (6,), N and N m, body frame.
@@ -151,7 +161,7 @@ class Allocator:
         if self.axis_of is not None:
             return self._per_axis(tau)
         t_s = tau / self.capacity
-        closest = lsq_linear(self.Bs, t_s, bounds=(self.lo_s, self.hi_s), method="bvls", tol=1e-14).x
+        closest = _bvls(self.Bs, t_s, self.lo_s, self.hi_s)
         attainable = bool(np.max(np.abs(self.Bs @ closest - t_s)) <= ATTAINABLE * max(1.0, np.max(np.abs(t_s))))
         exact = False
         if attainable:

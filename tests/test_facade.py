@@ -32,13 +32,15 @@ def test_import_auvrac_is_light():
 
 def test_a_run_of_code_up_to_date_imports_no_sympy(ensured, cache_dir, tmp_path):
     # `auvrac simulate` checks that the code is up to date before every run; that check must not
-    # import the derivation (SymPy alone is 0.45 s of every command's start).
+    # import the derivation (SymPy alone is 0.45 s of every command's start), and a run without a
+    # held allocation does not import scipy.optimize (0.37 s) either.
     from auvrac.runtime.scenario import load_scenario
 
     ensured(load_scenario("case2"))
     code = ("import sys\nfrom auvrac.cli import main\n"
             f"assert main(['simulate', 'case2', '--out', {str(tmp_path)!r}, '--cache', {str(cache_dir)!r}]) == 0\n"
-            "print(sorted(k for k in sys.modules if k == 'sympy' or k.startswith('auvrac.derive.')))")
+            "heavy = ('sympy', 'scipy.optimize')\n"
+            "print(sorted(k for k in sys.modules if k in heavy or k.startswith('auvrac.derive.')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "['auvrac.derive.version']"
     assert (tmp_path / "case2.npz").is_file()
