@@ -335,6 +335,12 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         and coefficient names, missing fields, wrong types, a non-positive
         definite inertia or total mass matrix, a wrong-signed added-mass
         derivative, W and B far apart without ``allow_unbalanced = true``.
+
+    Notes
+    -----
+    A file read before in this process, and unchanged since (it and every file it
+    extends keep their identities, :mod:`auvrac.file_identity`), is not parsed
+    again; each call still returns its own copy.
     """
     path = vehicle_path(name_or_path)
     key = str(path)

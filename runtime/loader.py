@@ -321,6 +321,12 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     -----
     SlowFallbackWarning
         When no C compiler is available and no intact compiled library is cached.
+
+    Notes
+    -----
+    A compiled bundle loaded before in this process is returned again as long as
+    none of the files its loading read changed (:data:`_LOADED`): the manifests the
+    search could choose, the sources, the library and its record.
     """
     key = (bundle, json.dumps(structure, sort_keys=True, default=str), str(sources_dir(cache)),
            tuple(str(d) for d in extra_dirs), ca.__version__, MANIFEST_FORMAT)
