@@ -12,10 +12,12 @@ file is read again every time.
 from __future__ import annotations
 
 import os
+import threading
 import time
-from collections.abc import Iterable
+from collections import OrderedDict
+from collections.abc import Hashable, Iterable
 
-__all__ = ["RACY_NS", "identity", "settled", "settled_identities"]
+__all__ = ["RACY_NS", "identity", "settled", "settled_identities", "KeptWhileUnchanged"]
 
 #: A file changed less than this long before its reading (ns) is not trusted by its identity.
 RACY_NS = 2_000_000_000
@@ -67,3 +69,52 @@ def settled_identities(paths: Iterable[str | os.PathLike]) -> tuple | None:
             return None
         out.append(ident)
     return tuple(out)
+
+
+class KeptWhileUnchanged:
+    """Values computed from files, each returned again only while none of its files changed.
+
+    A value is kept only if its files were last changed more than :data:`RACY_NS`
+    before it was stored; at most ``keep`` values are kept (the least recently
+    used is dropped). Safe to use from several threads.
+
+    Parameters
+    ----------
+    keep : int
+        How many values to keep at most.
+    """
+
+    def __init__(self, keep: int) -> None:
+        self._keep = keep
+        self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: Hashable) -> object | None:
+        """The value kept for ``key``, or None if there is none or one of its files changed since."""
+        with self._lock:
+            entry = self._entries.get(key)
+        if entry is None:
+            return None
+        files, identities, value = entry
+        if settled_identities(files) != identities:
+            return None
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+        return value
+
+    def put(self, key: Hashable, files: Iterable[str | os.PathLike], value: object) -> None:
+        """Keep ``value`` (never None), computed from ``files``, unless one of them changed too recently.
+
+        Call it after computing the value: a file written while it was read is then too
+        recent, and the value is not kept.
+        """
+        files = list(files)
+        identities = settled_identities(files)
+        if identities is None:
+            return
+        with self._lock:
+            self._entries[key] = (files, identities, value)
+            self._entries.move_to_end(key)
+            while len(self._entries) > self._keep:
+                self._entries.popitem(last=False)

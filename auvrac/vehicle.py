@@ -14,13 +14,12 @@ from __future__ import annotations
 import copy
 import importlib.resources
 import re
-import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from auvrac.file_identity import settled_identities
+from auvrac.file_identity import KeptWhileUnchanged
 from auvrac.strict_toml import TableReader, load_toml
 
 from .errors import VehicleFileError
@@ -343,30 +342,18 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     again; each call still returns its own copy.
     """
     path = vehicle_path(name_or_path)
-    key = str(path)
-    with _VEHICLES_LOCK:
-        kept = _VEHICLES.get(key)
-    if kept is not None and settled_identities(kept[0]) == kept[1]:
-        return copy.deepcopy(kept[2])
-    read: list[Path] = []
-    vehicle = parse_vehicle(_document(path, read), str(path))
-    identities = settled_identities(read)
-    if identities is not None:
-        with _VEHICLES_LOCK:
-            if len(_VEHICLES) >= _VEHICLES_KEEP:
-                _VEHICLES.clear()
-            _VEHICLES[key] = (read, identities, vehicle)
-        return copy.deepcopy(vehicle)
-    return vehicle
+    vehicle = _VEHICLES.get(str(path))
+    if vehicle is None:
+        read: list[Path] = []
+        vehicle = parse_vehicle(_document(path, read), str(path))
+        _VEHICLES.put(str(path), read, vehicle)
+    return copy.deepcopy(vehicle)
 
 
-#: Vehicles read before, by path: (the files read, extends included; their identities; the
-#: Vehicle). A file read again unchanged (auvrac.file_identity) is not parsed again: a campaign
-#: builds every run's closed loop, and parsing costs 1.7-1.9 ms against 0.1 ms for the copy each
-#: caller gets (so that no caller's change reaches another).
-_VEHICLES: dict[str, tuple] = {}
-_VEHICLES_KEEP = 64
-_VEHICLES_LOCK = threading.Lock()
+#: Vehicles read before, by path, kept while the file and the files it extends are unchanged: a
+#: campaign builds every run's closed loop, and parsing costs 1.7-1.9 ms against 0.1 ms for the
+#: copy each caller gets (so that no caller's change reaches another).
+_VEHICLES = KeptWhileUnchanged(64)
 
 
 def vehicle_document(name_or_path: str | Path) -> dict:

@@ -24,7 +24,7 @@ import warnings
 from pathlib import Path
 
 from auvrac.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError
-from auvrac.file_identity import identity, settled
+from auvrac.file_identity import KeptWhileUnchanged
 
 from .cache import bundle_lock, file_mode, library_dir
 
@@ -149,20 +149,14 @@ def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str
     return folder
 
 
-#: SHA-256 of files already read, by path and identity (:mod:`auvrac.file_identity`: a write,
-#: a truncation, a replacement or a touch gives another identity, so the file is read again);
-#: a campaign's runs check the same sources without reading 9 MB each. A file changed too
-#: recently to be told apart by its times is never kept.
-_DIGESTS: dict[tuple, str] = {}
-_DIGESTS_KEEP = 256
+#: SHA-256 of files already read, kept while the file keeps its identity (:mod:`auvrac.file_identity`:
+#: a write, a truncation, a replacement or a touch gives another one, so the file is read again);
+#: a campaign's runs check the same sources without reading 9 MB each.
+_DIGESTS = KeptWhileUnchanged(256)
 
 
 def _sha256(path: Path) -> str:
-    ident = identity(path)
-    if ident is None:
-        raise FileNotFoundError(path)
-    key = (str(path), *ident)
-    known = _DIGESTS.get(key)
+    known = _DIGESTS.get(str(path))
     if known is not None:
         return known
     digest = hashlib.sha256()
@@ -170,10 +164,7 @@ def _sha256(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     value = digest.hexdigest()
-    if settled(ident):
-        if len(_DIGESTS) >= _DIGESTS_KEEP:
-            _DIGESTS.clear()
-        _DIGESTS[key] = value
+    _DIGESTS.put(str(path), [path], value)
     return value
 
 

@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import json
 import os
-import threading
 import warnings
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,11 +27,11 @@ import numpy as np
 
 from auvrac.bundles import model_bundle_name, model_structure
 from auvrac.errors import CompilerNotFoundError, StaleCodeError
-from auvrac.file_identity import settled_identities
+from auvrac.file_identity import KeptWhileUnchanged
 from auvrac.layout import Layout
 from auvrac.vehicle import Vehicle
 
-from .build import compile_library, library_path, record_path, verify_file
+from .build import compile_library, record_path, verify_file
 from .cache import package_generated_dir, sources_dir
 
 __all__ = ["LoadedBundle", "SlowFallbackWarning", "warn_slow_fallback", "find_manifest", "load_bundle", "load_model",
@@ -48,13 +46,10 @@ _REQUIRED_KEYS = ("manifest_format", "bundle", "hash", "c_source", "c_sha256", "
                   "functions")
 
 
-#: How many loaded bundles :func:`load_bundle` keeps for the next call (the oldest used is dropped).
-LOADED_KEEP = 32
-#: Loaded bundles by what was asked for: (files read, their identities, the bundle). A later call
-#: for the same returns it as long as none of those files changed (auvrac.file_identity): loading
-#: anew costs about 4 ms (manifests, checks, 17 libraries opened), a fifth of a Case II run.
-_LOADED: OrderedDict = OrderedDict()
-_LOADED_LOCK = threading.Lock()
+#: Loaded bundles by what was asked for, kept while none of the files their loading read changed
+#: (auvrac.file_identity): loading anew costs about 4 ms (manifests, checks, 17 libraries opened),
+#: a fifth of a Case II run.
+_LOADED = KeptWhileUnchanged(32)
 
 
 class SlowFallbackWarning(RuntimeWarning):
@@ -325,15 +320,15 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     Notes
     -----
     A compiled bundle loaded before in this process is returned again as long as
-    none of the files its loading read changed (:data:`_LOADED`): the manifests the
+    none of the files its loading read changed: the manifests the
     search could choose, the sources, the library and its record.
     """
-    key = (bundle, json.dumps(structure, sort_keys=True, default=str), str(sources_dir(cache)),
-           tuple(str(d) for d in extra_dirs), ca.__version__, MANIFEST_FORMAT)
-    with _LOADED_LOCK:
-        kept = _LOADED.get(key)
-    if kept is not None and settled_identities(kept[0]) == kept[1]:
-        return kept[2]
+    folders = _folders(bundle, cache, extra_dirs)
+    key = (json.dumps(structure, sort_keys=True, default=str), tuple(map(str, folders)), ca.__version__,
+           MANIFEST_FORMAT)
+    kept = _LOADED.get(key)
+    if kept is not None:
+        return kept
     folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
     verify_file(folder, manifest["c_source"], manifest["c_sha256"], regenerate_hint)
     verify_file(folder, manifest["serialized"], manifest["serialized_sha256"], regenerate_hint)
@@ -345,15 +340,8 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     loaded = LoadedBundle(manifest, folder, functions, compiled=True, library=library)
     # Every file the choice and the checks above read: the manifests that could be chosen (one
     # that appears counts), the sources, the library and its record.
-    files = [*(f / "manifest.json" for f in _folders(bundle, cache, extra_dirs)), folder / manifest["c_source"],
-             folder / manifest["serialized"], library_path(manifest, cache), record_path(library)]
-    identities = settled_identities(files)
-    if identities is not None:
-        with _LOADED_LOCK:
-            _LOADED[key] = (files, identities, loaded)
-            _LOADED.move_to_end(key)
-            while len(_LOADED) > LOADED_KEEP:
-                _LOADED.popitem(last=False)
+    _LOADED.put(key, [*(f / "manifest.json" for f in folders), folder / manifest["c_source"],
+                      folder / manifest["serialized"], library, record_path(library)], loaded)
     return loaded
 
 
