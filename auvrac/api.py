@@ -237,8 +237,8 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
 
     if isinstance(vehicle, str | os.PathLike):
         vehicle = load_vehicle(vehicle)
-    ensure_model(vehicle, cache=cache)
-    model = load_model(vehicle, cache)
+    ensure_model(vehicle, cache=cache, compile=False)     # linearised on the expression graphs
+    model = load_model(vehicle, cache, compiled=False)
     p = model.parameter_vector("p", vehicle.nominal_values())
     return _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated, trim)
 

@@ -35,11 +35,12 @@ class GenerationReport:
     status : str
         ``"up to date"``, ``"compiled"`` (sources were fresh, the library was
         built), ``"generated"`` (derived, generated and compiled), or with
-        ``" (no compiler)"`` when the library could not be built.
+        ``" (no compiler)"`` when the library could not be built, or
+        ``" (not compiled)"`` when it was not asked for.
     folder : Path
         Where the sources are.
     library : Path or None
-        The compiled library in the cache (None without a compiler).
+        The compiled library in the cache (None without a compiler, or not asked for).
     seconds : dict
         Wall time per stage.
     """
@@ -52,7 +53,8 @@ class GenerationReport:
 
 
 def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
-                 cache: str | os.PathLike | None = None, force: bool = False) -> GenerationReport:
+                 cache: str | os.PathLike | None = None, force: bool = False,
+                 compile: bool = True) -> GenerationReport:
     """Make sure the model bundle of ``vehicle`` is generated and compiled.
 
     Parameters
@@ -64,6 +66,10 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
     cache : path, optional
     force : bool
         Regenerate and rebuild even when up to date.
+    compile : bool
+        False: the sources only. A closed loop's runs evaluate the model a few
+        times, on CasADi's virtual machine (``load_model(..., compiled=False)``),
+        so a run needs no compiled model: 2-5 s of compiling saved per vehicle.
 
     Returns
     -------
@@ -74,7 +80,7 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
 
         return model_bundle(vehicle)
 
-    return _ensure(model_bundle_name(vehicle.name), model_structure(vehicle), make, out, cache, force)
+    return _ensure(model_bundle_name(vehicle.name), model_structure(vehicle), make, out, cache, force, compile)
 
 
 def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None = None,
@@ -98,7 +104,8 @@ def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None
 
 def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
                log: Callable[[str], None] | None = None, actuated: bool = False) -> list[GenerationReport]:
-    """The model and the closed loop a scenario needs, each up to date; reports what changed.
+    """The model (its sources) and the closed loop (compiled) a scenario needs, each up to date; reports
+    what changed.
 
     Parameters
     ----------
@@ -110,7 +117,8 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
     actuated : bool
         The closed loop with the vehicle's actuators.
     """
-    reports = [ensure_model(vehicle, cache=cache), ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)]
+    reports = [ensure_model(vehicle, cache=cache, compile=False),
+               ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)]
     for report in reports:
         if report.status != "up to date" and log is not None:
             log(f"{report.bundle}: {report.status} "
@@ -140,7 +148,8 @@ def shipped_closed_loops() -> list[tuple[str, str, bool]]:
 
 def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str], None] | None = None,
                workers: int | None = None) -> list[GenerationReport]:
-    """:func:`ensure_for` for several (vehicle, law) pairs, each distinct bundle once, concurrently.
+    """:func:`ensure_for` for several (vehicle, law) pairs, each distinct bundle once, concurrently
+    (the models' sources only, as there).
 
     The compiler runs as a subprocess, so threads build up to ``workers``
     bundles at a time (default: the cores, at most 2).
@@ -159,7 +168,8 @@ def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str
     tasks: dict[str, Callable[[], GenerationReport]] = {}
     for vehicle, law, *rest in pairs:
         actuated = bool(rest and rest[0])
-        tasks.setdefault(model_bundle_name(vehicle.name), lambda v=vehicle: ensure_model(v, cache=cache))
+        tasks.setdefault(model_bundle_name(vehicle.name),
+                         lambda v=vehicle: ensure_model(v, cache=cache, compile=False))
         tasks.setdefault(closed_loop_bundle_name(vehicle.name, law, actuated),
                          lambda v=vehicle, w=law, a=actuated: ensure_closed_loop(v, w, cache=cache, actuated=a))
     # The biggest (closed loops) first, so that the small ones fill the gaps.
@@ -181,7 +191,8 @@ def _compile(folder: Path, manifest: dict, cache, force: bool) -> tuple[Path | N
         return None, False
 
 
-def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: bool) -> GenerationReport:
+def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: bool,
+            compile: bool = True) -> GenerationReport:
     from auvrac.derive.version import GENERATOR_VERSION
 
     extra = (Path(out),) if out is not None else ()
@@ -194,6 +205,8 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
                 # Sources edited or damaged since they were generated are regenerated.
                 verify_file(folder, manifest["c_source"], manifest["c_sha256"])
                 verify_file(folder, manifest["serialized"], manifest["serialized_sha256"])
+                if not compile:
+                    return GenerationReport(bundle, "up to date", folder, None, seconds)
                 t = time.perf_counter()
                 library, compiled = _compile(folder, manifest, cache, False)
                 seconds["compile"] = time.perf_counter() - t
@@ -211,6 +224,8 @@ def _ensure(bundle: str, structure: dict, make: Callable, out, cache, force: boo
     seconds["generate"] = time.perf_counter() - t
     folder = write_bundle(Path(out) if out is not None else sources_dir(cache), code.manifest,
                           code.c_source, code.serialized, cache)
+    if not compile:
+        return GenerationReport(bundle, "generated (not compiled)", folder, None, seconds)
     t = time.perf_counter()
     library, _ = _compile(folder, code.manifest, cache, force)
     seconds["compile"] = time.perf_counter() - t

@@ -900,7 +900,7 @@ def _frequency_response(summary: dict, scenarios: dict, cache, out: Path) -> dic
 
     sc = baseline_scenario(scenarios["case2"], "lqr")
     vehicle = load_vehicle(sc.vehicle)
-    model = load_model(vehicle, cache)
+    model = load_model(vehicle, cache, compiled=False)
     p = model.parameter_vector("p", vehicle.nominal_values())
     setpoint = np.asarray(sc.reference.setpoints[-1], float)
     A, B, C, _ = linearize(model, p, setpoint, gravity_compensated=True)

@@ -67,7 +67,9 @@ class LoadedBundle:
         Folder of the manifest and sources.
     functions : dict of str to casadi.Function
     compiled : bool
-        True for compiled C (``casadi.external``), False for the VM fallback.
+        True for compiled C (``casadi.external``), False for CasADi's virtual
+        machine (loaded with ``compiled=False``, or the fallback without a
+        compiler).
     library : Path or None
     """
 
@@ -80,11 +82,14 @@ class LoadedBundle:
     _symbolic: dict = field(default_factory=dict, repr=False)
 
     def __getitem__(self, name: str) -> ca.Function:
-        try:
+        if name in self.functions:
             return self.functions[name]
-        except KeyError:
-            raise KeyError(f"bundle {self.manifest['bundle']} has no function {name!r}; it has "
-                           f"{', '.join(self.functions)}") from None
+        names = [entry["name"] for entry in self.manifest["functions"]]
+        if not self.compiled and name in names:   # the VM: each function deserialised when first asked for
+            self.functions[name] = self._serialized(name)
+            return self.functions[name]
+        raise KeyError(f"bundle {self.manifest['bundle']} has no function {name!r}; it has "
+                       f"{', '.join(names)}")
 
     @property
     def name(self) -> str:
@@ -103,7 +108,10 @@ class LoadedBundle:
         linearisation (:mod:`auvrac.runtime.linearize`). The serialised file is
         checked against the manifest's hash first.
         """
-        name = f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}"
+        return self._serialized(f"{self.manifest.get('metadata', {}).get('prefix', self.name)}_{quantity}")
+
+    def _serialized(self, name: str) -> ca.Function:
+        """Function ``name`` deserialised from the checked file (read once, each function once)."""
         if not self._symbolic:            # the file read and checked once, the functions kept serialised
             verify_file(self.folder, self.manifest["serialized"], self.manifest["serialized_sha256"])
             self._symbolic.update(json.loads((self.folder / self.manifest["serialized"]).read_text()))
@@ -285,14 +293,12 @@ def warn_slow_fallback(exc: CompilerNotFoundError) -> None:
 
 def _fallback(folder: Path, manifest: dict, exc: CompilerNotFoundError) -> LoadedBundle:
     warn_slow_fallback(exc)
-    table = json.loads((folder / manifest["serialized"]).read_text())
-    functions = {name: ca.Function.deserialize(text) for name, text in table.items()}
-    return LoadedBundle(manifest, folder, functions, compiled=False, library=None)
+    return LoadedBundle(manifest, folder, {}, compiled=False, library=None)
 
 
 def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = None,
-                extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE"
-                ) -> LoadedBundle:
+                extra_dirs: tuple = (), regenerate_hint: str = "auvrac generate VEHICLE",
+                compiled: bool = True) -> LoadedBundle:
     """Find, check, build if needed, and load a bundle.
 
     Parameters
@@ -303,6 +309,12 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     cache : path, optional
     extra_dirs : tuple of path
     regenerate_hint : str
+    compiled : bool
+        False: nothing is built; the functions are the serialised expression
+        graphs, evaluated by CasADi's virtual machine (each deserialised when
+        first asked for). For functions evaluated a few times, where compiling
+        would cost seconds: the model's mass matrices when a closed loop is
+        built.
 
     Returns
     -------
@@ -319,19 +331,25 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
 
     Notes
     -----
-    A compiled bundle loaded before in this process is returned again as long as
-    none of the files its loading read changed: the manifests the
-    search could choose, the sources, the library and its record.
+    A bundle loaded before in this process (the fallback for want of a compiler
+    excepted) is returned again as long as none of the files its loading read
+    changed: the manifests the search could choose, the sources and, compiled,
+    the library and its record.
     """
     folders = _folders(bundle, cache, extra_dirs)
     key = (json.dumps(structure, sort_keys=True, default=str), tuple(map(str, folders)), ca.__version__,
-           MANIFEST_FORMAT)
+           MANIFEST_FORMAT, compiled)
     kept = _LOADED.get(key)
     if kept is not None:
         return kept
     folder, manifest = find_manifest(bundle, structure, cache, extra_dirs, regenerate_hint)
     verify_file(folder, manifest["c_source"], manifest["c_sha256"], regenerate_hint)
     verify_file(folder, manifest["serialized"], manifest["serialized_sha256"], regenerate_hint)
+    sources = [*(f / "manifest.json" for f in folders), folder / manifest["c_source"], folder / manifest["serialized"]]
+    if not compiled:
+        loaded = LoadedBundle(manifest, folder, {}, compiled=False, library=None)
+        _LOADED.put(key, sources, loaded)
+        return loaded
     try:
         library, _ = compile_library(folder, manifest, cache)
     except CompilerNotFoundError as exc:
@@ -340,18 +358,19 @@ def load_bundle(bundle: str, structure: dict, cache: str | os.PathLike | None = 
     loaded = LoadedBundle(manifest, folder, functions, compiled=True, library=library)
     # Every file the choice and the checks above read: the manifests that could be chosen (one
     # that appears counts), the sources, the library and its record.
-    _LOADED.put(key, [*(f / "manifest.json" for f in folders), folder / manifest["c_source"],
-                      folder / manifest["serialized"], library, record_path(library)], loaded)
+    _LOADED.put(key, [*sources, library, record_path(library)], loaded)
     return loaded
 
 
-def load_model(vehicle: Vehicle, cache: str | os.PathLike | None = None) -> LoadedBundle:
+def load_model(vehicle: Vehicle, cache: str | os.PathLike | None = None, compiled: bool = True) -> LoadedBundle:
     """Load the model bundle of ``vehicle`` (generated by ``auvrac generate``).
 
     Parameters
     ----------
     vehicle : Vehicle
     cache : path, optional
+    compiled : bool
+        False: not built, evaluated by CasADi's virtual machine (see :func:`load_bundle`).
 
     Returns
     -------
@@ -359,4 +378,4 @@ def load_model(vehicle: Vehicle, cache: str | os.PathLike | None = None) -> Load
         Functions ``{vehicle}_{quantity}``; see the manifest for their ports.
     """
     return load_bundle(model_bundle_name(vehicle.name), model_structure(vehicle), cache,
-                       regenerate_hint=f"auvrac generate {vehicle.path}")
+                       regenerate_hint=f"auvrac generate {vehicle.path}", compiled=compiled)

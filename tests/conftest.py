@@ -107,7 +107,7 @@ def _ensured_loop(vehicle_path: str, law: str, cache: str, actuated: bool = Fals
     from auvrac.pipeline import ensure_closed_loop, ensure_model
 
     vehicle = load_vehicle(vehicle_path)
-    ensure_model(vehicle, cache=cache)
+    ensure_model(vehicle, cache=cache, compile=False)       # as ensure_for: a run needs the model's sources only
     ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)
 
 

@@ -198,3 +198,38 @@ def test_newest_generator_wins_over_old_cached_sources(tmp_path):
     (old / "manifest.json").write_text(json.dumps(manifest))
     folder, found = find_manifest("remus100_model", model_structure(load_vehicle("remus100")), tmp_path)
     assert folder == fresh and found["versions"]["generator"] != "0"
+
+
+def test_a_run_compiles_the_closed_loop_and_not_the_model(tmp_path, monkeypatch):
+    # ensure_for / ensure_all (every run, the study, the campaigns) build the closed loops; the model's
+    # sources are checked (generated when stale) but its library is not built: a closed loop's
+    # build evaluates the model twice, on CasADi's VM.
+    import auvrac.pipeline as pipeline
+
+    built = []
+    monkeypatch.setattr(pipeline, "_compile", lambda folder, manifest, cache, force: (built.append(
+        manifest["bundle"]), (None, False))[1])
+    vehicle = load_vehicle("nps-auv2")
+    for reports in (pipeline.ensure_for(vehicle, "theorem1", cache=tmp_path),
+                    pipeline.ensure_all([(vehicle, "remark5"), (vehicle, "theorem1")], cache=tmp_path)):
+        model = [r for r in reports if r.bundle == "nps_auv2_model"]
+        assert len(model) == 1 and model[0].status == "up to date" and model[0].library is None
+    assert sorted(built) == ["nps_auv2_remark5", "nps_auv2_theorem1", "nps_auv2_theorem1"]
+    ensure_model(vehicle, cache=tmp_path)                      # `auvrac generate` still builds the model
+    assert built[-1] == "nps_auv2_model"
+
+
+def test_the_model_on_the_vm_evaluates_as_compiled(tmp_path, loaded_model):
+    compiled = loaded_model("nps-auv2")
+    vm = load_model(load_vehicle("nps-auv2"), cache=tmp_path, compiled=False)
+    assert vm.compiled is False and vm.library is None
+    assert not list(tmp_path.rglob("*.so"))                    # nothing was built
+    p = compiled.parameter_vector("p", load_vehicle("nps-auv2").nominal_values())
+    eta = np.array([0.3, -0.2, 1.0, 0.2, -0.3, 0.7])
+    for quantity, args in (("M", (p,)), ("M_eta_model", (eta, vm.parameter_vector("p_model", load_vehicle(
+            "nps-auv2").nominal_values())))):
+        np.testing.assert_allclose(np.array(vm.function(quantity)(*args)),
+                                   np.array(compiled.function(quantity)(*args)), rtol=1e-14, atol=0)
+    assert load_model(load_vehicle("nps-auv2"), cache=tmp_path, compiled=False) is vm   # kept
+    with pytest.raises(KeyError, match="has no function 'nps_auv2_nothing'; it has .*nps_auv2_M_eta_model"):
+        vm["nps_auv2_nothing"]
