@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .cache import file_mode  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
@@ -35,6 +36,7 @@ def save_figure(fig, path: Path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, format="png")  # constrained layout: one draw, no tight-bbox pass
+        os.chmod(tmp, file_mode())               # mkstemp makes it private; the figure is the user's
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)

@@ -444,6 +444,21 @@ def test_output_files_follow_the_umask(warm, tmp_path, umask, mode):
     assert out.stat().st_mode & 0o777 == mode | ((mode & 0o444) >> 2)     # r -> x for folders
 
 
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_figures_follow_the_umask(tmp_path, umask, mode):
+    # a figure is drawn into a private temporary (mkstemp: 0600) and renamed: it gets the umask's mode
+    import matplotlib.pyplot as plt
+
+    from auvrac.runtime.plots import save_figure
+
+    old = os.umask(umask)
+    try:
+        path = save_figure(plt.figure(), tmp_path / "fig.png")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == mode
+
+
 def test_stale_temporaries_are_removed(private_cache):
     lib = private_cache / "lib"
     stale, fresh = lib / ".libremus100_model_x.so.abc.tmp", lib / ".libremus100_model_x.so.def.tmp"

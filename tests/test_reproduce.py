@@ -50,6 +50,9 @@ def test_every_promised_file_is_written(reproduction):
     assert "persistent excitation (Fig. 11)" in md and "| X_u\\|u\\| |" in md
     assert "Beyond the paper: actuator limits" in md and "Beyond the paper: campaigns" in md
     assert (out / "campaigns" / "case2-montecarlo" / "case2-montecarlo.nc").is_file()
+    # every file the user's, as the summary is (figures are drawn into private temporaries first)
+    mode = (out / "summary.json").stat().st_mode & 0o777
+    assert {p.stat().st_mode & 0o777 for p in out.rglob("*") if p.is_file()} == {mode}
 
 
 def test_a_part_of_the_study_runs_alone(tmp_path, cache_dir):
