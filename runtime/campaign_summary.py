@@ -104,12 +104,14 @@ def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
     return save_figures(jobs, workers)
 
 
-def _grid(plt):
+def _grid():
     """A 2 x 4 grid of panels with fixed margins, wide enough for the tick labels (10 pt) and the
     axis labels (8 pt; the metric's name is the panel's title, so tick labels of any width leave it
     whole). The constrained layout measured every tick label several times per draw: the 11
     figures of case2-montecarlo took 18.7 and 19.7 s with it, 8.5 and 11.7 s with this grid
     (alternate runs, one process)."""
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(2, 4, figsize=(13, 6))
     fig.subplots_adjust(left=0.06, right=0.985, bottom=0.085, top=0.9, wspace=0.4, hspace=0.38)
     return fig, axes
@@ -122,9 +124,7 @@ def fig_ecdf(ds):
     ----------
     ds : xarray.Dataset
     """
-    import matplotlib.pyplot as plt
-
-    fig, axes = _grid(plt)
+    fig, axes = _grid()
     for ax, name in zip(axes.ravel(), SHOWN, strict=False):
         v = np.sort(_values(ds, name)[np.isfinite(_values(ds, name))])
         if v.size:
@@ -147,13 +147,11 @@ def fig_against_factor(ds, coord: str, ok: np.ndarray):
     ok : ndarray of bool
         Success per run (:func:`success`).
     """
-    import matplotlib.pyplot as plt
-
     names = list(SHOWN)
     x = ds[coord].values
     key = ds[coord].attrs.get("key", coord)
     log = np.all(x > 0) and x.max() / max(x.min(), 1e-300) > 100
-    fig, axes = _grid(plt)
+    fig, axes = _grid()
     for ax, name in zip(axes.ravel()[:-1], names[:-1], strict=False):
         ax.plot(x, _values(ds, name), ".", ms=3)
         ax.set_title(name, fontsize=8)

@@ -305,7 +305,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
         If the code for this vehicle and law has not been generated.
     """
     vehicle = load_vehicle(scenario.vehicle)
-    model = load_model(vehicle, cache, compiled=False)   # M and M_eta evaluated once: not worth compiling
+    model = load_model(vehicle, cache, compiled=False)   # a few evaluations (M, M0, the LQR gain): the VM
     loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated)
     ctl = scenario.controller
     plant_values = _plant_values(scenario, vehicle)

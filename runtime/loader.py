@@ -66,6 +66,8 @@ class LoadedBundle:
     folder : Path
         Folder of the manifest and sources.
     functions : dict of str to casadi.Function
+        The compiled functions; empty on CasADi's virtual machine, whose functions are
+        deserialised when first asked for (and kept with those of :meth:`symbolic`).
     compiled : bool
         True for compiled C (``casadi.external``), False for CasADi's virtual
         machine (loaded with ``compiled=False``, or the fallback without a
@@ -86,8 +88,7 @@ class LoadedBundle:
             return self.functions[name]
         names = [entry["name"] for entry in self.manifest["functions"]]
         if not self.compiled and name in names:   # the VM: each function deserialised when first asked for
-            self.functions[name] = self._serialized(name)
-            return self.functions[name]
+            return self._serialized(name)
         raise KeyError(f"bundle {self.manifest['bundle']} has no function {name!r}; it has "
                        f"{', '.join(names)}")
 

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 
 import matplotlib
@@ -12,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .cache import file_mode  # noqa: E402
+from .build import atomic_write_bytes  # noqa: E402
 from .result import Result  # noqa: E402
 
 __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
@@ -32,15 +31,12 @@ def save_figure(fig, path: Path) -> Path:
         PNG file
     """
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
+    png = io.BytesIO()
     try:
-        fig.savefig(tmp, dpi=110, format="png")  # constrained layout: one draw, no tight-bbox pass
-        os.chmod(tmp, file_mode())               # mkstemp makes it private; the figure is the user's
-        os.replace(tmp, path)
+        fig.savefig(png, dpi=110, format="png")  # constrained layout: one draw, no tight-bbox pass
     finally:
-        Path(tmp).unlink(missing_ok=True)
         plt.close(fig)
+    atomic_write_bytes(path, png.getvalue())     # as every output file: the umask's mode
     return path
 
 
