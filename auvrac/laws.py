@@ -50,6 +50,8 @@ GAINS = (
     Gain("rho", "rho", "(m/s)/N", "attenuation level of Theorem 1, tau_s = S/(2 rho) (eq. 8)"),
     Gain("delta", "delta", "W", "c(t) = delta exp(-sigma t) (eq. 7, corrected)"),
     Gain("sigma", "sigma", "1/s", "decay rate of c(t)"),
+    Gain("c_min", "c_min", "W", "floor of c(t) = delta exp(-sigma t) + c_min, for a law sampled on a vehicle's "
+         "computer (the laws with -floor): the robust gain stays <= beta_hat^2 / c_min"),
     Gain("epsilon", "epsilon", "m and rad", "dead-zone radius on ||e|| (Remark 5)"),
     Gain("dead_zone_width", "width", "m and rad", "width of the C^1 dead-zone transition"),
     Gain("projection_width", "proj_eps", "-", "boundary layer of the Theta_hat projection, as a fraction of "
@@ -161,6 +163,13 @@ for _info in (
     LawInfo("remark5-aw", "Remark 5 with anti-windup: alpha_hat and beta_hat frozen while the actuators "
             "cannot produce the commanded force", "remark5", {"anti_windup": True},
             (*_BASE, "gamma_beta", "epsilon", "dead_zone_width")),
+    LawInfo("theorem2-floor", "Theorem 2 with a floor on c(t), for a law sampled on a vehicle's computer (an "
+            "ultimate bound of size c_min)", "theorem2", {"c_floor": True}, (*_BASE, "gamma_beta", "c_min")),
+    LawInfo("remark5-floor", "Remark 5 with a floor on c(t), for a law sampled on a vehicle's computer",
+            "remark5", {"c_floor": True}, (*_BASE, "gamma_beta", "epsilon", "dead_zone_width", "c_min")),
+    LawInfo("remark5-aw-floor", "Remark 5 with anti-windup and a floor on c(t), for a sampled, saturated loop",
+            "remark5", {"anti_windup": True, "c_floor": True},
+            (*_BASE, "gamma_beta", "epsilon", "dead_zone_width", "c_min")),
 ):
     register(_info)
 

@@ -23,6 +23,7 @@ import sympy as sp
 
 from .controllers import ControllerLaw, norm, symbol_column
 from .matrices import symmetric_matrix
+from .switches import switch_region
 
 __all__ = ["PlantSymbols", "plant_symbols", "Claim", "lyapunov_function", "claimed_bound", "true_S_r"]
 
@@ -138,23 +139,6 @@ class Claim:
     text: str
 
 
-def switch_region(law: ControllerLaw, w: sp.Expr) -> str:
-    """Where the law promises its switch w equals 1, in words.
-
-    Parameters
-    ----------
-    law : ControllerLaw
-    w : Expr
-        One of the law's switches.
-    """
-    parts = []
-    if sp.sympify(w).free_symbols & set(law.sig.e):
-        parts.append("||e|| >= epsilon + width")
-    if law.saturation_aware:
-        parts.append("no actuator saturated")
-    return " and ".join(parts) or "everywhere"
-
-
 def claimed_bound(law: ControllerLaw, plant: PlantSymbols, with_user_terms: bool = True) -> Claim:
     """The bound the law claims for V_dot (U_dot), see the module docstring.
 
@@ -168,28 +152,28 @@ def claimed_bound(law: ControllerLaw, plant: PlantSymbols, with_user_terms: bool
     """
     sig = law.sig
     S = law.S
-    c_true = sig.delta * sp.exp(-sig.sigma * sig.t)
+    c = law.c                                  # the law's own c(t); the verifier proves it integrable
     nS, nSr = norm(S), norm(true_S_r(law))
     dissipation = _dot(sig.e, sig.K * sig.e) + _dot(sig.e_dot, sig.K * sig.e_dot)
     if law.uses_beta:
-        supply = 2 * c_true
-        text = "U_dot <= -e^T K e - e_dot^T K e_dot + 2 c(t), c(t) = delta exp(-sigma t)   (eq. 28)"
+        supply = 2 * c
+        text = f"U_dot <= -e^T K e - e_dot^T K e_dot + 2 c(t), c(t) = {sp.sstr(c)}   (eq. 28)"
     else:
         rho = sig.rho
         sq = S + rho * plant.d
         dissipation = dissipation + _dot(sq, sq) / (2 * rho)
-        supply = rho * _dot(plant.d, plant.d) / 2 + c_true
+        supply = rho * _dot(plant.d, plant.d) / 2 + c
         text = ("V_dot <= -e^T K e - e_dot^T K e_dot - (S + rho d)^T (S + rho d)/(2 rho) + rho ||d||^2/2 + c(t), "
-                "c(t) = delta exp(-sigma t)   (eq. 16)")
+                f"c(t) = {sp.sstr(c)}   (eq. 16)")
     extra = sp.S.Zero
     if law.dead_zone_beta is not None:
         extra += (1 - law.dead_zone_beta) * (plant.beta - sig.beta_hat) * nS
         text += ("; switch on beta_hat: + (1 - w) beta_tilde ||S||, 0 where w = 1 "
-                 f"({switch_region(law, law.dead_zone_beta)})")
+                 f"({switch_region(law, law.dead_zone_beta).text})")
     if law.dead_zone_alpha is not None:
         extra += (1 - law.dead_zone_alpha) * (plant.alpha - sig.alpha_hat) * ((S.T * S)[0] / 2 + nS * nSr)
         text += ("; switch on alpha_hat: + (1 - w_a) alpha_tilde (||S||^2/2 + ||S|| ||S_r||), 0 where w_a = 1 "
-                 f"({switch_region(law, law.dead_zone_alpha)})")
+                 f"({switch_region(law, law.dead_zone_alpha).text})")
     if with_user_terms and law.claim_extra is not None:
         user_terms, _ = law.claim_extra(law, plant)
         extra += user_terms

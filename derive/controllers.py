@@ -50,7 +50,7 @@ ERRATA = ("S_r", "c_constant", "tau_s_sign", "gamma_update")
 #: reference, estimates, model, gains, time). The plant's true values are not among them.
 IMPLEMENTABLE = ("t", "e", "e_dot", "eta_des_dot", "eta_des_ddot", "zeta", "H0", "g_eta", "Theta_hat",
                  "alpha_hat", "beta_hat", "sat", "K", "K_lin", "M0", "Gamma", "gamma_a", "gamma_b", "rho", "delta",
-                 "sigma", "epsilon", "width", "theta_c", "theta_r", "proj_eps")
+                 "sigma", "c_min", "epsilon", "width", "theta_c", "theta_r", "proj_eps")
 
 
 def symbol_column(name: str, k: int) -> sp.Matrix:
@@ -106,10 +106,11 @@ class Signals:
         at run time from the model linearised at the set-point).
     Gamma : Matrix (p, p)
         Adaptation gain, declared positive definite.
-    gamma_a, gamma_b, rho, delta, sigma, epsilon, width, proj_eps : Symbol
+    gamma_a, gamma_b, rho, delta, sigma, c_min, epsilon, width, proj_eps : Symbol
         Positive constants (adaptation gains, attenuation level, c(t) = delta
-        exp(-sigma t), dead-zone radius and transition width, projection
-        boundary layer); see :data:`auvrac.laws.GAINS`.
+        exp(-sigma t) [+ c_min, the floor of a sampled law], dead-zone radius
+        and transition width, projection boundary layer); see
+        :data:`auvrac.laws.GAINS`.
     theta_c, theta_r : Matrix (p, 1)
         Centre and half-widths (> 0) of the box the projection keeps Theta_hat in;
         the plant's Theta_p is assumed inside it (laws with projection only).
@@ -138,6 +139,7 @@ class Signals:
     rho: sp.Symbol
     delta: sp.Symbol
     sigma: sp.Symbol
+    c_min: sp.Symbol
     epsilon: sp.Symbol
     width: sp.Symbol
     proj_eps: sp.Symbol
@@ -288,6 +290,10 @@ class ControllerLaw:
         saturates (sat = 0).
     errata : tuple of str
         Printed errata reproduced (empty for the corrected law).
+    c_floor : Expr, optional
+        The constant part of ``c`` the law declares (c_min for a law with a floor,
+        :mod:`~auvrac.derive.smoothing`): its claim is then an ultimate bound, not
+        convergence. None: c must be integrable.
     projection : Projection, optional
         The parts of a projected Theta_hat update (:func:`with_projection`); the
         verifier recomputes its remainder from them and checks each part.
@@ -317,6 +323,7 @@ class ControllerLaw:
     claim_extra: Callable | None = None
     saturation_aware: bool = False
     projection: Projection | None = None
+    c_floor: sp.Expr | None = None
 
     def expressions(self) -> list[sp.Expr]:
         """What the law computes from its signals: tau_eta, the update laws and the dead-zone weights."""
@@ -330,7 +337,7 @@ class ControllerLaw:
         return bool(used & set(signal))
 
 
-def _common(sig: Signals, errata: tuple[str, ...]):
+def _common(sig: Signals, errata: tuple[str, ...], c_floor: bool = False):
     for name in errata:
         if name not in ERRATA:
             raise ValueError(f"unknown erratum {name!r}; known: {', '.join(ERRATA)}")
@@ -347,6 +354,10 @@ def _common(sig: Signals, errata: tuple[str, ...]):
         c = sig.delta * sp.exp(-sig.sigma)                        # as printed (erratum 2)
     else:
         c = sig.delta * sp.exp(-sig.sigma * sig.t)                # corrected c(t)
+    if c_floor:
+        # A floor for a sampled law (derive/smoothing.py): c >= c_min keeps the robust gain
+        # beta_hat^2 / c bounded; a smooth upper bound of max(delta exp(-sigma t), c_min).
+        c = c + sig.c_min
     nS, nSr = norm(S), norm(S_r)
     # tau_a1, paper eq. 7 with c(t)
     tau_a1 = sig.zeta * sig.Theta_hat + sig.alpha_hat * (
@@ -378,7 +389,7 @@ def theorem1(sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
 
 
 def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
-             anti_windup: bool = False, projection: bool = False) -> ControllerLaw:
+             anti_windup: bool = False, projection: bool = False, c_floor: bool = False) -> ControllerLaw:
     """Theorem 2: robust adaptive control for bounded perturbations (paper eq. 22, 23).
 
     tau_s = 0, tau_a = tau_a1 + beta_hat^2 S / (||S|| beta_hat + c(t)),
@@ -397,10 +408,13 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
         both rates times (1 - sat)
     projection : bool
         keep Theta_hat in a box (:func:`with_projection`)
+    c_floor : bool
+        c(t) = delta exp(-sigma t) + c_min: the robust gain stays <= beta_hat^2 / c_min when
+        sampled; the claim is then an ultimate bound (derive/smoothing.py)
     """
     if "tau_s_sign" in errata:
         raise ValueError("erratum 'tau_s_sign' concerns Theorem 1 only (Theorem 2 has tau_s = 0)")
-    sig, S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata)
+    sig, S, S_r, c, nS, _, tau_a1, Theta_hat_dot, alpha_rate = _common(sig, errata, c_floor)
     tau_a = tau_a1 + sig.beta_hat**2 * S / (nS * sig.beta_hat + c)  # eq. 22
     tau_s = sp.zeros(sig.n, 1)
     tau_eta = sig.K * S + sig.M0 * S_r + sig.H0 + tau_a             # eq. 6
@@ -409,17 +423,19 @@ def theorem2(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool =
     if anti_windup:                                                 # conditional adaptation
         w_alpha = (1 - sig.sat) * (w_alpha if w_alpha is not None else 1)
         w_beta = 1 - sig.sat
-    law = ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else "") + ("-aw" if anti_windup else ""),
+    law = ControllerLaw("theorem2" + ("-alpha-dz" if dead_zone_alpha else "") + ("-aw" if anti_windup else "")
+                        + ("-floor" if c_floor else ""),
                         "Theorem 2, robust adaptive (bounded perturbations)", sig, S, S_r, c, tau_a,
                         tau_s, tau_eta, Theta_hat_dot,
                         alpha_rate * (w_alpha if w_alpha is not None else 1),
                         sig.gamma_b * nS * (w_beta if w_beta is not None else 1), True, w_beta, w_alpha,
-                        tuple(errata), saturation_aware=anti_windup)  # eq. 23
+                        tuple(errata), saturation_aware=anti_windup,
+                        c_floor=sig.c_min if c_floor else None)  # eq. 23
     return with_projection(law) if projection else law
 
 
 def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = False,
-            anti_windup: bool = False, projection: bool = False) -> ControllerLaw:
+            anti_windup: bool = False, projection: bool = False, c_floor: bool = False) -> ControllerLaw:
     """Remark 5: Theorem 2 with a dead zone on beta_hat (paper eq. 29).
 
     beta_hat_dot = gamma_b w(||e||) ||S||, w = 0 inside ||e|| <= epsilon.
@@ -436,13 +452,15 @@ def remark5(sig: Signals, errata: tuple[str, ...] = (), dead_zone_alpha: bool = 
         stop the alpha_hat and beta_hat updates while an actuator saturates
     projection : bool
         keep Theta_hat in a box (:func:`with_projection`)
+    c_floor : bool
+        c(t) with the floor c_min (see :func:`theorem2`)
     """
-    base = theorem2(sig, errata, dead_zone_alpha, anti_windup, projection)
+    base = theorem2(sig, errata, dead_zone_alpha, anti_windup, projection, c_floor)
     w = smoothstep_dead_zone(norm(base.sig.e), base.sig.epsilon, base.sig.width)
     if anti_windup:
         w = w * (1 - base.sig.sat)
     return dataclasses.replace(base, name="remark5" + ("-alpha-dz" if dead_zone_alpha else "")
-                               + ("-aw" if anti_windup else ""),
+                               + ("-aw" if anti_windup else "") + ("-floor" if c_floor else ""),
                                description="Remark 5, Theorem 2 with a dead zone on beta_hat",
                                beta_hat_dot=base.sig.gamma_b * w * norm(base.S), dead_zone_beta=w)
 

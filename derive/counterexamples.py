@@ -14,11 +14,18 @@ repaired after the fact:
   decades; estimates proven non-negative as such);
 - time t = 0 or log-uniform over 10^-3 .. 10^4 s.
 
+- with a projection, Theta_p inside the law's own box theta_c +- theta_r,
+  whatever the box's entries are (symbols, numbers, expressions of the law's
+  own constants), evaluated at each point.
+
 Local maximisation climbs from the best tenth of the random points: each round
 perturbs the parameters (the factors A, B, the vectors) with shrinking steps,
 so every trial point satisfies the assumptions too. A point reported as a
 counterexample is re-checked: its assumptions numerically (eigenvalues,
-norms) and V_dot - bound in 30-digit arithmetic.
+norms, the box) and V_dot - bound in 30-digit arithmetic, with V_dot
+evaluated anew from the closed loop's definitions (the gradient of V times
+the state's rates, eta_dd from the plant M_eta eta_dd = F), not from the
+matrix form the search used.
 """
 
 from __future__ import annotations
@@ -28,13 +35,14 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .claims import PlantSymbols
+from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw
 from .matrices import declared_matrices
 from .numeric import numpy_function
 from .signs import Facts
+from .vdot import plant_force
 
-__all__ = ["Sampler", "SearchResult", "search"]
+__all__ = ["Sampler", "SearchResult", "search", "vdot_from_definitions"]
 
 
 @dataclass
@@ -99,6 +107,11 @@ class Sampler:
         self.M0_entries = sp.lambdify(self.M0_symbols, entries, "numpy")
         # A structurally diagonal M0 has its diagonal for eigenvalues (no eigvalsh for it).
         self.M0_diagonal = all(law.sig.M0[i, j] == 0 for i in range(law.sig.n) for j in range(law.sig.n) if i != j)
+        # The projection's box as the law declares it: centre and half-widths, numbers or expressions.
+        if law.projection is not None:
+            box = [*law.sig.theta_c, *law.sig.theta_r]
+            self.box_symbols = sorted(set().union(*[sp.sympify(b).free_symbols for b in box]), key=lambda s: s.name)
+            self.box = sp.lambdify(self.box_symbols, box, "numpy")
 
     def draw(self, rng: np.random.Generator, N: int) -> dict:
         """Raw parameters of N points."""
@@ -211,9 +224,9 @@ class Sampler:
             values[plant.Delta[i]] = D[:, i]
         values[sig.t] = raw["t"]
         if self.law.projection is not None:         # Theta_p = theta_c + theta_r u, |u| <= 1
+            centre, half = self.box_at(values, N)
             for i in range(sig.p):
-                c = values.get(sig.theta_c[i], np.zeros(N))
-                r = values.get(sig.theta_r[i], np.ones(N))
+                c, r = centre[i], half[i]
                 values[plant.Theta[i]] = c + r * raw["box_u"][:, i]
                 if sig.Theta_hat[i] in values:
                     v = raw["box_v"][:, i]
@@ -221,6 +234,13 @@ class Sampler:
         for s in plant.eta_dd:
             values[s] = np.zeros(N)
         return values
+
+    def box_at(self, values: dict, N: int) -> tuple[list, list]:
+        """The box's centre and half-widths at the N points (each a length-N array)."""
+        p = self.law.sig.p
+        out = [np.broadcast_to(np.asarray(v, dtype=float), (N,)) for v in
+               self.box(*[values[s] for s in self.box_symbols])]
+        return out[:p], out[p:]
 
     def assumptions_hold(self, values: dict, k: int) -> tuple[bool, str]:
         """Re-check point k against every assumption, numerically; (ok, what failed)."""
@@ -246,9 +266,12 @@ class Sampler:
         if plant.beta in values and np.linalg.norm([get(s) for s in plant.Delta]) > get(plant.beta) * (1 + 1e-12):
             return False, "||Delta|| > beta"
         if self.law.projection is not None and plant.Theta[0] in values:
+            N = next(iter(values.values())).size
+            centre, half = self.box_at(values, N)
             for i in range(sig.p):
-                c = get(sig.theta_c[i]) if sig.theta_c[i] in values else 0.0
-                r = get(sig.theta_r[i]) if sig.theta_r[i] in values else 1.0
+                c, r = float(centre[i][k]), float(half[i][k])
+                if not r > 0:
+                    return False, f"the box's half-width {i} is not > 0"
                 if abs(get(plant.Theta[i]) - c) > r * (1 + 1e-12):
                     return False, f"Theta_{i} is outside the projection box"
         for s in self.symbols:
@@ -279,8 +302,11 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
     climb : int
         Rounds of local maximisation.
     """
-    symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(plant.eta_dd) | {law.sig.t},
-                     key=lambda s: s.name)
+    box = set()
+    if law.projection is not None:
+        box = set().union(*[sp.sympify(b).free_symbols for b in (*law.sig.theta_c, *law.sig.theta_r)])
+    symbols = sorted(f_expr.free_symbols | scale_expr.free_symbols | set(plant.eta_dd) | {law.sig.t} | box
+                     | set(plant.Theta if law.projection is not None else ()), key=lambda s: s.name)
     # One function for both (they share the bound's subexpressions; one CSE pass instead of two).
     fg = numpy_function(symbols, [f_expr, scale_expr])
     f = lambda *args: fg(*args)[0]  # noqa: E731
@@ -318,17 +344,18 @@ def search(f_expr: sp.Expr, scale_expr: sp.Expr, law: ControllerLaw, plant: Plan
         return SearchResult(margin, None, [], "")
     ok, why = sampler.assumptions_hold(vals, k)
     point = {s: float(vals[s][k]) for s in symbols}
-    exact = f_expr.xreplace({s: sp.Float(v, 30) for s, v in point.items()}).evalf(30)
-    if not ok or not (exact.is_real and exact > 0):
-        return SearchResult(margin, None, [], f"the best point failed the re-check ({why}; exact {exact})")
-    contributions = _contributions(f, symbols, point)
-    report = {s.name: v for s, v in point.items()}
     for s in (plant.alpha1, plant.alpha2, plant.alpha, plant.beta):
         if s in vals:
-            report[s.name] = float(vals[s][k])
+            point.setdefault(s, float(vals[s][k]))
+    exact = vdot_from_definitions(law, plant, point) - bound_at(law, plant, point)
+    if not ok or not (exact.is_real and exact > 0):
+        return SearchResult(margin, None, [], f"the best point failed the re-check ({why}; V_dot - bound from the "
+                            f"closed loop's definitions {exact})")
+    contributions = _contributions(f, symbols, {s: point[s] for s in symbols})
+    report = {s.name: v for s, v in point.items()}
     report["V_dot - bound"] = float(exact)
     return SearchResult(margin, report, contributions, f"re-checked: {why}; V_dot - bound = {float(exact):.6g} "
-                        "in 30-digit arithmetic")
+                        "in 30-digit arithmetic, V_dot from the closed loop's definitions")
 
 
 def _norm_bound(A: np.ndarray, exact: np.ndarray) -> np.ndarray:
@@ -379,3 +406,53 @@ def _contributions(f, symbols: list, point: dict, top: int = 12) -> list[tuple[s
     effect = np.abs(vals[1:] - vals[0])
     order = np.argsort(-np.nan_to_num(effect))
     return [(symbols[i].name, float(effect[i])) for i in order[:top] if effect[i] > 0]
+
+
+def vdot_from_definitions(law: ControllerLaw, plant: PlantSymbols, point: dict, digits: int = 30) -> sp.Float:
+    """V_dot at a point from the closed loop's definitions: grad V . (the state's rates).
+
+    The state is (e, e_dot, M_Delta, Theta_hat, alpha_hat, beta_hat); its rates are e_dot,
+    eta_des_ddot - eta_dd with M_eta eta_dd = F (the plant, eq. 5 or 20-21, with the law's
+    tau_eta), M_Delta_dot and the declared update laws. Nothing here is the matrix form the
+    search evaluated: a counterexample is reported only if this value exceeds the bound too.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    point : dict of Symbol to float
+    digits : int
+    """
+    sig = law.sig
+    at = {s: sp.Float(v, digits) for s, v in point.items()}
+    value = lambda e: sp.sympify(e).xreplace(at).evalf(digits)  # noqa: E731
+    n = sig.n
+    M_eta = (sig.M0 + plant.M_Delta).xreplace(at).evalf(digits)
+    F = plant_force(law, plant).xreplace(at).evalf(digits)
+    eta_dd = M_eta.LUsolve(F)
+    rates = {}
+    for i in range(n):
+        rates[sig.e[i]] = value(sig.e_dot[i])
+        rates[sig.e_dot[i]] = value(sig.eta_des_ddot[i]) - eta_dd[i]
+        for j in range(i, n):
+            rates[plant.M_Delta[i, j]] = value(plant.M_Delta_dot[i, j])
+    for k in range(sig.p):
+        rates[sig.Theta_hat[k]] = value(law.Theta_hat_dot[k])
+    rates[sig.alpha_hat] = value(law.alpha_hat_dot)
+    rates[sig.beta_hat] = value(law.beta_hat_dot) if law.uses_beta else sp.S.Zero
+    V = lyapunov_function(law, plant)
+    return sp.Add(*[value(sp.diff(V, x)) * r for x, r in rates.items() if V.has(x)]).evalf(digits)
+
+
+def bound_at(law: ControllerLaw, plant: PlantSymbols, point: dict, digits: int = 30) -> sp.Float:
+    """The claimed bound at a point, in ``digits`` digits.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    point : dict of Symbol to float
+    digits : int
+    """
+    at = {s: sp.Float(v, digits) for s, v in point.items()}
+    return sp.sympify(claimed_bound(law, plant).bound).xreplace(at).evalf(digits)

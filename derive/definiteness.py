@@ -8,13 +8,25 @@ A gain is shown positive definite when it is (recognised from its entries):
   semi-definite remainder (``3 K``, ``K + K2``, ``K + diag(k)``);
 - a matrix whose symbolic Cholesky pivots are all decided > 0 (Sylvester's
   criterion: diagonal matrices of positive symbols, L L^T with L lower
-  triangular and a positive diagonal, numeric positive definite matrices).
+  triangular and a positive diagonal, numeric positive definite matrices);
+- the inverse of a matrix shown positive definite (P^-1: x^T P^-1 x = y^T P y
+  with y = P^-1 x);
+- a congruence Q N Q of a matrix N shown positive definite by a declared
+  positive definite Q (invertible, so x^T Q N Q x = (Q x)^T N (Q x) > 0), which
+  covers P^2 and P Q P.
+
+A matrix that is not symmetric is definite in the sense a quadratic form
+needs (x^T A x > 0) when its symmetric part (A + A^T)/2 is: that part is what
+is decided. A product P Q of two definite matrices is not symmetric, and its
+symmetric part can be indefinite; it is decided like any other matrix.
 
 A matrix of plain symbols with positive diagonal is not enough: nothing then
 bounds its off-diagonal entries, and the verifier refuses it.
 """
 
 from __future__ import annotations
+
+import functools
 
 import sympy as sp
 
@@ -88,7 +100,7 @@ def _combination(A: sp.Matrix, facts: Facts, semi: bool) -> Decision | None:
                         _is_zero(e) for e in R) else ""))
 
 
-def _cholesky(A: sp.Matrix, facts: Facts, semi: bool) -> Decision:
+def _cholesky(A: sp.Matrix, facts: Facts, semi: bool, timeout_ms: int = 4000) -> Decision:
     """Sylvester's criterion through symbolic pivots (positive definite only)."""
     n = A.shape[0]
     if semi:
@@ -108,7 +120,7 @@ def _cholesky(A: sp.Matrix, facts: Facts, semi: bool) -> Decision:
     engines = set()
     for k in range(n):
         pivot = sp.cancel(M[0, 0])
-        d = decide(pivot, "> 0", facts)
+        d = decide(pivot, "> 0", facts, timeout_ms=timeout_ms)
         if not d.proved:
             return Decision(False, d.refuted, d.engine, f"pivot {k} of its Cholesky factorisation "
                             f"({sp.sstr(pivot)[:100]}) is not shown > 0" + (f": {d.detail}" if d.detail else ""))
@@ -120,16 +132,64 @@ def _cholesky(A: sp.Matrix, facts: Facts, semi: bool) -> Decision:
     return Decision(True, False, ", ".join(sorted(engines)), "all Cholesky pivots positive (Sylvester)")
 
 
-def prove_definite(A: sp.Matrix, facts: Facts | None = None, semi: bool = False) -> Decision:
-    """Decide that a symmetric matrix is positive definite (or semi-definite).
+#: Largest size at which inverses and congruences are formed symbolically.
+_INVERT_UP_TO = 4
+
+
+def _inverse(A: sp.Matrix) -> sp.Matrix | None:
+    """A^-1 with cancelled entries, or None (too large, singular).
+
+    Through polynomials: A = N / d with d the entries' common denominator, so
+    A^-1 = d adj(N) / det(N), each entry one polynomial fraction to cancel (cancelling
+    the entries of an elimination's result instead takes minutes at 3 x 3).
+    """
+    if A.shape[0] > _INVERT_UP_TO or not A.free_symbols:
+        return None
+    parts = [sp.fraction(sp.cancel(e)) for e in A]
+    den = functools.reduce(sp.lcm, [d for _, d in parts], sp.S.One)
+    N = A.applyfunc(lambda e: sp.cancel(e * den))
+    det = N.det(method="berkowitz")
+    if det == 0:
+        return None
+    return (N.adjugate(method="berkowitz") * den).applyfunc(lambda e: sp.cancel(e / det))
+
+
+def _by_inverse(A: sp.Matrix, facts: Facts, depth: int) -> Decision | None:
+    inverse = _inverse(A)
+    if inverse is None:
+        return None
+    d = prove_definite(inverse, facts, depth=depth - 1)
+    return Decision(True, False, d.engine, f"its inverse is positive definite ({d.detail})") if d.proved else None
+
+
+def _by_congruence(A: sp.Matrix, facts: Facts, depth: int) -> Decision | None:
+    for Q, kind in declared_matrices(A.free_symbols):
+        if kind != "positive definite" or Q.shape != A.shape:
+            continue
+        if Q.shape[0] > _INVERT_UP_TO:
+            continue
+        adj, det = Q.adjugate(method="berkowitz"), Q.det(method="berkowitz")
+        N = (adj * A * adj).applyfunc(lambda e, det=det: sp.cancel(e / det**2))    # Q^-1 A Q^-1
+        d = prove_definite(N, facts, depth=depth - 1)
+        if d.proved:
+            name = Q[0, 0].name.rsplit("_", 2)[0]
+            return Decision(True, False, d.engine, f"a congruence Q N Q with Q the declared {name} > 0 and N "
+                            f"positive definite ({d.detail})")
+    return None
+
+
+def prove_definite(A: sp.Matrix, facts: Facts | None = None, semi: bool = False, depth: int = 1) -> Decision:
+    """Decide that a matrix is positive definite (or semi-definite) as a quadratic form's weight.
 
     Parameters
     ----------
     A : Matrix
-        Square, of expressions.
+        Square, of expressions; a matrix that is not symmetric is judged by its symmetric part.
     facts : Facts, optional
     semi : bool
         Positive semi-definite instead.
+    depth : int
+        How many inverses and congruences may be nested.
 
     Returns
     -------
@@ -140,14 +200,28 @@ def prove_definite(A: sp.Matrix, facts: Facts | None = None, semi: bool = False)
     if A.shape[0] != A.shape[1]:
         return Decision(False, True, "", f"it is {A.shape[0]} x {A.shape[1]}, not square")
     if not _symmetric(A):
-        return Decision(False, True, "sympy", "it is not symmetric")
+        d = prove_definite(((A + A.T) / 2).applyfunc(sp.cancel), facts, semi, depth)
+        return Decision(d.proved, d.refuted, d.engine, f"it is not symmetric; its symmetric part (A + A^T)/2: "
+                        f"{d.detail}")
     declared = declared_definite(A)
     if declared == "positive definite" or (declared and semi):
         return Decision(True, False, "declaration", f"declared {declared}")
     combination = _combination(A, facts, semi)
     if combination is not None and combination.proved:
         return combination
-    cholesky = _cholesky(A, facts, semi)
+    # Before the pivots (whose signs z3 may spend seconds on): an inverse where the entries are
+    # fractions, a congruence where a declared matrix enters non-linearly.
+    if depth > 0 and not semi:
+        fractions = any(sp.fraction(sp.together(e))[1].free_symbols for e in A)
+        attempts = ((_by_inverse,) if fractions else ()) + ((_by_congruence,) if combination is not None else ())
+        for attempt in attempts:
+            d = attempt(A, facts, depth)
+            if d is not None:
+                return d
+    # Nested inside an inverse or a congruence, pivots of declared matrices' entries are left to a
+    # short z3 budget: they are what the structural rules above exist to avoid.
+    nested = depth < 1 and combination is not None
+    cholesky = _cholesky(A, facts, semi, timeout_ms=300 if nested else 4000)
     if cholesky.proved:
         return cholesky
     return combination if combination is not None else cholesky

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["NormAtoms", "norm_atoms", "normal_form", "is_zero_by_evaluation", "EVALUATION_RANGE"]
+__all__ = ["NormAtoms", "norm_atoms", "normal_form", "is_zero_by_evaluation", "EVALUATION_RANGE", "powers_as_exp"]
 
 #: Random integers for the evaluation are drawn from [-R, R] (or [1, R] for positive symbols).
 EVALUATION_RANGE = 2**62
@@ -65,6 +65,29 @@ def _ratio(q2: sp.Expr, q1: sp.Expr) -> sp.Expr | None:
     return r
 
 
+def powers_as_exp(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every power of a symbolic exponent written a^x = exp(x log a), and every
+    exponential of a sum split, exp(x + y) = exp(x) exp(y): one form for 2^(-t/T) and
+    exp(-t log(2)/T), and for exp(-sigma t + log(delta)) and delta exp(-sigma t).
+
+    Parameters
+    ----------
+    expr : Expr
+    """
+    expr = sp.sympify(expr)
+    if not expr.has(sp.Pow, sp.exp):
+        return expr
+
+    def symbolic_power(e):
+        return e.is_Pow and not e.exp.is_number and not isinstance(e, sp.exp) and e.base is not sp.E
+
+    expr = expr.replace(symbolic_power, lambda e: sp.exp(e.exp * sp.log(e.base)))
+    expr = expr.replace(lambda e: e.is_Pow and e.base is sp.E, lambda e: sp.exp(e.exp))
+    return expr.replace(lambda e: isinstance(e, sp.exp),
+                        lambda e: sp.Mul(*[sp.exp(a) for a in sp.Add.make_args(sp.expand_log(sp.expand(e.args[0]),
+                                                                                               force=False))]))
+
+
 def norm_atoms(expr: sp.Expr) -> NormAtoms:
     """Replace the square roots and other non-rational atoms of ``expr`` by symbols.
 
@@ -72,7 +95,7 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
     ----------
     expr : Expr
     """
-    expr = sp.sympify(expr)
+    expr = powers_as_exp(expr)
     roots: dict = {}
     scaled: dict = {}
     free: dict = {}
@@ -101,10 +124,20 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
         if p not in replace:
             k = p.exp.p  # base^(k/2) = sqrt(base)^k
             replace[p] = replace[sp.sqrt(p.base)] ** k
-    for a in sorted(expr.atoms(sp.Abs), key=lambda e: sp.count_ops(e)):  # |x| = sqrt(x^2) (SymPy's form at n = 1)
-        if a not in replace:
+    # |x| = sqrt(x^2) for real x (SymPy's form of a norm at n = 1): the same atom as sqrt(expand(x^2)),
+    # or a constant multiple of it, whichever way the law wrote it.
+    for a in sorted(expr.atoms(sp.Abs), key=lambda e: sp.count_ops(e)):
+        if a in replace:
+            continue
+        square = a.args[0] ** 2
+        for root, q in roots.items():
+            r = _ratio(square, q)
+            if r is not None:
+                replace[a] = sp.sqrt(r) * root
+                break
+        else:
             symbol = sp.Dummy("a", nonnegative=True)
-            roots[symbol] = a.args[0] ** 2
+            roots[symbol] = square
             replace[a] = symbol
     out = expr.xreplace(replace)
     # exp(k x) for rational k: powers of one atom exp(x), so that exp(-x) exp(x) = 1 survives.

@@ -11,9 +11,13 @@ Two derivations, which must agree (the verifier checks it at small sizes):
 - :func:`vdot_matrix_form`: the same derivative written with matrices, for
   constant symmetric K, M0, Gamma (which the verifier checks the law's are):
 
-      V_dot = 2 e^T K e_dot + S^T (M_eta (eta_des_ddot + e_dot) - F) + 1/2 S^T M_Delta_dot S
-              - alpha_tilde alpha_hat_dot / gamma_a - Theta_tilde^T Gamma^-1 Theta_hat_dot
+      V_dot = e^T (K + K^T) e_dot + S^T (M_eta (eta_des_ddot + e_dot) - F) + 1/2 S^T M_Delta_dot S
+              - alpha_tilde alpha_hat_dot / gamma_a - Theta_tilde^T sym(Gamma^-1) Theta_hat_dot
               [- beta_tilde beta_hat_dot / gamma_b],
+
+  sym(X) = (X + X^T)/2: a quadratic form reads only its matrix's symmetric part, so
+  d/dt (e^T K e) = e^T (K + K^T) e_dot for a gain that is not symmetric (2 e^T K e_dot only
+  for one that is),
 
   with F = tau_eta + d - H0 - zeta Theta_p (Theorem 1, eq. 5) or
   tau_eta - Delta - H0 - zeta Theta_p (Theorem 2, eq. 20-21).
@@ -51,17 +55,24 @@ def time_varying(law: ControllerLaw, plant: PlantSymbols) -> set:
     return out
 
 
+def _sym(X: sp.Matrix) -> sp.Matrix:
+    """The symmetric part (X + X^T)/2 (X itself when it is symmetric entry by entry)."""
+    return X if X == X.T else (X + X.T) / 2
+
+
 def _gamma_inverse(G: sp.Matrix) -> sp.Matrix:
     return G.adjugate() / G.det()
 
 
-def vdot_matrix_form(law: ControllerLaw, plant: PlantSymbols) -> sp.Expr:
+def vdot_matrix_form(law: ControllerLaw, plant: PlantSymbols, Gamma_inv: sp.Matrix | None = None) -> sp.Expr:
     """V_dot in matrix form, eta_dd eliminated (see the module docstring).
 
     Parameters
     ----------
     law : ControllerLaw
     plant : PlantSymbols
+    Gamma_inv : Matrix (p, p), optional
+        Gamma^-1 where it is known otherwise (numbers); by default the adjugate over the determinant.
     """
     sig = law.sig
     S = law.S
@@ -69,9 +80,10 @@ def vdot_matrix_form(law: ControllerLaw, plant: PlantSymbols) -> sp.Expr:
     th_t = plant.Theta - sig.Theta_hat
     a_t = plant.alpha - sig.alpha_hat
     F = plant_force(law, plant)
-    out = (2 * _dot(sig.e, sig.K * sig.e_dot) + _dot(S, M_eta * (sig.eta_des_ddot + sig.e_dot) - F)
+    G_inv = Gamma_inv if Gamma_inv is not None else _gamma_inverse(sig.Gamma)
+    out = (2 * _dot(sig.e, _sym(sig.K) * sig.e_dot) + _dot(S, M_eta * (sig.eta_des_ddot + sig.e_dot) - F)
            + sp.Rational(1, 2) * _dot(S, plant.M_Delta_dot * S) - a_t * law.alpha_hat_dot / sig.gamma_a
-           - _dot(th_t, _gamma_inverse(sig.Gamma) * law.Theta_hat_dot))
+           - _dot(th_t, _sym(G_inv) * law.Theta_hat_dot))
     if law.uses_beta:
         out -= (plant.beta - sig.beta_hat) * law.beta_hat_dot / sig.gamma_b
     return out

@@ -47,7 +47,7 @@ class ControllerSettings:
         Symmetric positive definite.
     Gamma_diag : tuple of float
         Diagonal of Gamma (scalar repeated or one per adapted parameter).
-    gamma_alpha, gamma_beta, rho, delta, sigma, epsilon, dead_zone_width, projection_width : float
+    gamma_alpha, gamma_beta, rho, delta, sigma, c_min, epsilon, dead_zone_width, projection_width : float
         The gains of :data:`auvrac.laws.GAINS`; those the law does not use are 1.
     projection_radius : float
         Half-widths of the projection box, as a fraction of each nominal |Theta_i|
@@ -72,6 +72,7 @@ class ControllerSettings:
     rho: float
     delta: float
     sigma: float
+    c_min: float
     epsilon: float
     dead_zone_width: float
     projection_width: float

@@ -46,7 +46,6 @@ def test_corrected_laws_are_accepted(name):
 
 @pytest.mark.parametrize("erratum, words", [
     ("S_r", "eta_des_dot"),                  # the printed S_r leaves M0 (eta_des_ddot - eta_des_dot)
-    ("c_constant", "exp(-sigma)"),           # delta exp(-sigma) - delta exp(-sigma t)
     ("tau_s_sign", "S0**2/rho"),             # +||S||^2 / rho
 ])
 def test_printed_errata_fail_the_identity_with_a_counterexample(erratum, words):
@@ -54,8 +53,16 @@ def test_printed_errata_fail_the_identity_with_a_counterexample(erratum, words):
     assert not cert.passed
     identity = next(s for s in cert.steps if s.step.startswith("decomposition"))
     assert not identity.passed and words in identity.detail, identity.detail
-    if erratum != "c_constant":  # delta exp(-sigma) - delta exp(-sigma t) is tiny against the other terms
-        assert cert.counterexample is not None and cert.counterexample["V_dot - bound"] > 0
+    assert cert.counterexample is not None and cert.counterexample["V_dot - bound"] > 0
+
+
+@pytest.mark.parametrize("law_name", ["theorem1", "theorem2"])
+def test_printed_c_is_not_integrable(law_name):
+    # c = delta exp(-sigma) is a constant: the pointwise bound holds with it, its integral (eq. 19) does not.
+    cert = declared(law_name, ("c_constant",))
+    assert not cert.passed
+    step = next(s for s in cert.steps if s.step == "c(t) positive and integrable")
+    assert not step.passed and "exp(-sigma)" in step.detail and "does not decay" in step.detail, step.detail
 
 
 def test_printed_gamma_makes_V_indefinite():
