@@ -54,12 +54,21 @@ def load_user_module(path: str | Path, what: str = "a Python file that defines d
     sys.modules[spec.name] = module
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:  # the user's code: anything can happen; report it as theirs
-        where = _user_frames(exc, file)
-        raise UserCodeError(f"{type(exc).__name__}: {exc}" + (f" ({where})" if where else ""),
-                            "correct the file; the error is in its code, not in auvrac",
-                            file=str(file)) from None
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # the user's code: anything can happen (sys.exit too); report it as theirs
+        raise _as_user_error(exc, file, "importing it") from None
     return module
+
+
+def _as_user_error(exc: BaseException, path: Path, doing: str) -> UserCodeError:
+    where = _user_frames(exc, path)
+    if isinstance(exc, SystemExit):
+        what = f"it called sys.exit({exc.code!r}) while {doing}: a law file must not end the program"
+    else:
+        what = f"{type(exc).__name__} while {doing}: {exc}"
+    return UserCodeError(what + (f" ({where})" if where else ""),
+                         "correct the file; the error is in its code, not in auvrac", file=str(path))
 
 
 def call_user(function: Callable, path: str | Path, *args: Any) -> Any:
@@ -75,8 +84,7 @@ def call_user(function: Callable, path: str | Path, *args: Any) -> Any:
     """
     try:
         return function(*args)
-    except Exception as exc:
-        where = _user_frames(exc, Path(path))
-        raise UserCodeError(f"{getattr(function, '__name__', 'the function')} raised "
-                            f"{type(exc).__name__}: {exc}" + (f" ({where})" if where else ""),
-                            "correct the file; the error is in its code, not in auvrac", file=str(path)) from None
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # the user's code: SystemExit and GeneratorExit too are theirs
+        raise _as_user_error(exc, Path(path), f"calling {getattr(function, '__name__', 'the function')}") from None

@@ -6,6 +6,7 @@ runtime (the integrated inequalities along simulated runs).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from collections.abc import Callable
@@ -56,9 +57,12 @@ def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0):
             raise UserCodeError(f"declare(sig) returned {type(law).__name__}, not a ControllerLaw",
                                 "return a ControllerLaw (e.g. dataclasses.replace(theorem2(sig), ...))",
                                 file=str(path))
+        if law.claim_extra is not None:        # the user's code too: its failures are theirs, and a rejection
+            extra = law.claim_extra
+            law = dataclasses.replace(law, claim_extra=lambda *args: call_user(extra, path, *args))
         return law
 
-    return verify_declaration(declared, points=points, seed=seed, source=str(path))
+    return verify_declaration(declared, points=points, seed=seed, source=str(path), workers=worker_count(None))
 
 
 def law_jobs(name: str | None, as_printed: bool) -> list[tuple[str, tuple[str, ...]]]:

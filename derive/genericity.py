@@ -37,7 +37,7 @@ from .binding import bind_to_plant
 from .claims import PlantSymbols, claimed_bound
 from .controllers import ControllerLaw, Signals, signals
 from .decomposition import standard_remainders
-from .matrices import declared_matrices
+from .matrices import declared_matrices, numeric_declarations
 from .obligations import plant_like
 from .vdot import vdot_matrix_form
 
@@ -82,7 +82,7 @@ def numeric_signals(n: int, p: int, rng: np.random.Generator) -> Signals:
         base, t=_f(rng.uniform(0.1, 20)), e=_column(rng, n), e_dot=_column(rng, n), eta_des_dot=_column(rng, n),
         eta_des_ddot=_column(rng, n), zeta=sp.Matrix(n, p, lambda i, j: _f(rng.standard_normal())),
         H0=_column(rng, n), g_eta=_column(rng, n), Theta_hat=_column(rng, p), alpha_hat=_positive(rng),
-        beta_hat=_positive(rng), sat=_f(rng.uniform(0, 1)), K=_pd(rng, n), M0=_pd(rng, n), Gamma=_pd(rng, p),
+        beta_hat=_positive(rng), sat=_f(rng.uniform(0, 1)), K=_pd(rng, n), M0=_pd(rng, n), Gamma=sp.diag(*[_positive(rng) for _ in range(p)]) if p else sp.zeros(0, 0),
         K_lin=sp.Matrix(n, 2 * n, lambda i, j: _f(rng.standard_normal())), theta_c=_column(rng, p),
         theta_r=sp.Matrix([_positive(rng) for _ in range(p)]) if p else sp.zeros(0, 1), **gains)
 
@@ -159,10 +159,12 @@ def _substituted(law: ControllerLaw, values: dict) -> ControllerLaw:
                                dead_zone_beta=sub(law.dead_zone_beta), claim_extra=law.claim_extra)
 
 
-def _declared_at(declared: Callable, n: int, p: int, numeric: Signals) -> ControllerLaw:
-    """The law over the numbers; over symbols, substituted, if the declaration cannot take numbers."""
+def _declared_at(declared: Callable, n: int, p: int, numeric: Signals, rng: np.random.Generator) -> ControllerLaw:
+    """The law over the numbers (its own declared matrices numbers too); over symbols, substituted,
+    if the declaration cannot take numbers."""
     try:
-        return declared(numeric)
+        with numeric_declarations(rng, DIGITS):
+            return declared(numeric)
     except Exception:                                         # noqa: BLE001 - numbers it cannot take
         return declared(signals(n, p))
 
@@ -176,6 +178,8 @@ def _inverse(G: sp.Matrix) -> sp.Matrix:
     """G^-1 of a matrix of numbers, in DIGITS digits (mpmath: SymPy's elimination on Floats is 50 times slower)."""
     if G.shape[0] == 0:
         return sp.zeros(0, 0)
+    if G.is_diagonal():
+        return sp.diag(*[1 / G[i, i] for i in range(G.shape[0])])
     with mpmath.workdps(DIGITS):
         inv = mpmath.inverse(mpmath.matrix([[mpmath.mpf(sp.Float(x, DIGITS)) for x in row] for row in G.tolist()]))
         return sp.Matrix(G.shape[0], G.shape[1], lambda i, j: sp.Float(inv[i, j], DIGITS))
@@ -200,7 +204,7 @@ def check_at(declared: Callable, n: int, p: int, rng: np.random.Generator, slack
         is what must hold, not = 0).
     """
     numeric = numeric_signals(n, p, rng)
-    raw = _declared_at(declared, n, p, numeric)
+    raw = _declared_at(declared, n, p, numeric, rng)
     if not isinstance(raw, ControllerLaw) or raw.tau_eta.shape != (n, 1) or raw.Theta_hat_dot.shape != (p, 1):
         return "the declaration does not return a law of that size"
     values = _own_values(raw, numeric, rng)
@@ -230,8 +234,24 @@ def check_at(declared: Callable, n: int, p: int, rng: np.random.Generator, slack
             f"not {'<= ' if slack else ''}0, at a point where it is {'<= ' if slack else ''}0 at the symbolic sizes")
 
 
-def check_every_size(declared: Callable, slack: bool, seed: int = 0,
-                     sizes: tuple = GENERIC_SIZES) -> tuple[bool, str]:
+#: The declaration, for the forked processes of :func:`check_every_size` (a closure need not pickle).
+_FORKED: list = []
+
+
+def _check_sizes(job: tuple) -> tuple[str, tuple]:
+    """('' or the problem, the size it is at) over a list of sizes, with its own generator."""
+    sizes, slack, seed = job
+    declared = _FORKED[-1]
+    rng = np.random.default_rng(seed)
+    for n, p in sizes:
+        problem = check_at(declared, n, p, rng, slack)
+        if problem:
+            return problem, (n, p)
+    return "", ()
+
+
+def check_every_size(declared: Callable, slack: bool, seed: int = 0, sizes: tuple = GENERIC_SIZES,
+                     workers: int = 1) -> tuple[bool, str]:
     """The declaration at every size of ``sizes``, one numeric point each; (passed, detail).
 
     Parameters
@@ -242,13 +262,25 @@ def check_every_size(declared: Callable, slack: bool, seed: int = 0,
         See :func:`check_at`.
     seed : int
     sizes : tuple of (int, int)
+    workers : int
+        Processes (forked; each takes every ``workers``-th size, with a generator of its own).
     """
-    rng = np.random.default_rng(seed)
-    for n, p in sizes:
-        problem = check_at(declared, n, p, rng, slack)
-        if problem:
-            return False, f"at n={n}, p={p}: {problem}"
-    largest = max(sizes)
-    return True, (f"declared at every n = 1..{largest[0]}, p = 1..{max(p for _, p in sizes)} over random numbers: "
-                  f"V_dot = bound + remainders{' + a slack <= 0' if slack else ''} to {DIGITS - 10} digits, every "
-                  "remainder <= 0, K and Gamma definite, no plant quantity read, at each")
+    chunks = [(tuple(sizes[k::workers]), slack, seed * 1000 + k) for k in range(max(1, workers))]
+    _FORKED.append(declared)
+    try:
+        if workers > 1:
+            import multiprocessing
+
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                results = pool.map(_check_sizes, chunks)
+        else:
+            results = [_check_sizes(chunks[0])]
+    finally:
+        _FORKED.pop()
+    failed = sorted((size, problem) for problem, size in results if problem)
+    if failed:
+        (n, p), problem = failed[0]
+        return False, f"at n={n}, p={p}: {problem}"
+    return True, (f"declared at every n = 1..{max(n for n, _ in sizes)}, p = 1..{max(p for _, p in sizes)} over "
+                  f"random numbers: V_dot = bound + remainders{' + a slack <= 0' if slack else ''} to "
+                  f"{DIGITS - 10} digits, every remainder <= 0, K and Gamma definite, no plant quantity read, at each")

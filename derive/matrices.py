@@ -11,12 +11,69 @@ assumptions.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
+import numpy as np
 import sympy as sp
 
-__all__ = ["positive_definite_matrix", "symmetric_matrix", "declared_definite", "declared_matrices"]
+__all__ = ["positive_definite_matrix", "symmetric_matrix", "declared_definite", "declared_matrices",
+           "numeric_declarations", "principal_minors", "declared_blocks"]
 
 #: Upper-triangle symbols -> (matrix, "positive definite" or "positive semi-definite").
 _DECLARED: dict[tuple[sp.Symbol, ...], tuple[sp.Matrix, str]] = {}
+#: While a declaration is evaluated at numbers (derive/genericity.py): the generator and the digits.
+_NUMERIC: list[tuple[np.random.Generator, int]] = []
+
+
+@contextlib.contextmanager
+def numeric_declarations(rng: np.random.Generator, digits: int) -> Iterator[None]:
+    """Within: the matrices a law declares are random numbers under their declaration.
+
+    A positive (semi-)definite matrix is then A A^T / n + I/2, a symmetric one has random
+    entries (its diagonal positive where declared so): what
+    :mod:`~auvrac.derive.genericity` needs to evaluate a declaration at every size without
+    multiplying matrices of symbols the law builds for itself (P Q P at p = 12).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    digits : int
+        Precision of the numbers (SymPy Floats).
+    """
+    _NUMERIC.append((rng, digits))
+    try:
+        yield
+    finally:
+        _NUMERIC.pop()
+
+
+def _numeric(n: int, definite: bool, positive_diagonal: bool) -> sp.Matrix:
+    rng, digits = _NUMERIC[-1]
+    A = rng.standard_normal((n, n))
+    P = A @ A.T / max(n, 1) + 0.5 * np.eye(n) if definite else (A + A.T) / 2
+    if positive_diagonal and not definite:
+        np.fill_diagonal(P, np.abs(np.diag(P)) + 0.1)
+    return sp.Matrix(n, n, lambda i, j: sp.Float(float(P[min(i, j), max(i, j)]), digits))
+
+
+def principal_minors(M: sp.Matrix, up_to: int = 3) -> list[sp.Expr]:
+    """The principal minors of M of order <= ``up_to`` on the indices its entries use (Sylvester: all > 0
+    for a positive definite M). For the sign engine, which does not know a declared matrix is definite.
+
+    Parameters
+    ----------
+    M : Matrix
+    up_to : int
+    """
+    import itertools
+
+    n = M.shape[0]
+    out = []
+    for k in range(1, min(up_to, n) + 1):
+        for idx in itertools.combinations(range(n), k):
+            out.append(M.extract(list(idx), list(idx)).det(method="berkowitz"))
+    return out
 
 
 def symmetric_matrix(name: str, n: int, positive_diagonal: bool = False) -> sp.Matrix:
@@ -31,6 +88,8 @@ def symmetric_matrix(name: str, n: int, positive_diagonal: bool = False) -> sp.M
     positive_diagonal : bool
         declare the diagonal symbols positive (this alone does not make the matrix definite)
     """
+    if _NUMERIC:
+        return _numeric(n, False, positive_diagonal)
     entries = {}
     for i in range(n):
         for j in range(i, n):
@@ -62,6 +121,8 @@ def positive_definite_matrix(name: str, n: int, semi: bool = False) -> sp.Matrix
         Its diagonal symbols are positive (nonnegative when ``semi``), as a
         positive (semi-)definite matrix's must be.
     """
+    if _NUMERIC:
+        return _numeric(n, True, True)
     entries = {}
     for i in range(n):
         for j in range(i, n):
@@ -98,4 +159,24 @@ def declared_matrices(symbols: set) -> list[tuple[sp.Matrix, str]]:
         if any(keys < other for other, _, _ in found):
             continue
         out.append((M, kind))
+    return out
+
+
+def declared_blocks(symbols: set) -> list[tuple[sp.Matrix, str]]:
+    """The principal blocks of declared matrices on the indices whose off-diagonal entries occur in ``symbols``.
+
+    Each block once (a declared matrix and its leading blocks share their symbols' names), with its
+    declared kind; what :meth:`~auvrac.derive.signs.Z3Problem.add_definiteness` constrains.
+    """
+    out, seen = [], set()
+    for key, (M, kind) in _DECLARED.items():
+        n = M.shape[0]
+        idx = sorted({k for i in range(n) for j in range(i + 1, n) if M[i, j] in symbols for k in (i, j)})
+        if not idx:
+            continue
+        block = M.extract(idx, idx)
+        marker = tuple(block)
+        if marker not in seen:
+            seen.add(marker)
+            out.append((block, kind))
     return out

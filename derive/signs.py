@@ -257,9 +257,21 @@ class Z3Problem:
             return z3.Not(self.expr(e.args[0]))
         return self._atom(e)
 
+    def add_definiteness(self) -> None:
+        """For each declared positive (semi-)definite matrix whose off-diagonal entries occur: its
+        principal minors of order <= 3 on the indices that occur, > 0 (>= 0): what z3 needs to know
+        that P_00 P_11 - P_01^2, a denominator of P^-1, is not zero."""
+        from .matrices import declared_blocks, principal_minors
+
+        for block, kind in declared_blocks(set(self.vars)):
+            for minor in principal_minors(block):
+                v = self.expr(minor)
+                self.constraints.append(v > 0 if kind == "positive definite" else v >= 0)
+
     def check(self, claims: Iterable, timeout_ms: int = 4000) -> tuple[str, object]:
         """``"proved"``, ``"refuted"`` or ``"unknown"`` for the conjunction of ``claims``, and a model."""
         translated = [self.expr(c) for c in claims]
+        self.add_definiteness()
         solver = z3.Solver()
         solver.set("timeout", timeout_ms)
         solver.add(*self.constraints)

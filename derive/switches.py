@@ -87,15 +87,25 @@ def _norm_atoms(w: sp.Expr, signals: set) -> list[tuple[sp.Expr, sp.Expr]]:
 
 
 def _threshold(w_r: sp.Expr, r: sp.Symbol) -> sp.Expr | None:
-    """X where a branch of a Piecewise in ``w_r`` whose value is 1 holds for r >= X (or r > X)."""
+    """X where a branch of a Piecewise in ``w_r`` whose value is 1 holds for r >= X (or r > X).
+
+    The branch's condition is solved for r where it is linear in it (a r + b >= 0 gives
+    X = -b / a; the verifier then decides that w = 1 for r >= X, which fails if a < 0).
+    """
     for pw in w_r.atoms(sp.Piecewise):
         for value, cond in pw.args:
             if sp.simplify(value - 1) != 0:
                 continue
-            if isinstance(cond, (sp.GreaterThan, sp.StrictGreaterThan)) and cond.lhs == r and not cond.rhs.has(r):
-                return cond.rhs
-            if isinstance(cond, (sp.LessThan, sp.StrictLessThan)) and cond.rhs == r and not cond.lhs.has(r):
-                return cond.lhs
+            if isinstance(cond, (sp.GreaterThan, sp.StrictGreaterThan)):
+                f = cond.lhs - cond.rhs
+            elif isinstance(cond, (sp.LessThan, sp.StrictLessThan)):
+                f = cond.rhs - cond.lhs
+            else:
+                continue
+            a = sp.diff(f, r)
+            if a == 0 or a.has(r):
+                continue
+            return sp.simplify(r - f / a)
     return None
 
 

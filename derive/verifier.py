@@ -177,7 +177,8 @@ def _user_remainders(law: ControllerLaw, plant: PlantSymbols) -> list:
         return []
     result = law.claim_extra(law, plant)
     if not (isinstance(result, tuple) and len(result) == 2):
-        raise TypeError(f"claim_extra returned {type(result).__name__}, not (bound_terms, [LemmaInstance, ...])")
+        raise TypeError(f"the law's claim_extra returned a {type(result).__name__}, not (bound_terms, "
+                        "[LemmaInstance, ...])")
     sp.sympify(result[0])
     return list(result[1])
 
@@ -185,9 +186,10 @@ def _user_remainders(law: ControllerLaw, plant: PlantSymbols) -> list:
 def _decomposition(size: _Size) -> None:
     """Step 8 at one size: the claim, the remainders and each lemma's hypotheses (the identity comes later)."""
     law, plant = size.law, size.plant
+    user = _user_remainders(law, plant)            # first: a claim_extra of the wrong kind is named as such
     claim = claimed_bound(law, plant)
     size.claim, size.bound = claim.text, claim.bound
-    size.remainders = standard_remainders(law, plant) + _user_remainders(law, plant)
+    size.remainders = standard_remainders(law, plant) + user
     total = sum((r.remainder for r in size.remainders if isinstance(r, LemmaInstance)), sp.S.Zero)
     size.residual = size.Vdot - claim.bound - total
     context = lemma_context(plant, size.facts, law)
@@ -286,7 +288,7 @@ def _search_step(main: _Size, points: int, seed: int, climb: int):
 
 
 def _verify_sizes(raws: list, canonicals: list, points: int, seed: int, climb: int,
-                  declared: Callable | None = None) -> Certificate:
+                  declared: Callable | None = None, workers: int = 1) -> Certificate:
     t0 = time.perf_counter()
     sizes = [_check_size(raw, canonical) for raw, canonical in zip(raws, canonicals, strict=True)]
     slack = _identities(sizes, seed)
@@ -301,7 +303,7 @@ def _verify_sizes(raws: list, canonicals: list, points: int, seed: int, climb: i
     if result is not None:
         cert.counterexample, cert.contributions, cert.margin = result.point, result.contributions, result.margin
     if declared is not None and cert.passed:
-        ok, detail = _generic(declared, slack is not None, seed)
+        ok, detail = _generic(declared, slack is not None, seed, workers)
         cert.steps.append(StepResult("every size up to n = 6, p = 12", ok, detail, "evaluation at numeric points",
                                      "numeric (40 digits)"))
     cert.claim = main.claim or cert.claim or "(the law is not well formed)"
@@ -312,9 +314,9 @@ def _verify_sizes(raws: list, canonicals: list, points: int, seed: int, climb: i
     return cert
 
 
-def _generic(declared: Callable, slack: bool, seed: int) -> tuple[bool, str]:
+def _generic(declared: Callable, slack: bool, seed: int, workers: int) -> tuple[bool, str]:
     try:
-        return check_every_size(declared, slack, seed, GENERIC_SIZES)
+        return check_every_size(declared, slack, seed, GENERIC_SIZES, workers)
     except Exception as exc:                                    # noqa: BLE001 - a user's law: anything
         return False, f"could not be decided: {type(exc).__name__}: {str(exc)[:300]}"
 
@@ -344,7 +346,7 @@ def verify(law: ControllerLaw, points: int = 10_000, seed: int = 0, climb: int =
 
 
 def verify_declaration(declared: Callable[[object], ControllerLaw], points: int = 10_000, seed: int = 0,
-                       source: str = "", sizes: tuple = SIZES, climb: int = 20) -> Certificate:
+                       source: str = "", sizes: tuple = SIZES, climb: int = 20, workers: int = 1) -> Certificate:
     """Verify ``declared(sig)`` at every size of ``sizes`` (n, p), then up to (6, 12); see the module docstring.
 
     Parameters
@@ -361,6 +363,8 @@ def verify_declaration(declared: Callable[[object], ControllerLaw], points: int 
         The symbolic sizes.
     climb : int
         Rounds of local maximisation.
+    workers : int
+        Processes for the numeric sizes (forked; 1 in a worker of a pool of laws).
 
     Returns
     -------
@@ -368,7 +372,7 @@ def verify_declaration(declared: Callable[[object], ControllerLaw], points: int 
     """
     canonicals = [signals(n, p) for n, p in sizes]
     raws = [declared(signals(n, p)) for n, p in sizes]
-    cert = _verify_sizes(raws, canonicals, points, seed, climb, declared)
+    cert = _verify_sizes(raws, canonicals, points, seed, climb, declared, workers)
     if source:
         cert.assumptions.append(f"declared in {source}")
     return cert

@@ -3,7 +3,7 @@
 The mutation tests are the test that the verifier can fail: every mutant is a
 plausible mistake in a law (a sign, a dropped term, a wrong update law, an
 adaptation removed, a wrong gain relation), and each must be rejected. The
-catalogue in tests/verifier_laws.py holds laws of one's own, each with its
+catalogue in tests/verifier_laws/ holds laws of one's own, each with its
 expected verdict and the argument for it.
 """
 
