@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["NormAtoms", "norm_atoms", "normal_form", "is_zero_by_evaluation", "EVALUATION_RANGE", "powers_as_exp"]
+__all__ = ["NormAtoms", "norm_atoms", "normal_form", "is_zero_by_evaluation", "EVALUATION_RANGE", "powers_as_exp",
+           "exact_numbers"]
 
 #: Random integers for the evaluation are drawn from [-R, R] (or [1, R] for positive symbols).
 EVALUATION_RANGE = 2**62
@@ -88,6 +89,13 @@ def powers_as_exp(expr: sp.Expr) -> sp.Expr:
                                                                                                force=False))]))
 
 
+def exact_numbers(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every Float the exact rational of its binary value (0.3 K stays 0.3 K, exactly)."""
+    expr = sp.sympify(expr)
+    floats = expr.atoms(sp.Float)
+    return expr.xreplace({f: sp.Rational(float(f)) if f.is_finite else f for f in floats}) if floats else expr
+
+
 def norm_atoms(expr: sp.Expr) -> NormAtoms:
     """Replace the square roots and other non-rational atoms of ``expr`` by symbols.
 
@@ -95,7 +103,7 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
     ----------
     expr : Expr
     """
-    expr = powers_as_exp(expr)
+    expr = powers_as_exp(exact_numbers(expr))
     roots: dict = {}
     scaled: dict = {}
     free: dict = {}

@@ -34,8 +34,8 @@ class SwitchRegion:
         ``||e||``, ``||S||``, ``||e_dot||`` or ``sqrt(...)``.
     w_r : Expr
         The switch with its norm replaced by ``r``.
-    threshold : Expr or None
-        w = 1 is claimed wherever r >= threshold.
+    threshold : tuple of (Expr, bool) or None
+        w = 1 is claimed wherever r >= X (r > X where the flag says strict) for each (X, flag).
     saturation : bool
         And no actuator saturated.
     """
@@ -43,22 +43,22 @@ class SwitchRegion:
     r: sp.Symbol | None
     norm_text: str
     w_r: sp.Expr
-    threshold: sp.Expr | None
+    threshold: tuple | None
     saturation: bool
 
     @property
     def text(self) -> str:
         """The region in words."""
         parts = []
-        if self.threshold is not None:
-            parts.append(f"{self.norm_text} >= {sp.sstr(self.threshold)}")
+        for X, strict in self.threshold or ():
+            parts.append(f"{self.norm_text} {'>' if strict else '>='} {sp.sstr(X)}")
         if self.saturation:
             parts.append("no actuator saturated")
         return " and ".join(parts) or "everywhere"
 
     def assumptions(self) -> list:
         """The region as relations on ``r`` (empty where it is everywhere)."""
-        return [sp.GreaterThan(self.r, self.threshold)] if self.threshold is not None else []
+        return [(sp.StrictGreaterThan if strict else sp.GreaterThan)(self.r, X) for X, strict in self.threshold or ()]
 
 
 def _norm_name(q: sp.Expr, law: ControllerLaw) -> str:
@@ -86,26 +86,56 @@ def _norm_atoms(w: sp.Expr, signals: set) -> list[tuple[sp.Expr, sp.Expr]]:
     return sorted(found, key=lambda x: -sp.count_ops(x[0]))
 
 
-def _threshold(w_r: sp.Expr, r: sp.Symbol) -> sp.Expr | None:
-    """X where a branch of a Piecewise in ``w_r`` whose value is 1 holds for r >= X (or r > X).
+def _linear_threshold(cond, r: sp.Symbol) -> tuple[sp.Expr, bool] | None:
+    """(X, strict) with ``cond`` equivalent to r >= X (r > X if strict), for a relation linear in r with
+    a positive slope (a negative one is left to the verifier, which then fails to show w = 1 there)."""
+    if isinstance(cond, (sp.GreaterThan, sp.StrictGreaterThan)):
+        f = cond.lhs - cond.rhs
+    elif isinstance(cond, (sp.LessThan, sp.StrictLessThan)):
+        f = cond.rhs - cond.lhs
+    else:
+        return None
+    a = sp.diff(f, r)
+    if a == 0 or a.has(r):
+        return None
+    return sp.simplify(r - f / a), isinstance(cond, (sp.StrictGreaterThan, sp.StrictLessThan))
 
-    The branch's condition is solved for r where it is linear in it (a r + b >= 0 gives
-    X = -b / a; the verifier then decides that w = 1 for r >= X, which fails if a < 0).
+
+def _conjunction(conds: list, r: sp.Symbol) -> tuple | None:
+    """The thresholds of a conjunction of relations on r, the weaker ones dropped where SymPy sees it."""
+    out = []
+    for c in conds:
+        parts = c.args if isinstance(c, sp.And) else (c,)
+        for part in parts:
+            t = _linear_threshold(part, r)
+            if t is None:
+                return None
+            out.append(t)
+    kept = [t for t in out if not any(o is not t and (o[0] - t[0]).is_positive for o in out)]
+    return tuple(dict.fromkeys(kept)) or None
+
+
+def _threshold(w_r: sp.Expr, r: sp.Symbol) -> tuple | None:
+    """The thresholds ((X, strict), ...) of the branch of ``w_r`` whose value is 1: w = 1 claimed where
+    r >= X (r > X if strict) for each.
+
+    Max, Min and Heaviside are written as Piecewise first; a condition is solved for r where
+    it is linear in it (a r + b >= 0 gives X = -b / a); a conjunction gives one threshold per
+    relation (the weaker dropped where SymPy decides it). A last branch ``(1, True)`` holds
+    where the conditions before it fail: ``(0, r <= epsilon), (1, True)`` gives r > epsilon.
     """
+    w_r = w_r.rewrite(sp.Piecewise) if w_r.has(sp.Max, sp.Min, sp.Heaviside) else w_r
+    w_r = sp.piecewise_fold(w_r)
     for pw in w_r.atoms(sp.Piecewise):
+        previous = []
         for value, cond in pw.args:
-            if sp.simplify(value - 1) != 0:
-                continue
-            if isinstance(cond, (sp.GreaterThan, sp.StrictGreaterThan)):
-                f = cond.lhs - cond.rhs
-            elif isinstance(cond, (sp.LessThan, sp.StrictLessThan)):
-                f = cond.rhs - cond.lhs
-            else:
-                continue
-            a = sp.diff(f, r)
-            if a == 0 or a.has(r):
-                continue
-            return sp.simplify(r - f / a)
+            if sp.simplify(value - 1) == 0:
+                conds = [p.negated for p in previous] if cond is sp.true else [cond]
+                if all(isinstance(c, sp.core.relational.Relational) or isinstance(c, sp.And) for c in conds):
+                    found = _conjunction(conds, r)
+                    if found:
+                        return found
+            previous.append(cond)
     return None
 
 
@@ -128,5 +158,6 @@ def switch_region(law: ControllerLaw, w: sp.Expr) -> SwitchRegion:
         w_r = w.xreplace({atom: r})
         if w_r.free_symbols & signals:
             continue                    # the switch reads the signals through more than this norm
-        return SwitchRegion(r, _norm_name(square, law), w_r, _threshold(w_r, r), saturation)
+        w_one = w_r.xreplace({sig.sat: 0}) if saturation else w_r     # where no actuator saturates
+        return SwitchRegion(r, _norm_name(square, law), w_r, _threshold(w_one, r), saturation)
     return SwitchRegion(None, "", w, None, saturation)

@@ -317,3 +317,51 @@ CASES = [
          "a singular draw)", "Gamma positive definite"),
     Case("K of fresh negative symbols", fresh_negative_K, False, "K < 0", "K positive definite"),
 ]
+
+
+# --------------------------------------------------------------------------- switches and norms written otherwise
+
+def ramp_by_min_max(sig):
+    law = remark5(sig)
+    w = sp.Min(1, sp.Max(0, (norm(sig.e) - sig.epsilon) / sig.width))
+    return dataclasses.replace(law, dead_zone_beta=w, beta_hat_dot=sig.gamma_b * w * norm(law.S))
+
+
+def ramp_by_min_max_above_one(sig):
+    law = remark5(sig)
+    w = sp.Min(2, sp.Max(0, (norm(sig.e) - sig.epsilon) / sig.width))
+    return dataclasses.replace(law, dead_zone_beta=w, beta_hat_dot=sig.gamma_b * w * norm(law.S))
+
+
+def discontinuous_dead_zone(sig):
+    # The paper's own Remark 5: beta_hat adapts only outside ||e|| <= epsilon, a jump at the radius.
+    law = remark5(sig)
+    w = sp.Piecewise((0, norm(sig.e) <= sig.epsilon), (1, True))
+    return dataclasses.replace(law, dead_zone_beta=w, beta_hat_dot=sig.gamma_b * w * norm(law.S))
+
+
+def matrix_norm_method(sig):
+    law = theorem2(sig)
+    S, S_r = law.S, law.S_r
+    nS, nSr = S.norm(), S_r.norm()
+    tau_a = sig.zeta * sig.Theta_hat + sig.alpha_hat * (S / 2 + sig.alpha_hat * S * nSr**2
+                                                        / (sig.alpha_hat * nSr * nS + law.c))
+    tau_a += sig.beta_hat**2 * S / (nS * sig.beta_hat + law.c)
+    return dataclasses.replace(law, tau_eta=sig.K * S + sig.M0 * S_r + sig.H0 + tau_a,
+                               alpha_hat_dot=sig.gamma_a * ((S.T * S)[0] / 2 + nSr * nS),
+                               beta_hat_dot=sig.gamma_b * nS)
+
+
+def float_gains(sig):
+    return theorem1(_rebind(sig, K=0.3 * sig.K, Gamma=2.5 * sig.Gamma, gamma_a=0.1 * sig.gamma_a))
+
+
+CASES += [
+    Case("dead zone as min(1, max(0, ...))", ramp_by_min_max, True, "a C^0 ramp: in [0, 1], 1 wherever ||e|| >= "
+         "epsilon + width"),
+    Case("dead zone as min(2, max(0, ...))", ramp_by_min_max_above_one, False, "reaches 2 outside the zone",
+         "dead-zone switch"),
+    Case("dead zone with a jump (the paper's)", discontinuous_dead_zone, True, "0 inside ||e|| <= epsilon, 1 outside"),
+    Case("norms by Matrix.norm()", matrix_norm_method, True, "sqrt(|x_i|^2 + ...) = sqrt(x^T x) for real x"),
+    Case("gains scaled by floats", float_gains, True, "0.3 K, 2.5 Gamma, 0.1 gamma_a: binary fractions, exact"),
+]
