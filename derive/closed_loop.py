@@ -54,6 +54,7 @@ from auvrac.laws import GAINS, law_info
 from auvrac.vehicle import Vehicle
 
 from .actuators import actuator_model, allocation_matrix, in_loop_allocation
+from .angles import angle_error
 from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, declare, signals
 from .environment import current, disturbance
@@ -245,7 +246,7 @@ def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, ka
     lets = gravity + (
         Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
         Let(sig.H0, value=H0),
-        Let(sig.e, value=eta_des - eta),
+        Let(sig.e, value=angle_error(eta_des, eta)),                     # the heading the short way
         Let(sig.e_dot, value=eta_des_dot - eta_dot),
         Let(sig.eta_des_dot, value=eta_des_dot),
         Let(sig.eta_des_ddot, value=eta_des_ddot),
@@ -438,7 +439,7 @@ def _output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_et
         Port("tau", tau_plant, TAU_UNITS, "body-frame force on the plant (achieved by the actuators)"),
         Port("tau_cmd", tau_sym, TAU_UNITS, "body-frame force the law commands, J^T tau_eta"),
         Port("tau_eta", tau_eta_sym, TAU_UNITS + " (earth frame)", "paper eq. 6"),
-        Port("e", sig.e, ETA_UNITS, "eta_des - eta"),
+        Port("e", sig.e, ETA_UNITS, "eta_des - eta, yaw wrapped into (-pi, pi]"),
         Port("e_dot", sig.e_dot, RATES, "eta_des_dot - eta_dot"),
         Port("S", law.S, RATES, "e_dot + e"),
         Port("S_r", law.S_r, ACCELERATIONS, "eta_des_ddot + e_dot"),

@@ -67,6 +67,12 @@ def _positive(rng: np.random.Generator) -> sp.Float:
     return _f(rng.lognormal(0, 0.5))
 
 
+def _diagonal(rng: np.random.Generator, k: int) -> sp.Matrix:
+    """A positive diagonal matrix: Gamma at the numeric sizes (its structure is the symbolic sizes' business,
+    and a diagonal one makes p = 12 three times cheaper to evaluate)."""
+    return sp.diag(*[_positive(rng) for _ in range(k)]) if k else sp.zeros(0, 0)
+
+
 def numeric_signals(n: int, p: int, rng: np.random.Generator) -> Signals:
     """The signals of :func:`~auvrac.derive.controllers.signals` as random numbers under the assumptions.
 
@@ -82,7 +88,7 @@ def numeric_signals(n: int, p: int, rng: np.random.Generator) -> Signals:
         base, t=_f(rng.uniform(0.1, 20)), e=_column(rng, n), e_dot=_column(rng, n), eta_des_dot=_column(rng, n),
         eta_des_ddot=_column(rng, n), zeta=sp.Matrix(n, p, lambda i, j: _f(rng.standard_normal())),
         H0=_column(rng, n), g_eta=_column(rng, n), Theta_hat=_column(rng, p), alpha_hat=_positive(rng),
-        beta_hat=_positive(rng), sat=_f(rng.uniform(0, 1)), K=_pd(rng, n), M0=_pd(rng, n), Gamma=sp.diag(*[_positive(rng) for _ in range(p)]) if p else sp.zeros(0, 0),
+        beta_hat=_positive(rng), sat=_f(rng.uniform(0, 1)), K=_pd(rng, n), M0=_pd(rng, n), Gamma=_diagonal(rng, p),
         K_lin=sp.Matrix(n, 2 * n, lambda i, j: _f(rng.standard_normal())), theta_c=_column(rng, p),
         theta_r=sp.Matrix([_positive(rng) for _ in range(p)]) if p else sp.zeros(0, 1), **gains)
 

@@ -169,7 +169,7 @@ def declared_blocks(symbols: set) -> list[tuple[sp.Matrix, str]]:
     declared kind; what :meth:`~auvrac.derive.signs.Z3Problem.add_definiteness` constrains.
     """
     out, seen = [], set()
-    for key, (M, kind) in _DECLARED.items():
+    for M, kind in _DECLARED.values():
         n = M.shape[0]
         idx = sorted({k for i in range(n) for j in range(i + 1, n) if M[i, j] in symbols for k in (i, j)})
         if not idx:

@@ -4,7 +4,8 @@ eta_des = x_f + m(t), with
 
 - x_f the state of a third-order reference filter per axis (Fossen 2021
   eq. 12.12): x_f''' = W^3 (r - x_f) - (2 Z + I) W x_f'' - (2 Z + I) W^2 x_f',
-  driven by the set-point r (constant on each segment of the run);
+  driven by the set-point r (constant on each segment of the run), with r - x_f
+  the short way round in yaw (derive/angles.py);
 - m(t) = sum_k A_k sin(w_k t + phi_k) per axis (:data:`MULTISINE_COMPONENTS`
   components), zero by default, a persistently exciting reference when set.
 
@@ -16,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
+
+from .angles import angle_error
 
 __all__ = ["MULTISINE_COMPONENTS", "Reference", "reference"]
 
@@ -73,7 +76,9 @@ def reference(t: sp.Symbol, x_f: sp.Matrix, x_f_dot: sp.Matrix, x_f_ddot: sp.Mat
         multi-sine
     """
     W, Z, I6 = sp.diag(*omega), sp.diag(*zeta), sp.eye(6)
-    x_f_dddot = W**3 * (setpoint - x_f) - (2 * Z + I6) * W * x_f_ddot - (2 * Z + I6) * W**2 * x_f_dot
+    # The distance to the set-point, the heading the short way round (derive/angles.py).
+    to_go = angle_error(setpoint, x_f)
+    x_f_dddot = W**3 * to_go - (2 * Z + I6) * W * x_f_ddot - (2 * Z + I6) * W**2 * x_f_dot
     m = sp.zeros(6, 1)
     m_dot = sp.zeros(6, 1)
     m_ddot = sp.zeros(6, 1)

@@ -102,8 +102,19 @@ def _allocation_residual(signals: dict) -> float:
     return worst
 
 
+_AXES = ("x (surge)", "y (sway)", "z (heave)", "roll", "pitch", "yaw")
+_FORCE_AXES = ("X (surge)", "Y (sway)", "Z (heave)", "K (roll)", "M (pitch)", "N (yaw)")
+
+
+def _largest(v: np.ndarray, k: int, names: tuple, offset: int, unit: str) -> str:
+    """The component of v[:, k] of largest magnitude, named: ``"N (yaw) = -1.01e+06 N m"``."""
+    col = np.nan_to_num(v[:, k], nan=np.inf)
+    i = int(np.argmax(np.abs(col)))
+    return f"{names[offset + i]} = {v[i, k]:.3g} {unit}"
+
+
 def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[int, int, str]:
-    """The first output index past a limit, its status and message (keep, 0, '' if none)."""
+    """The first output index past a limit, its status and a message naming the axis (keep, 0, '' if none)."""
     layout = loop.loop.layout("x")
     eta, nu = layout.get(X, "eta"), layout.get(X, "nu")
     g = guard_limits(loop.scenario, loop.vehicle)
@@ -111,25 +122,31 @@ def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[i
     with np.errstate(over="ignore", invalid="ignore"):  # norms of 1e300 overflow to inf: past the bound
         norms = {k: np.linalg.norm(v, axis=0) for k, v in (("force", tau[:3]), ("moment", tau[3:]),
                                                            ("speed", nu[:3]), ("rate", nu[3:]))}
+    bad_state = ~np.all(np.isfinite(X), axis=0) | ~np.all(np.isfinite(tau), axis=0)
     checks = [
-        (2, ~np.all(np.isfinite(X), axis=0) | ~np.all(np.isfinite(tau), axis=0), "the state became non-finite"),
-        (1, np.abs(eta[4]) > g["pitch"], f"|pitch| passed the limit of {np.rad2deg(g['pitch']):.1f} "
-                                         "deg (T_zyx is singular at 90 deg)"),
-        (3, np.any(np.abs(e[3:]) > g["attitude_error"], axis=0), "an attitude error passed 180 deg (the vehicle "
-                                                                 "turned over or spun away from its reference)"),
-        (4, norms["force"] > g["force"],
-         f"the control force passed {g['force']:.3g} N (1000 times the weight)"),
-        (4, norms["moment"] > g["moment"],
-         f"the control moment passed {g['moment']:.3g} N m"),
+        (2, bad_state, lambda k: "the state became non-finite" + (
+            f" ({', '.join(n for n, v in zip(_AXES, X[:6, k], strict=True) if not np.isfinite(v))} first)"
+            if not np.all(np.isfinite(X[:6, k])) else "")),
+        (1, np.abs(eta[4]) > g["pitch"], lambda k: f"|pitch| passed the limit of {np.rad2deg(g['pitch']):.1f} deg "
+                                                   f"({np.rad2deg(eta[4, k]):.1f} deg; T_zyx is singular at 90 deg)"),
+        (3, np.any(np.abs(e[3:]) > g["attitude_error"], axis=0),
+         lambda k: f"the {_largest(np.rad2deg(e[3:]), k, _AXES, 3, 'deg')} error passed 180 deg (the vehicle "
+                   "turned over or spun away from its reference)"),
+        (4, norms["force"] > g["force"], lambda k: f"the control force passed {g['force']:.3g} N (1000 times the "
+                                                   f"weight): {_largest(tau[:3], k, _FORCE_AXES, 0, 'N')}"),
+        (4, norms["moment"] > g["moment"], lambda k: f"the control moment passed {g['moment']:.3g} N m: "
+                                                     f"{_largest(tau[3:], k, _FORCE_AXES, 3, 'N m')}"),
         (4, (norms["speed"] > g["speed"]) | (norms["rate"] > g["rate"]),
-         f"a velocity passed {g['speed']:g} m/s or {g['rate']:g} rad/s"),
+         lambda k: f"a velocity passed {g['speed']:g} m/s or {g['rate']:g} rad/s: "
+                   f"{_largest(nu[:3], k, ('u', 'v', 'w'), 0, 'm/s')}, "
+                   f"{_largest(nu[3:], k, ('p', 'q', 'r'), 0, 'rad/s')}"),
     ]
-    first, status, message = keep, 0, ""
+    first, status, describe = keep, 0, None
     for code, bad, text in checks:
         hits = np.flatnonzero(bad[:keep])
         if hits.size and hits[0] < first:
-            first, status, message = int(hits[0]), code, text
-    return first, status, message
+            first, status, describe = int(hits[0]), code, text
+    return first, status, describe(first) if describe is not None else ""
 
 
 def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
