@@ -7,7 +7,7 @@ Stages, each importable alone and depending only on the one before it:
 - :mod:`auvrac.generated`: the committed C sources and manifests.
 - :mod:`auvrac.runtime` (CasADi, NumPy): load compiled code, simulate.
 
-The command line (:mod:`auvrac.cli`) and the facade below are the glue that
+The command line (:mod:`auvrac.app.cli`) and the facade below are the glue that
 calls both stages::
 
     from auvrac import load_vehicle, load_scenario, derive_model, generate, simulate, verify, reproduce
@@ -25,15 +25,15 @@ __all__ = ["__version__", *_FACADE]
 
 def __getattr__(name: str):
     if name in ("run_campaign",):
-        from auvrac.campaign import run_campaign
+        from auvrac.app.campaign import run_campaign
 
         return run_campaign
     if name in ("export",):
-        from auvrac.export import export
+        from auvrac.app.export import export
 
         return export
     if name in _FACADE:
-        from auvrac import api
+        from auvrac.app import api
 
         return getattr(api, name)
     raise AttributeError(f"module 'auvrac' has no attribute {name!r}")

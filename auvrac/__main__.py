@@ -2,6 +2,6 @@
 
 import sys
 
-from auvrac.cli import main
+from auvrac.app.cli import main
 
 sys.exit(main())

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from auvrac.vehicle import Vehicle
+from auvrac.core.vehicle import Vehicle
 
 from .model import BodyModel, EarthModel, body_model, earth_model
 from .regressor import Regressor, regressor

@@ -8,7 +8,7 @@ them by name only):
 - ``p``, parameters fixed for a run: the plant's parameter vector, the plant's
   M^-1 (it carries the unstructured inertia perturbation and avoids a symbolic
   solve), the controller model's vector, M0, K, Gamma, the gains of
-  :data:`auvrac.laws.GAINS`, the reference filter and multi-sine, the
+  :data:`auvrac.core.laws.GAINS`, the reference filter and multi-sine, the
   disturbance and the current (:mod:`~auvrac.derive.environment`), and
   the run's guard limits;
 - ``s``, parameters of one segment of the run (between two known
@@ -49,9 +49,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
-from auvrac.laws import GAINS, law_info
-from auvrac.vehicle import Vehicle
+from auvrac.core.bundle_names import closed_loop_bundle_name, closed_loop_structure
+from auvrac.core.laws import GAINS, law_info
+from auvrac.core.vehicle import Vehicle
 
 from .actuators import actuator_model, allocation_matrix, in_loop_allocation
 from .angles import angle_error
@@ -59,7 +59,7 @@ from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, declare, signals
 from .environment import current, disturbance
 from .functions import Bundle, FunctionSpec, Let, Port
-from .layouts import LayoutBuilder, matrix_symbols, symmetric_symbols
+from .layout_builder import LayoutBuilder, matrix_symbols, symmetric_symbols
 from .model import BodyModel, body_model, earth_model
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
@@ -155,7 +155,7 @@ def controller_law(vehicle: Vehicle, law_name: str):
 def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
     """The parameter blocks the law reads: the nominal model's vector, M0, K, Gamma, gains, kappa_g.
 
-    Shared by the closed loop and the exported law (:mod:`~auvrac.derive.export`), so that
+    Shared by the closed loop and the exported law (:mod:`~auvrac.derive.exported_law`), so that
     both read the same blocks by the same names.
 
     Parameters
@@ -529,7 +529,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
     ----------
     vehicle : Vehicle
     law_name : str
-        A law of :mod:`auvrac.laws` (``theorem1``, ``theorem2``, ``remark5``, ...).
+        A law of :mod:`auvrac.core.laws` (``theorem1``, ``theorem2``, ``remark5``, ...).
     actuated : bool
         With the vehicle's actuators between the law and the plant (derive/actuators.py):
         extra ``thrust`` states, ``command`` and ``saturation`` inputs, a ``command``

@@ -5,7 +5,7 @@ Each law is a :class:`ControllerLaw` of SymPy expressions over the symbols of
 the vehicle model's expressions (``Let``), and the Lyapunov verifier treats
 them as free symbols under the stated assumptions, so that both read the very
 same declaration. The registry of laws (names, options, gains) is
-:mod:`auvrac.laws`; :func:`declare` looks a name up there.
+:mod:`auvrac.core.laws`; :func:`declare` looks a name up there.
 
 Laws as corrected in ``shared/paper/CORRECTIONS.md`` (paper eq. 6-10, 22, 23,
 29); ``errata`` reproduce each printed erratum for the verifier:
@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from auvrac.laws import GAINS, law_info
+from auvrac.core.laws import GAINS, law_info
 
 from .lemmas import ramp
 from .matrices import positive_definite_matrix
@@ -110,7 +110,7 @@ class Signals:
         Positive constants (adaptation gains, attenuation level, c(t) = delta
         exp(-sigma t) [+ c_min, the floor of a sampled law], dead-zone radius
         and transition width, projection boundary layer); see
-        :data:`auvrac.laws.GAINS`.
+        :data:`auvrac.core.laws.GAINS`.
     theta_c, theta_r : Matrix (p, 1)
         Centre and half-widths (> 0) of the box the projection keeps Theta_hat in;
         the plant's Theta_p is assumed inside it (laws with projection only).
@@ -147,7 +147,7 @@ class Signals:
     theta_r: sp.Matrix
 
     def gains(self) -> list[sp.Expr]:
-        """The scalar gains, in the order of :data:`auvrac.laws.GAINS`."""
+        """The scalar gains, in the order of :data:`auvrac.core.laws.GAINS`."""
         return [getattr(self, g.signal) for g in GAINS]
 
 
@@ -475,7 +475,7 @@ def _declaration(path: str) -> Callable:
 
 
 def declare(name: str, sig: Signals, errata: tuple[str, ...] = ()) -> ControllerLaw:
-    """The registered law called ``name`` (:mod:`auvrac.laws`), declared over ``sig``.
+    """The registered law called ``name`` (:mod:`auvrac.core.laws`), declared over ``sig``.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from auvrac.bundles import c_name
+from auvrac.core.bundle_names import c_name
 
 __all__ = ["Port", "Let", "FunctionSpec", "Bundle", "c_name"]
 
@@ -204,7 +204,7 @@ class Bundle:
     parameter_vectors : dict
         Input name -> list of ``{"name", "unit", "description"}`` giving the
         order of a vector of named scalars (e.g. ``p`` of the plant); each
-        becomes a :class:`~auvrac.layout.Layout` of one block per name.
+        becomes a :class:`~auvrac.core.layout.Layout` of one block per name.
     structure : dict
         What the bundle was generated from (vehicle structure, controller);
         the runtime refuses the code when this no longer matches.
@@ -224,7 +224,7 @@ class Bundle:
 
     def all_layouts(self) -> dict:
         """Every layout of the bundle: the named-scalar vectors' and :attr:`layouts`."""
-        from auvrac.layout import Block, Layout
+        from auvrac.core.layout import Block, Layout
 
         out = {}
         for vector, table in self.parameter_vectors.items():

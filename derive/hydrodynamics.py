@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 import sympy as sp
 
-from auvrac.sname import parse_added_mass, parse_damping
+from auvrac.core.sname import parse_added_mass, parse_damping
 
 __all__ = ["M_added", "D_listed", "D_cross_flow"]
 
@@ -39,7 +39,7 @@ def D_listed(derivatives: Mapping[str, sp.Expr], nu: sp.Matrix) -> sp.Matrix:
 
     A derivative ``F_abc`` contributes ``F_abc * a * b * c`` to row F of the
     hydrodynamic force; it is carried by the column named by
-    :attr:`~auvrac.sname.DampingName.column` with the other factors in
+    :attr:`~auvrac.core.sname.DampingName.column` with the other factors in
     the entry, e.g. ``Y_ur`` gives ``D[1, 5] = -Y_ur * u``.
 
     Parameters

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from auvrac.vehicle import Vehicle
+from auvrac.core.vehicle import Vehicle
 
 from .hydrodynamics import D_cross_flow, D_listed, M_added
 from .kinematics import PITCH_SINGULARITY, J_inverse, J_matrix

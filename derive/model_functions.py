@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from auvrac.bundles import model_bundle_name, model_structure
-from auvrac.vehicle import Vehicle
+from auvrac.core.bundle_names import model_bundle_name, model_structure
+from auvrac.core.vehicle import Vehicle
 
 from .functions import Bundle, FunctionSpec, Let, Port, c_name
 from .model import BodyModel, body_model, earth_model

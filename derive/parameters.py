@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from auvrac.sname import parse_added_mass, parse_damping
-from auvrac.vehicle import Vehicle
+from auvrac.core.sname import parse_added_mass, parse_damping
+from auvrac.core.vehicle import Vehicle
 
 __all__ = ["Parameter", "vehicle_parameters"]
 

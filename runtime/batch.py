@@ -17,7 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
-from auvrac.cores import worker_count
+from auvrac.core.cores import worker_count
 
 __all__ = ["simulate_many", "forked_map"]
 

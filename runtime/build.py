@@ -23,8 +23,8 @@ import time
 import warnings
 from pathlib import Path
 
-from auvrac.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError
-from auvrac.file_identity import KeptWhileUnchanged
+from auvrac.core.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError
+from auvrac.core.file_identity import KeptWhileUnchanged
 
 from .cache import bundle_lock, file_mode, library_dir
 
@@ -149,7 +149,7 @@ def write_bundle(directory: Path, manifest: dict, c_source: str, serialized: str
     return folder
 
 
-#: SHA-256 of files already read, kept while the file keeps its identity (:mod:`auvrac.file_identity`:
+#: SHA-256 of files already read, kept while the file keeps its identity (:mod:`auvrac.core.file_identity`:
 #: a write, a truncation, a replacement or a touch gives another one, so the file is read again);
 #: a campaign's runs check the same sources without reading 9 MB each.
 _DIGESTS = KeptWhileUnchanged(256)

@@ -24,7 +24,7 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
-from auvrac.errors import OutputPathError
+from auvrac.core.errors import OutputPathError
 
 __all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "bundle_lock", "file_mode"]
 

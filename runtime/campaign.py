@@ -232,7 +232,7 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None
     runs_dir.mkdir(parents=True, exist_ok=True)
     done = load_runs(runs_dir)
     if done and not resume:
-        from auvrac.errors import OutputPathError
+        from auvrac.core.errors import OutputPathError
 
         raise OutputPathError(f"{runs_dir} already holds {len(done)} runs", "pass --resume to continue the "
                               "campaign, or choose another --out")

@@ -43,9 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import ScenarioError
-from auvrac.strict_toml import TableReader
-from auvrac.vehicle import parse_vehicle, vehicle_document, vehicle_path
+from auvrac.core.errors import ScenarioError
+from auvrac.core.strict_toml import TableReader
+from auvrac.core.vehicle import parse_vehicle, vehicle_document, vehicle_path
 
 from .scenario import Scenario, load_scenario, parse_scenario
 

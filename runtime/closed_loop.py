@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure
-from auvrac.errors import ScenarioError, StaleCodeError, VehicleFileError
-from auvrac.laws import GAINS
-from auvrac.vehicle import Vehicle, load_vehicle
+from auvrac.core.bundle_names import closed_loop_bundle_name, closed_loop_structure
+from auvrac.core.errors import ScenarioError, StaleCodeError, VehicleFileError
+from auvrac.core.laws import GAINS
+from auvrac.core.vehicle import Vehicle, load_vehicle
 
 from .allocation import Allocator
 from .linearize import lqr_feedback

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.core.errors import CompilerNotFoundError, StaleCodeError
 
 __all__ = ["Controller", "STATUS"]
 
@@ -90,7 +90,7 @@ class Controller:
         self.reset()
 
     def _size(self, vector: str) -> int:
-        from auvrac.layout import Layout
+        from auvrac.core.layout import Layout
 
         return Layout.from_json(self.manifest["layouts"][vector]).size
 

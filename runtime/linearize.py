@@ -18,7 +18,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from auvrac.errors import BadInputError
+from auvrac.core.errors import BadInputError
 
 from .loader import LoadedBundle
 

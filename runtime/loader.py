@@ -25,11 +25,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from auvrac.bundles import model_bundle_name, model_structure
-from auvrac.errors import CompilerNotFoundError, StaleCodeError
-from auvrac.file_identity import KeptWhileUnchanged
-from auvrac.layout import Layout
-from auvrac.vehicle import Vehicle
+from auvrac.core.bundle_names import model_bundle_name, model_structure
+from auvrac.core.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.core.file_identity import KeptWhileUnchanged
+from auvrac.core.layout import Layout
+from auvrac.core.vehicle import Vehicle
 
 from .build import compile_library, record_path, verify_file
 from .cache import package_generated_dir, sources_dir
@@ -47,7 +47,7 @@ _REQUIRED_KEYS = ("manifest_format", "bundle", "hash", "c_source", "c_sha256", "
 
 
 #: Loaded bundles by what was asked for, kept while none of the files their loading read changed
-#: (auvrac.file_identity): loading anew costs about 4 ms (manifests, checks, 17 libraries opened),
+#: (auvrac.core.file_identity): loading anew costs about 4 ms (manifests, checks, 17 libraries opened),
 #: a fifth of a Case II run.
 _LOADED = KeptWhileUnchanged(32)
 

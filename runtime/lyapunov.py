@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvrac.bundles import c_name
+from auvrac.core.bundle_names import c_name
 
 from .result import Result
 from .scenario import Scenario

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import OutputPathError
+from auvrac.core.errors import OutputPathError
 
 from .build import atomic_write, atomic_write_bytes
 

@@ -2,8 +2,8 @@
 
 Angles are given in degrees in keys ending in ``_deg``; everything else is
 SI. Unknown keys and out-of-range values are errors naming the key
-(:class:`~auvrac.errors.ScenarioError`). The format reference is
-``docs/formats.md``; the laws and their gains come from :mod:`auvrac.laws`.
+(:class:`~auvrac.core.errors.ScenarioError`). The format reference is
+``docs/formats.md``; the laws and their gains come from :mod:`auvrac.core.laws`.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import ScenarioError
-from auvrac.laws import GAINS, LAWS, law_info
-from auvrac.strict_toml import TableReader, load_toml
+from auvrac.core.errors import ScenarioError
+from auvrac.core.laws import GAINS, LAWS, law_info
+from auvrac.core.strict_toml import TableReader, load_toml
 
 __all__ = ["ScenarioError", "Scenario", "ControllerSettings", "Uncertainty", "Disturbance", "Reference",
            "Sine", "RunSettings", "load_scenario", "parse_scenario", "scenario_path", "shipped_scenarios", "AXES",
@@ -42,13 +42,13 @@ class ControllerSettings:
     Attributes
     ----------
     law : str
-        A registered law (:mod:`auvrac.laws`).
+        A registered law (:mod:`auvrac.core.laws`).
     K : ndarray (6, 6)
         Symmetric positive definite.
     Gamma_diag : tuple of float
         Diagonal of Gamma (scalar repeated or one per adapted parameter).
     gamma_alpha, gamma_beta, rho, delta, sigma, c_min, epsilon, dead_zone_width, projection_width : float
-        The gains of :data:`auvrac.laws.GAINS`; those the law does not use are 1.
+        The gains of :data:`auvrac.core.laws.GAINS`; those the law does not use are 1.
     projection_radius : float
         Half-widths of the projection box, as a fraction of each nominal |Theta_i|
         (laws with projection; the box is centred on the nominal values).

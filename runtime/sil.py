@@ -57,7 +57,7 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
     ScenarioError
         If the duration or an onset is not on the sampling grid, or the reference has sines.
     """
-    from auvrac.errors import ScenarioError
+    from auvrac.core.errors import ScenarioError
 
     if not rate_hz > 0:
         raise ScenarioError(scenario.path, "--controller-rate", f"{rate_hz} Hz", "give a positive rate")

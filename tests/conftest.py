@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from auvrac.core.vehicle import load_vehicle, shipped_vehicles
 from auvrac.derive.checks import NumericModel
 from auvrac.derive.model import body_model, earth_model
 from auvrac.derive.regressor import regressor
-from auvrac.vehicle import load_vehicle, shipped_vehicles
 
 VEHICLES = shipped_vehicles()
 
@@ -85,7 +85,7 @@ def model_spec(name: str):
 
 @functools.cache
 def _loaded_model(name: str, cache: str):
-    from auvrac.pipeline import ensure_model
+    from auvrac.app.pipeline import ensure_model
     from auvrac.runtime.loader import load_model
 
     vehicle = load_vehicle(name)
@@ -104,7 +104,7 @@ DATA = Path(__file__).parent / "data"
 
 @functools.cache
 def _ensured_loop(vehicle_path: str, law: str, cache: str, actuated: bool = False) -> None:
-    from auvrac.pipeline import ensure_closed_loop, ensure_model
+    from auvrac.app.pipeline import ensure_closed_loop, ensure_model
 
     vehicle = load_vehicle(vehicle_path)
     ensure_model(vehicle, cache=cache, compile=False)       # as ensure_for: a run needs the model's sources only

@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 import qpsolvers  # in the test extras: the independent reference for the allocation
 
+from auvrac.core.errors import VehicleFileError
+from auvrac.core.vehicle import load_vehicle, parse_vehicle, vehicle_path
 from auvrac.derive.actuators import allocation_matrix
-from auvrac.errors import VehicleFileError
 from auvrac.runtime.allocation import Allocator
 from auvrac.runtime.closed_loop import allocator_for, build_closed_loop
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle, parse_vehicle, vehicle_path
 
 
 def _qp_allocation(al: Allocator, tau: np.ndarray) -> np.ndarray:
@@ -324,7 +324,7 @@ def test_projection_keeps_theta_hat_in_its_box(ensured):
 
 
 def test_plant_outside_the_projection_box_is_refused(ensured):
-    from auvrac.errors import ScenarioError
+    from auvrac.core.errors import ScenarioError
 
     base = load_scenario("case2-saturated")
     ctl = dataclasses.replace(base.controller, law="remark5-awp", projection_radius=0.2, projection_width=0.05)

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvrac.cli import main
-from auvrac.errors import ScenarioError
+from auvrac.app.cli import main
+from auvrac.core.errors import ScenarioError
 from auvrac.runtime.campaign import load_runs, run_campaign
 from auvrac.runtime.campaign_file import apply_overrides, load_campaign, parse_campaign
 from auvrac.runtime.simulate import simulate
@@ -215,8 +215,8 @@ def test_guided_chunks_cover_every_run_once_and_end_in_single_runs(n, workers):
 def test_a_vehicle_key_is_varied_through_a_written_vehicle_file(tmp_path):
     # Primed value in the file: the written copy carries the new primed number, and the scenario
     # runs that copy; without a workdir the value is validated and the shipped vehicle kept.
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.scenario import load_scenario
-    from auvrac.vehicle import load_vehicle
 
     base = load_scenario("case2")
     key = "vehicle.hydrodynamics.damping.X_u|u|"
@@ -292,8 +292,8 @@ def test_a_campaign_on_a_changed_base_is_refused_before_any_run(tmp_path):
 
 
 def test_a_vehicle_key_of_an_extending_vehicle_file_is_varied(tmp_path):
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.scenario import load_scenario
-    from auvrac.vehicle import load_vehicle
 
     base = load_scenario("pe-theorem1")                 # its vehicle extends bluerov2-heavy
     sc = apply_overrides(base, {"vehicle.rigid_body.inertia.Iz": 0.4}, workdir=tmp_path)

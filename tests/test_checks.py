@@ -4,9 +4,9 @@ import dataclasses
 
 import sympy as sp
 
+from auvrac.core.vehicle import load_vehicle
 from auvrac.derive.checks import NumericModel, _exact_checks, _numeric_checks, run_checks
 from auvrac.derive.model import body_model, earth_model
-from auvrac.vehicle import load_vehicle
 
 from conftest import derived
 

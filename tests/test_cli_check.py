@@ -5,8 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from auvrac.cli import main
-from auvrac.vehicle import vehicle_path
+from auvrac.app.cli import main
+from auvrac.core.vehicle import vehicle_path
 
 
 def test_check_passes(capsys):

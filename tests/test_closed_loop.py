@@ -150,7 +150,7 @@ def test_same_result_twice_and_loop_reuse(ensured):
 
 
 def test_cli_simulate_writes_results(ensured, tmp_path, capsys):
-    from auvrac.cli import main
+    from auvrac.app.cli import main
 
     text = open(load_scenario("case2").path).read().replace("duration = 100.0", "duration = 4.0")
     path = tmp_path / "short.toml"
@@ -163,7 +163,7 @@ def test_cli_simulate_writes_results(ensured, tmp_path, capsys):
 
 
 def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
-    from auvrac.cli import main
+    from auvrac.app.cli import main
 
     assert main(["simulate", "no-such-scenario"]) == 2
     assert "shipped scenario" in capsys.readouterr().err
@@ -231,7 +231,7 @@ def test_closed_loop_plant_is_the_model_plant(ensured):
 
 
 def test_a_scale_factor_for_a_coefficient_the_plant_lacks_names_it(ensured):
-    from auvrac.errors import ScenarioError
+    from auvrac.core.errors import ScenarioError
 
     scenario = ensured(load_scenario("case2"))
     bad = dataclasses.replace(scenario, uncertainty=dataclasses.replace(

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
+from auvrac.app.pipeline import shipped_closed_loops
+from auvrac.core.vehicle import load_vehicle
 from auvrac.derive.generate import generate
-from auvrac.pipeline import shipped_closed_loops
 from auvrac.runtime.cache import package_generated_dir
-from auvrac.vehicle import load_vehicle
 
 from conftest import VEHICLES, model_spec
 
@@ -122,7 +122,7 @@ def test_instruction_budgets():
 
 def test_manifest_documents_ports_and_parameters():
     manifest = generate(model_spec("remus100")).manifest
-    from auvrac.layout import Layout
+    from auvrac.core.layout import Layout
 
     names = Layout.from_json(manifest["layouts"]["p"]).element_names()
     assert names[:3] == ["m", "W", "B"] and "X_udot" in names and "Cd_y" in names

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from auvrac.core.vehicle import parse_vehicle, shipped_vehicles, vehicle_path
 from auvrac.runtime.scenario import load_scenario, parse_scenario, shipped_scenarios
-from auvrac.vehicle import parse_vehicle, shipped_vehicles, vehicle_path
 
 ROOT = Path(__file__).parents[1]
 DOC = (ROOT / "docs" / "formats.md").read_text()
@@ -55,7 +55,7 @@ def test_every_key_of_the_shipped_files_is_documented(path):
 
 
 PUBLIC_MODULES = [
-    "auvrac.vehicle", "auvrac.sname", "auvrac.bundles", "auvrac.pipeline", "auvrac.study",
+    "auvrac.core.vehicle", "auvrac.core.sname", "auvrac.core.bundle_names", "auvrac.app.pipeline", "auvrac.app.study",
     "auvrac.derive.kinematics", "auvrac.derive.rigid_body", "auvrac.derive.restoring",
     "auvrac.derive.hydrodynamics", "auvrac.derive.parameters", "auvrac.derive.model", "auvrac.derive.regressor",
     "auvrac.derive.checks", "auvrac.derive.to_casadi", "auvrac.derive.functions", "auvrac.derive.model_functions",
@@ -63,10 +63,10 @@ PUBLIC_MODULES = [
     "auvrac.derive.verifier", "auvrac.runtime.build", "auvrac.runtime.cache", "auvrac.runtime.loader",
     "auvrac.runtime.scenario", "auvrac.runtime.inputs", "auvrac.runtime.closed_loop", "auvrac.runtime.simulate",
     "auvrac.runtime.result", "auvrac.runtime.plots", "auvrac.runtime.lyapunov",
-    "auvrac.derive.actuators", "auvrac.derive.export", "auvrac.runtime.allocation", "auvrac.runtime.integration",
+    "auvrac.derive.actuators", "auvrac.derive.exported_law", "auvrac.runtime.allocation", "auvrac.runtime.integration",
     "auvrac.runtime.controller", "auvrac.runtime.campaign", "auvrac.runtime.campaign_file",
-    "auvrac.runtime.campaign_metrics", "auvrac.runtime.campaign_summary", "auvrac.campaign", "auvrac.export",
-    "auvrac.export_package",
+    "auvrac.runtime.campaign_metrics", "auvrac.runtime.campaign_summary", "auvrac.app.campaign", "auvrac.app.export",
+    "auvrac.app.export.package",
 ]
 
 

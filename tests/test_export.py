@@ -6,11 +6,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from auvrac.cli import main
+from auvrac.app.cli import main
+from auvrac.core.vehicle import vehicle_path
 from auvrac.runtime.closed_loop import build_closed_loop
 from auvrac.runtime.controller import Controller
 from auvrac.runtime.scenario import load_scenario
-from auvrac.vehicle import vehicle_path
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("compiled-loops")]
 STRICT = "-O2 -std=c99 -Wall -Wextra -Werror -pedantic"
@@ -140,7 +140,7 @@ def test_package_builds_with_cmake_and_links_into_a_program_of_ones_own(package,
 def test_step_returns_the_thruster_forces(tmp_path, cache_dir):
     # bluerov2-heavy: thrust = clip(P tau), P the weighted pseudo-inverse; B thrust = tau while no
     # limit acts, and a clipped force is flagged.
-    from auvrac.vehicle import load_vehicle as vehicle_of
+    from auvrac.core.vehicle import load_vehicle as vehicle_of
 
     assert main(["export", "bluerov2-heavy", "--law", "theorem2", "--out", str(tmp_path / "pkg"),
                  "--cache", str(cache_dir)]) == 0

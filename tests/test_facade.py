@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import auvrac
-from auvrac import api
+from auvrac.app import api
 
 
 @pytest.mark.slow
@@ -37,7 +37,7 @@ def test_a_run_of_code_up_to_date_imports_no_sympy(ensured, cache_dir, tmp_path)
     from auvrac.runtime.scenario import load_scenario
 
     ensured(load_scenario("case2"))
-    code = ("import sys\nfrom auvrac.cli import main\n"
+    code = ("import sys\nfrom auvrac.app.cli import main\n"
             f"assert main(['simulate', 'case2', '--out', {str(tmp_path)!r}, '--cache', {str(cache_dir)!r}]) == 0\n"
             "heavy = ('sympy', 'scipy.optimize')\n"
             "print(sorted(k for k in sys.modules if k in heavy or k.startswith('auvrac.derive.')))")
@@ -67,7 +67,7 @@ def test_a_toy_law_needs_one_declaration_and_one_registry_entry(tmp_path, cache_
     # registry entry; generated, simulated and verified with nothing in the runtime changed.
     import dataclasses
 
-    from auvrac.laws import LAWS, LawInfo, register
+    from auvrac.core.laws import LAWS, LawInfo, register
 
     module = tmp_path / "toy_law.py"
     module.write_text(

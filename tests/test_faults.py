@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from auvrac.core.vehicle import vehicle_path
 from auvrac.runtime.scenario import load_scenario, scenario_path
-from auvrac.vehicle import vehicle_path
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("compiled-loops")
@@ -71,8 +71,8 @@ def digest(path: Path) -> str:
 @pytest.fixture(scope="module")
 def warm(cache_dir, ensured_module):
     """The session cache with nps-auv2 under Theorem 1 and Remark 5, and remus100's model, compiled."""
-    from auvrac.pipeline import ensure_model
-    from auvrac.vehicle import load_vehicle
+    from auvrac.app.pipeline import ensure_model
+    from auvrac.core.vehicle import load_vehicle
 
     for name in ("case1-rho1", "case2"):
         ensured_module(load_scenario(name))
@@ -177,9 +177,9 @@ def test_ctrl_c_stops_the_run_keeps_what_was_computed_and_exits_130(warm, tmp_pa
     ("case1-rho1", {"name": '"tiny-rho"', "rho": "1e-300", "duration": "5.0"}, {4}),
 ], ids=["pitch-bias-1e9", "roll-bias", "rho-1e-300"])
 def test_a_diverging_run_stops_at_the_first_output_past_a_limit(warm, tmp_path, base, lines, statuses):
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.closed_loop import guard_limits
     from auvrac.runtime.result import STATUS
-    from auvrac.vehicle import load_vehicle
 
     path = scenario(tmp_path, base, **lines)
     out = tmp_path / "out"
@@ -318,8 +318,8 @@ def test_bad_manifests_in_the_cache_are_skipped(private_cache, tmp_path):
 
 
 def test_the_suggested_command_repairs_an_edited_source(tmp_path):
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.loader import load_model
-    from auvrac.vehicle import load_vehicle
 
     path = tmp_path / "remus-edit.toml"
     text = Path(vehicle_path("remus100")).read_text().replace('name = "remus100"', 'name = "remus-edit"')
@@ -417,7 +417,7 @@ def test_vehicle_mistakes_are_named_at_load(tmp_path, case):
 
 
 def test_file_encodings_and_misspelt_tables(tmp_path):
-    from auvrac.vehicle import load_vehicle
+    from auvrac.core.vehicle import load_vehicle
 
     original = Path(vehicle_path("remus100")).read_bytes()
     bom = tmp_path / "bom.toml"
@@ -495,7 +495,7 @@ def test_ctrl_c_inside_simulate_keeps_the_run_up_to_there(ensured):
 def test_a_file_checked_before_is_read_again_whenever_it_changed(tmp_path, monkeypatch):
     # build._sha256 keeps digests by (path, inode, size, mtime, ctime); a file changed within a clock
     # tick of its reading (same size, same times) is never kept, so a damaged library is always seen
-    import auvrac.file_identity as file_identity
+    import auvrac.core.file_identity as file_identity
     import auvrac.runtime.build as build
 
     path = tmp_path / "lib.so"

@@ -1,6 +1,6 @@
-"""Files read once and kept by their identity (auvrac/file_identity.py): every change is still seen.
+"""Files read once and kept by their identity (auvrac/core/file_identity.py): every change is still seen.
 
-The vehicle files (auvrac.vehicle.load_vehicle) and the loaded bundles
+The vehicle files (auvrac.core.vehicle.load_vehicle) and the loaded bundles
 (runtime/loader.load_bundle) are kept per process, so that a campaign's runs
 do not parse and open the same files again. A kept value is only returned
 while none of the files it came from changed; these tests change each of
@@ -18,13 +18,13 @@ from pathlib import Path
 import casadi as ca
 import pytest
 
-import auvrac.file_identity as file_identity
-import auvrac.vehicle as vehicle_module
-from auvrac.file_identity import identity, settled_identities
+import auvrac.core.file_identity as file_identity
+import auvrac.core.vehicle as vehicle_module
+from auvrac.core.file_identity import identity, settled_identities
+from auvrac.core.vehicle import load_vehicle, vehicle_path
 from auvrac.runtime import loader
 from auvrac.runtime.build import RebuiltLibraryWarning
 from auvrac.runtime.cache import package_generated_dir
-from auvrac.vehicle import load_vehicle, vehicle_path
 
 
 @pytest.fixture
@@ -83,7 +83,7 @@ def test_a_change_in_the_extended_file_is_seen(tmp_path, settled):
 @pytest.fixture
 def compiled_model(cache_dir, tmp_path):
     """A private cache with remus100's model compiled (a copy of the session's library)."""
-    from auvrac.pipeline import ensure_model
+    from auvrac.app.pipeline import ensure_model
 
     ensure_model(load_vehicle("remus100"), cache=cache_dir)
     manifest = json.loads((package_generated_dir() / "remus100_model" / "manifest.json").read_text())

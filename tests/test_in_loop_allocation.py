@@ -22,14 +22,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from auvrac.core.errors import ScenarioError
+from auvrac.core.vehicle import load_vehicle
 from auvrac.derive.active_set import EPS, allocate, kkt_residual, passes_for
 from auvrac.derive.functions import _bvls_allocation
-from auvrac.errors import ScenarioError
 from auvrac.runtime.allocation import Allocator
 from auvrac.runtime.closed_loop import allocator_for, build_closed_loop
 from auvrac.runtime.scenario import load_scenario, parse_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle
 
 BLUEROV = allocator_for(load_vehicle("bluerov2-heavy"))
 

@@ -11,12 +11,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvrac.cli import main
-from auvrac.pipeline import ensure_model
+from auvrac.app.cli import main
+from auvrac.app.pipeline import ensure_model
+from auvrac.core.errors import BuildError, ForeignCodeError, StaleCodeError
+from auvrac.core.vehicle import load_vehicle, vehicle_path
 from auvrac.runtime.build import compile_library
-from auvrac.runtime.errors import BuildError, ForeignCodeError, StaleCodeError
 from auvrac.runtime.loader import SlowFallbackWarning, load_model
-from auvrac.vehicle import load_vehicle, vehicle_path
 
 REMUS = Path(vehicle_path("remus100")).read_text()
 
@@ -144,7 +144,7 @@ def test_cli_generate_is_idempotent(tmp_path, capsys):
 @pytest.mark.slow
 def test_two_generations_at_once_do_not_corrupt_each_other(tmp_path):
     vehicle = edited(tmp_path, '"K_p|p|" = -0.05', '"K_p|p|" = -0.05\nY_v = -3.0', "remus-conc.toml")
-    cmd = [sys.executable, "-c", "import sys; from auvrac.cli import main; sys.exit(main(sys.argv[1:]))",
+    cmd = [sys.executable, "-c", "import sys; from auvrac.app.cli import main; sys.exit(main(sys.argv[1:]))",
            "generate", vehicle.path, "--cache", str(tmp_path), "--force"]
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
@@ -186,7 +186,7 @@ def test_cvodes_drives_the_compiled_plant(loaded_model):
 
 def test_newest_generator_wins_over_old_cached_sources(tmp_path):
     # Sources an older auvrac left in the cache must not shadow the package's fresh ones.
-    from auvrac.bundles import model_structure
+    from auvrac.core.bundle_names import model_structure
     from auvrac.runtime.cache import package_generated_dir
     from auvrac.runtime.loader import find_manifest
 
@@ -204,7 +204,7 @@ def test_a_run_compiles_the_closed_loop_and_not_the_model(tmp_path, monkeypatch)
     # ensure_for / ensure_all (every run, the study, the campaigns) build the closed loops; the model's
     # sources are checked (generated when stale) but its library is not built: a closed loop's
     # build evaluates the model twice, on CasADi's VM.
-    import auvrac.pipeline as pipeline
+    import auvrac.app.pipeline as pipeline
 
     built = []
     monkeypatch.setattr(pipeline, "_compile", lambda folder, manifest, cache, force: (built.append(

@@ -12,9 +12,9 @@ import re
 import numpy as np
 import pytest
 
-from auvrac.errors import BadInputError
+from auvrac.core.errors import BadInputError
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.linearize import frequency_response, linearize, lqr_feedback
-from auvrac.vehicle import load_vehicle
 
 from conftest import VEHICLES
 
@@ -101,7 +101,7 @@ def test_singular_trim_is_bad_input(loaded_model):
 
 
 def test_lqr_scenario_without_weights_names_the_key(tmp_path):
-    from auvrac.errors import ScenarioError
+    from auvrac.core.errors import ScenarioError
     from auvrac.runtime.scenario import load_scenario, scenario_path
 
     text = scenario_path("case2").read_text().replace('law = "remark5"', 'law = "lqr"')

@@ -7,7 +7,7 @@ values itself, so that units and SNAME names are not checked against themselves.
 import numpy as np
 import pytest
 
-from auvrac.vehicle import load_vehicle, vehicle_path
+from auvrac.core.vehicle import load_vehicle, vehicle_path
 
 from conftest import DATA, VEHICLES, derived, numeric
 from fossen import FossenNumpy

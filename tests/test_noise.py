@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from auvrac.app.study import SETTLE_TIME, noise_rms_prediction
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.study import SETTLE_TIME, noise_rms_prediction
 
 pytestmark = pytest.mark.slow
 ATTITUDE = (3, 4, 5)
@@ -39,7 +39,7 @@ def test_the_studys_closed_form_is_the_lyapunov_solution():
 
 def stiffness(scenario):
     """Hydrostatic stiffness per axis (N m/rad in roll and pitch): z_g W - z_b B, from the raw file."""
-    from auvrac.vehicle import vehicle_path
+    from auvrac.core.vehicle import vehicle_path
 
     from raw_vehicle import read_raw_vehicle
 

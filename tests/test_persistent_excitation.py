@@ -9,9 +9,9 @@ plant value, must be well conditioned for the convergence to mean anything.
 import numpy as np
 import pytest
 
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle
 
 pytestmark = pytest.mark.xdist_group("compiled-loops")
 

@@ -21,11 +21,11 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from auvrac.core.errors import ScenarioError, VehicleFileError
+from auvrac.core.vehicle import load_vehicle, parse_vehicle, vehicle_path
 from auvrac.derive.checks import NumericModel
-from auvrac.errors import ScenarioError, VehicleFileError
 from auvrac.runtime.closed_loop import allocator_for
 from auvrac.runtime.scenario import parse_scenario, scenario_path
-from auvrac.vehicle import load_vehicle, parse_vehicle, vehicle_path
 
 from conftest import VEHICLES, derived, numeric
 

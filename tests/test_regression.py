@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from auvrac.app.study import BASELINES, baseline_name, baseline_run
 from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
-from auvrac.study import BASELINES, baseline_name, baseline_run
 
 REFERENCES = Path(__file__).parent / "data" / "regression"
 pytestmark = pytest.mark.xdist_group("compiled-loops")

@@ -1,6 +1,6 @@
 """The paper's study: `auvrac reproduce` end to end, and its acceptance bounds.
 
-Bounds are derived from the physics (see auvrac/study.py): per axis the
+Bounds are derived from the physics (see auvrac/app/study.py): per axis the
 closed loop is M S_dot = -K S + d, e_dot = -e + S, so white noise of intensity
 q gives an RMS error sqrt(q / (2 K (K + M))); the adaptive terms only add
 gain. Case II is ultimately bounded by the Remark 5 dead zone radius epsilon
@@ -13,10 +13,10 @@ import json
 import numpy as np
 import pytest
 
-from auvrac.cli import main
+from auvrac.app.cli import main
+from auvrac.app.study import CASES, PE_CASES, SATURATION_CASES, SETTLE_TIME, baseline_verdicts
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.study import CASES, PE_CASES, SATURATION_CASES, SETTLE_TIME, baseline_verdicts
 
 # One reproduction per run: every test of this file on the same xdist worker.
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reproduction")]
@@ -73,7 +73,8 @@ def test_a_part_of_the_study_runs_alone(tmp_path, cache_dir):
 
 def test_a_study_without_runs_has_a_summary():
     # --only campaigns: no case of the study runs; the summary still has its header and settling time
-    from auvrac.study import _markdown, summarize
+    from auvrac.app.study import summarize
+    from auvrac.app.study.summary import summary_markdown as _markdown
 
     summary = summarize({}, {})
     assert summary["cases"] == {} and summary["comparison_with_paper"] == [] and summary["settle_time_s"] == 20.0

@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvrac.cli import main
-from auvrac.pipeline import ensure_for
+from auvrac.app.cli import main
+from auvrac.app.pipeline import ensure_for
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.controller import Controller
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.sil import simulate_sil
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("compiled-loops")]
 TRAIL = 10.0

@@ -2,7 +2,7 @@
 
 import pytest
 
-from auvrac.sname import parse_added_mass, parse_damping
+from auvrac.core.sname import parse_added_mass, parse_damping
 
 
 @pytest.mark.parametrize("name, row, factors, column", [

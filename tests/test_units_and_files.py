@@ -53,7 +53,7 @@ def test_every_angle_key_is_in_degrees():
 def test_four_sines_on_one_axis_add_up_and_a_fifth_is_refused(ensured):
     # eta_des = x_f + sum A sin(w t + phi): the run's eta_des minus its filter state is the sum,
     # by hand, of the four yaw sines docs/formats.md allows on one axis.
-    from auvrac.errors import ScenarioError
+    from auvrac.core.errors import ScenarioError
     from auvrac.runtime.scenario import Sine
 
     base = ensured(load_scenario("pe-theorem1"))

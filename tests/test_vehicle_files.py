@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvrac.errors import VehicleFileError
-from auvrac.vehicle import load_vehicle, shipped_vehicles, vehicle_path
+from auvrac.core.errors import VehicleFileError
+from auvrac.core.vehicle import load_vehicle, shipped_vehicles, vehicle_path
 
 
 def test_shipped_vehicles():

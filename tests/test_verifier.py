@@ -162,7 +162,7 @@ def test_counterexamples_satisfy_the_assumptions():
 
 
 def test_cli_verify_as_printed(capsys):
-    from auvrac.cli import main
+    from auvrac.app.cli import main
 
     assert main(["verify", "--controller", "theorem1", "--as-printed", "--points", "1500"]) == 0
     out = capsys.readouterr().out
@@ -171,7 +171,7 @@ def test_cli_verify_as_printed(capsys):
 
 
 def test_user_declared_sigma_modification():
-    from auvrac.user_code import load_user_module
+    from auvrac.core.user_code import load_user_module
 
     module = load_user_module(EXAMPLE)
     cert = verify_declaration(module.declare, points=POINTS, climb=CLIMB)
@@ -185,7 +185,7 @@ def test_user_declared_sigma_modification():
 
 
 def test_verify_file_errors(tmp_path, capsys):
-    from auvrac.cli import main
+    from auvrac.app.cli import main
 
     bad = tmp_path / "nothing.py"
     bad.write_text("x = 1\n")

@@ -4,7 +4,7 @@
     .venv/bin/python tools/make_regression_reference.py --baselines
 
 A name CASE+LAW is the reproduction's baseline LAW on the shipped scenario CASE
-(``auvrac.study.baseline_scenario``); ``--baselines`` stores every baseline on
+(``auvrac.app.study.baseline_scenario``); ``--baselines`` stores every baseline on
 BASELINE_REGRESSION_CASES (tests/test_regression.py's BASELINE_RUNS, which must agree).
 
 For each shipped scenario: the state every second from a run at the scenario's
@@ -22,12 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.pipeline import ensure_for
+from auvrac.app.pipeline import ensure_for
+from auvrac.app.study import BASELINES, baseline_name, baseline_run
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.closed_loop import build_closed_loop
 from auvrac.runtime.scenario import shipped_scenarios
 from auvrac.runtime.simulate import simulate
-from auvrac.study import BASELINES, baseline_name, baseline_run
-from auvrac.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "data" / "regression"

@@ -108,7 +108,7 @@ satisfies; with Theorem 2's bound instead, it is rejected.
 import dataclasses
 import pathlib
 
-from auvrac.user_code import load_user_module
+from auvrac.core.user_code import load_user_module
 
 module = load_user_module(pathlib.Path("..") / "examples" / "sigma_modification.py")
 show(verify(module.declare, points=2000))
@@ -159,7 +159,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from auvrac import generate, load_scenario, load_vehicle, simulate, verify
-from auvrac.vehicle import vehicle_path
+from auvrac.core.vehicle import vehicle_path
 
 work = pathlib.Path(tempfile.mkdtemp())
 original = pathlib.Path(vehicle_path("nps-auv2")).read_text()

@@ -23,13 +23,13 @@ import time
 import casadi as ca
 import numpy as np
 
+from auvrac.app.pipeline import ensure_for
+from auvrac.core.vehicle import load_vehicle
 from auvrac.derive.active_set import allocate, passes_for, passes_taken
 from auvrac.derive.functions import _bvls_allocation
-from auvrac.pipeline import ensure_for
 from auvrac.runtime.closed_loop import allocator_for, build_closed_loop
 from auvrac.runtime.scenario import ALLOCATIONS, load_scenario
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle
 
 SCENARIOS = ("bluerov2-saturated", "bluerov2-saturated-aw", "case2-saturated", "case2-saturated-aw")
 

@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.pipeline import ensure_for
+from auvrac.app.pipeline import ensure_for
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.campaign import run_campaign
 from auvrac.runtime.campaign_file import apply_overrides, load_campaign
 from auvrac.runtime.closed_loop import build_closed_loop
 from auvrac.runtime.simulate import simulate
-from auvrac.vehicle import load_vehicle
 
 
 def _subset(name: str, n: int):

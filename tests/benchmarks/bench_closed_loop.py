@@ -37,13 +37,13 @@ sys.path[:0] = [str(Path(__file__).resolve().parents[1] / "reference")]
 
 from closed_loop import ReferenceClosedLoop  # noqa: E402
 
-from auvrac.pipeline import ensure_for  # noqa: E402
+from auvrac.app.pipeline import ensure_for  # noqa: E402
+from auvrac.core.vehicle import load_vehicle  # noqa: E402
 from auvrac.runtime.closed_loop import build_closed_loop  # noqa: E402
 from auvrac.runtime.integration import Integration, integrate  # noqa: E402
 from auvrac.runtime.interrupt import InterruptFlag  # noqa: E402
 from auvrac.runtime.scenario import load_scenario  # noqa: E402
 from auvrac.runtime.simulate import _evaluate, _noise_at_outputs, _segment_matrix, simulate  # noqa: E402
-from auvrac.vehicle import load_vehicle  # noqa: E402
 
 
 def timed(f, runs: int) -> tuple[float, float, object]:

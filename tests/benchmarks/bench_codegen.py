@@ -29,16 +29,16 @@ def generate_from_empty_cache(runs: int = 3) -> list[float]:
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "auvrac.cli", "generate", "nps-auv2", "--force",
+            subprocess.run([sys.executable, "-m", "auvrac.app.cli", "generate", "nps-auv2", "--force",
                             "--cache", cache, "--out", out], check=True, capture_output=True)
             times.append(time.perf_counter() - t)
     return times
 
 
 def forward_dynamics_batch(n: int = 100_000) -> float:
-    from auvrac.pipeline import ensure_model
+    from auvrac.app.pipeline import ensure_model
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.loader import load_model
-    from auvrac.vehicle import load_vehicle
 
     vehicle = load_vehicle("nps-auv2")
     ensure_model(vehicle)

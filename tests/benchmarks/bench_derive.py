@@ -10,9 +10,9 @@ import time
 
 
 def derive_all(name: str = "nps-auv2") -> None:
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.derive.model import body_model, earth_model
     from auvrac.derive.regressor import regressor
-    from auvrac.vehicle import load_vehicle
 
     vehicle = load_vehicle(name)
     earth_model(body_model(vehicle, "plant"))

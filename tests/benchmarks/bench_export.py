@@ -12,7 +12,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from auvrac.cli import main as cli
+from auvrac.app.cli import main as cli
 
 TIMER = r"""
 #define _POSIX_C_SOURCE 199309L

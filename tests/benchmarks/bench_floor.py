@@ -36,12 +36,12 @@ import time
 import casadi as ca
 import numpy as np
 
-from auvrac.pipeline import ensure_for
+from auvrac.app.pipeline import ensure_for
+from auvrac.core.vehicle import load_vehicle
 from auvrac.runtime.closed_loop import build_closed_loop
 from auvrac.runtime.integration import METHODS, Integration, integrate
 from auvrac.runtime.interrupt import InterruptFlag
 from auvrac.runtime.scenario import load_scenario
-from auvrac.vehicle import load_vehicle
 
 N_STATES = 44
 

@@ -38,12 +38,12 @@ def regenerate(env: dict) -> subprocess.CompletedProcess:
 
 
 def _one(job: tuple[str, str | None, bool]) -> str:
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.derive.closed_loop import closed_loop_bundle
     from auvrac.derive.generate import generate
     from auvrac.derive.model_functions import model_bundle
     from auvrac.runtime.build import write_bundle
     from auvrac.runtime.cache import package_generated_dir
-    from auvrac.vehicle import load_vehicle
 
     name, law, actuated = job
     vehicle = load_vehicle(name)
@@ -57,8 +57,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    from auvrac.pipeline import shipped_closed_loops
-    from auvrac.vehicle import shipped_vehicles
+    from auvrac.app.pipeline import shipped_closed_loops
+    from auvrac.core.vehicle import shipped_vehicles
 
     jobs = [(name, None, False) for name in shipped_vehicles()] + list(shipped_closed_loops())
     # the slowest (closed loops) first

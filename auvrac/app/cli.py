@@ -1,6 +1,6 @@
 """The ``auvrac`` command line: a thin layer over auvrac.derive and auvrac.runtime.
 
-With :mod:`auvrac.pipeline` and :mod:`auvrac.study`, the one place that
+With :mod:`auvrac.app.pipeline` and :mod:`auvrac.app.study`, the one place that
 calls both stages. Library code raises; only here are exceptions turned into
 messages and exit statuses:
 
@@ -21,7 +21,7 @@ import traceback
 import warnings
 from collections.abc import Sequence
 
-from auvrac.errors import AuvracError, BadInputError
+from auvrac.core.errors import AuvracError, BadInputError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
            "EXIT_INTERNAL"]
@@ -54,8 +54,8 @@ def _stderr(line: str) -> None:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from auvrac.core.vehicle import load_vehicle, shipped_vehicles
     from auvrac.derive.checks import run_checks
-    from auvrac.vehicle import load_vehicle, shipped_vehicles
 
     if args.list:
         print("\n".join(shipped_vehicles()))
@@ -80,10 +80,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
-    from auvrac.laws import law_info
-    from auvrac.paths import check_output_folder
-    from auvrac.pipeline import ensure_closed_loop, ensure_model, shipped_closed_loops
-    from auvrac.vehicle import load_vehicle, shipped_vehicles
+    from auvrac.app.pipeline import ensure_closed_loop, ensure_model, shipped_closed_loops
+    from auvrac.core.laws import law_info
+    from auvrac.core.output_paths import check_output_folder
+    from auvrac.core.vehicle import load_vehicle, shipped_vehicles
 
     names = shipped_vehicles() if args.all else args.vehicle
     if not names:
@@ -134,8 +134,8 @@ def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
     """The exported law at --controller-rate against the continuous plant (runtime/sil.py)."""
     import tempfile
 
-    from auvrac.export import export_law
-    from auvrac.pipeline import ensure_for
+    from auvrac.app.export import export_law
+    from auvrac.app.pipeline import ensure_for
     from auvrac.runtime.controller import Controller
     from auvrac.runtime.sil import simulate_sil
 
@@ -153,12 +153,12 @@ def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from auvrac.paths import check_not_overwriting, check_output_folder
-    from auvrac.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_for
+    from auvrac.core.output_paths import check_not_overwriting, check_output_folder
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.result import result_paths
     from auvrac.runtime.scenario import load_scenario
     from auvrac.runtime.simulate import simulate
-    from auvrac.vehicle import load_vehicle
 
     scenario = load_scenario(args.scenario)
     check_output_folder(args.out, "folder for the results")
@@ -191,7 +191,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from auvrac.study import reproduce
+    from auvrac.app.study import reproduce
 
     t = time.perf_counter()
     rep = reproduce(args.out, cache=args.cache, duration=args.duration, log=_stderr, workers=args.workers,
@@ -216,14 +216,34 @@ def _print_certificate(label: str, cert) -> None:
     print()
 
 
+def _verify_runs(cache) -> int:
+    """The integrated inequalities along the shipped runs, and alpha's size for nps-auv2, printed."""
+    import numpy as np
+
+    from auvrac.app.study import CASES, along_runs
+
+    report = along_runs(list(CASES), cache=cache)
+    mm = report["inertia_mismatch"]
+    print(f"nps-auv2, |phi|, |theta| <= {mm['envelope_deg']:.0f} deg, any yaw: max ||M_eta - M0|| = "
+          f"{mm['alpha1']:.4g} (at {np.round(mm['alpha1_at_deg'], 1)} deg), max ||dM_eta/dt|| per rad/s = "
+          f"{mm['alpha2_per_rad_s']:.4g}")
+    ok = True
+    for name, r in report["runs"].items():
+        ok &= r["holds"]
+        print(f"{name}: integrated inequality ({r['law']}) {'holds' if r['holds'] else 'VIOLATED'} at every "
+              f"output time; smallest margin {r['smallest']:.4g} at t = {r['at_t']:.2f} s "
+              f"(relative {r['relative']:.2e}); alpha = {r['alpha']:.4g}, beta = {r['beta']:.4g}")
+    return EXIT_OK if ok else EXIT_FAILED
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from auvrac.paths import check_output_file
-    from auvrac.verification import verify_file, verify_laws, verify_runs, write_certificates
+    from auvrac.app.verification import verify_file, verify_laws, write_certificates
+    from auvrac.core.output_paths import check_output_file
 
     if args.json:
         check_output_file(args.json, "certificate file")
     if args.runs:
-        return verify_runs(cache=args.cache, log=print)
+        return _verify_runs(args.cache)
     if args.file:
         certificates = [verify_file(args.file, points=args.points, seed=args.seed)]
         _print_certificate(f"{certificates[0].law} ({args.file})", certificates[0])
@@ -238,7 +258,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from auvrac.export import check_export, export_law
+    from auvrac.app.export import check_export, export_law
 
     if args.check:
         ok, reasons = check_export(args.check)
@@ -248,7 +268,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     if not args.vehicle or not args.law or not args.out:
         raise BadInputError("export needs VEHICLE, --law and --out (or --check DIR)",
                             "e.g. auvrac export nps-auv2 --law remark5 --out nps_remark5")
-    from auvrac.paths import check_output_folder
+    from auvrac.core.output_paths import check_output_folder
 
     check_output_folder(args.out, "folder for the exported package")
     files = export_law(args.vehicle, args.law, args.out, rate=args.rate, name=args.name, scenario=args.scenario,
@@ -278,7 +298,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     if not args.campaign:
         raise BadInputError("no campaign given", "give a campaign file or shipped name (case2-montecarlo, "
                             "rho-sweep), or --summary DIR")
-    from auvrac.campaign import run_campaign
+    from auvrac.app.campaign import run_campaign
 
     ds = run_campaign(args.campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                             resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
@@ -292,7 +312,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvrac`` command."""
-    from auvrac.laws import law_names
+    from auvrac.core.laws import law_names
 
     parser = argparse.ArgumentParser(prog="auvrac", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)

@@ -3,7 +3,7 @@
 The package (in ``DIR``):
 
 - ``PREFIX_casadi.c``: the law and the reference filter as CasADi generates
-  them from the declaration the verifier certifies (:mod:`auvrac.derive.export`);
+  them from the declaration the verifier certifies (:mod:`auvrac.derive.exported_law`);
   no CasADi needed to build it, no malloc, no mutable globals;
 - ``PREFIX.h``, ``PREFIX.c``: the API (state, parameters, step), documented
   field by field in the header;
@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from auvrac import __version__
-from auvrac.errors import BadInputError
-from auvrac.layout import Layout
+from auvrac.core.errors import BadInputError
+from auvrac.core.layout import Layout
 from auvrac.runtime.build import atomic_write
 
 __all__ = ["write_package", "check_package", "PACKAGE_FILES"]
@@ -444,7 +444,7 @@ def write_package(out: str | os.PathLike, prefix: str, code, values: dict, prove
     prefix : str
         C prefix.
     code : GeneratedCode
-        Of :func:`auvrac.derive.export.law_bundle`.
+        Of :func:`auvrac.derive.exported_law.law_bundle`.
     values : dict
         ``p``, ``p_ref``, ``theta_hat0``, ``alpha_hat0``, ``beta_hat0``, ``eta0``,
         ``setpoint``, ``rate`` (Hz), ``scenario``, ``vehicle``, and ``allocation`` (``P``,

@@ -1,7 +1,10 @@
-"""`auvrac verify`: the symbolic verifier on registered laws, on a user's file, and along runs.
+"""`auvrac verify`: the symbolic verifier on registered laws and on a user's file.
 
-Glue between :mod:`auvrac.derive.verifier` (the proof obligations) and the
-runtime (the integrated inequalities along simulated runs).
+Glue around :mod:`auvrac.derive.verifier` (the proof obligations): a user's
+file loaded as theirs, registered laws verified in background processes with
+their certificates cached by a hash of everything that defines the verdict.
+The integrated inequalities along simulated runs are the study's
+(:mod:`auvrac.app.study.along_runs`), printed by the command line.
 """
 
 from __future__ import annotations
@@ -12,12 +15,12 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from auvrac.cores import worker_count
-from auvrac.errors import UserCodeError
-from auvrac.laws import LAWS, law_info
-from auvrac.user_code import call_user, load_user_module
+from auvrac.core.cores import worker_count
+from auvrac.core.errors import UserCodeError
+from auvrac.core.laws import LAWS, law_info
+from auvrac.core.user_code import call_user, load_user_module
 
-__all__ = ["verify_file", "verify_laws", "verify_runs", "write_certificates", "law_jobs", "start_certificates",
+__all__ = ["verify_file", "verify_laws", "write_certificates", "law_jobs", "start_certificates",
            "cached_certificates", "PendingCertificates", "certificate_job"]
 
 
@@ -225,30 +228,3 @@ def write_certificates(path: str | os.PathLike, certificates) -> None:
     from auvrac.runtime.build import atomic_write
 
     atomic_write(Path(path), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
-
-
-def verify_runs(cache: str | os.PathLike | None = None, log: Callable[[str], None] = print) -> int:
-    """The integrated inequalities along the shipped runs, and alpha's size for nps-auv2; exit status.
-
-    Parameters
-    ----------
-    cache : path, optional
-    log : callable
-        Receives the report lines.
-    """
-    import numpy as np
-
-    from auvrac.study import CASES, along_runs
-
-    report = along_runs(list(CASES), cache=cache)
-    mm = report["inertia_mismatch"]
-    log(f"nps-auv2, |phi|, |theta| <= {mm['envelope_deg']:.0f} deg, any yaw: max ||M_eta - M0|| = "
-        f"{mm['alpha1']:.4g} (at {np.round(mm['alpha1_at_deg'], 1)} deg), max ||dM_eta/dt|| per rad/s = "
-        f"{mm['alpha2_per_rad_s']:.4g}")
-    ok = True
-    for name, r in report["runs"].items():
-        ok &= r["holds"]
-        log(f"{name}: integrated inequality ({r['law']}) {'holds' if r['holds'] else 'VIOLATED'} at every "
-            f"output time; smallest margin {r['smallest']:.4g} at t = {r['at_t']:.2f} s "
-            f"(relative {r['relative']:.2e}); alpha = {r['alpha']:.4g}, beta = {r['beta']:.4g}")
-    return 0 if ok else 1

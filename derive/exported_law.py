@@ -15,7 +15,7 @@ the numbers the simulated one reads, by the same names:
   state's rate, for a user who generates the reference from set-points.
 
 The C around them (state, step, discretisation) is written by
-:mod:`auvrac.export_package`.
+:mod:`auvrac.app.export.package`.
 """
 
 from __future__ import annotations
@@ -24,13 +24,13 @@ import hashlib
 
 import sympy as sp
 
-from auvrac.bundles import c_name
-from auvrac.laws import law_info
-from auvrac.vehicle import Vehicle
+from auvrac.core.bundle_names import c_name
+from auvrac.core.laws import law_info
+from auvrac.core.vehicle import Vehicle
 
 from .closed_loop import controller_law, law_lets, law_parameters
 from .functions import Bundle, FunctionSpec, Port
-from .layouts import LayoutBuilder
+from .layout_builder import LayoutBuilder
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import reference
 
@@ -64,7 +64,7 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     ----------
     vehicle : Vehicle
     law_name : str
-        A registered law (:mod:`auvrac.laws`).
+        A registered law (:mod:`auvrac.core.laws`).
     prefix : str, optional
         C prefix of the functions (default :func:`export_prefix`).
 

@@ -1,6 +1,6 @@
 """Regenerate what is stale, then compile: the glue between derive and runtime.
 
-With :mod:`auvrac.cli` and :mod:`auvrac.study`, the only modules that
+With :mod:`auvrac.app.cli` and :mod:`auvrac.app.study`, the only modules that
 import both stages.
 """
 
@@ -12,14 +12,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from auvrac.bundles import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
-from auvrac.cores import worker_count
-from auvrac.errors import CompilerNotFoundError, StaleCodeError
-from auvrac.laws import law_info
+from auvrac.core.bundle_names import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
+from auvrac.core.cores import worker_count
+from auvrac.core.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.core.laws import law_info
+from auvrac.core.vehicle import Vehicle
 from auvrac.runtime.build import compile_library, verify_file, write_bundle
 from auvrac.runtime.cache import sources_dir
 from auvrac.runtime.loader import find_manifest, warn_slow_fallback
-from auvrac.vehicle import Vehicle
 
 __all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_all",
            "shipped_closed_loops"]
@@ -89,7 +89,7 @@ def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None
     """Make sure the closed loop of ``vehicle`` under ``law`` is generated and compiled.
 
     Parameters are those of :func:`ensure_model`, plus ``law`` (a registered law,
-    :mod:`auvrac.laws`) and ``actuated`` (with the vehicle's ``[actuators]``
+    :mod:`auvrac.core.laws`) and ``actuated`` (with the vehicle's ``[actuators]``
     between the law and the plant).
     """
     def make():

@@ -1,7 +1,7 @@
 """Vehicle parameter files (TOML): loading and validation.
 
 A vehicle file holds the rigid body, the added-mass and velocity derivatives
-(SNAME names, see :mod:`auvrac.sname`), an optional cross-flow drag
+(SNAME names, see :mod:`auvrac.core.sname`), an optional cross-flow drag
 block, the controller's nominal model and adapted set, and optionally the
 thruster layout. The format reference is ``docs/formats.md``.
 
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.file_identity import KeptWhileUnchanged
-from auvrac.strict_toml import TableReader, load_toml
+from auvrac.core.file_identity import KeptWhileUnchanged
+from auvrac.core.strict_toml import TableReader, load_toml
 
 from .errors import VehicleFileError
 from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
@@ -338,7 +338,7 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     Notes
     -----
     A file read before in this process, and unchanged since (it and every file it
-    extends keep their identities, :mod:`auvrac.file_identity`), is not parsed
+    extends keep their identities, :mod:`auvrac.core.file_identity`), is not parsed
     again; each call still returns its own copy.
     """
     path = vehicle_path(name_or_path)

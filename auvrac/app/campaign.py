@@ -1,7 +1,7 @@
 """Glue of `auvrac campaign`: generate the base closed loop once, then run the campaign (runtime).
 
-With :mod:`auvrac.cli`, :mod:`auvrac.pipeline`, :mod:`auvrac.study` and
-:mod:`auvrac.export`, one of the modules that import both stages.
+With :mod:`auvrac.app.cli`, :mod:`auvrac.app.pipeline`, :mod:`auvrac.app.study` and
+:mod:`auvrac.app.export`, one of the modules that import both stages.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from auvrac.errors import BadInputError
+from auvrac.core.errors import BadInputError
 
 __all__ = ["run_campaign"]
 
@@ -75,10 +75,10 @@ def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, wo
     >>> ds = run_campaign("rho-sweep", workers=2)            # doctest: +SKIP
     >>> ds["rms_error_after_settling"].sel(axis="roll")      # doctest: +SKIP
     """
-    from auvrac.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_for
+    from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.campaign import run_campaign as _run
     from auvrac.runtime.campaign_file import Campaign, load_campaign
-    from auvrac.vehicle import load_vehicle
 
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
     ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,

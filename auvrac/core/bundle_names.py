@@ -7,8 +7,8 @@ writes it into the manifest. Both compute it here, so they cannot disagree.
 
 from __future__ import annotations
 
-from auvrac.errors import VehicleFileError
-from auvrac.vehicle import Vehicle
+from auvrac.core.errors import VehicleFileError
+from auvrac.core.vehicle import Vehicle
 
 __all__ = ["c_name", "model_bundle_name", "model_structure", "closed_loop_bundle_name",
            "closed_loop_structure"]

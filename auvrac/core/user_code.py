@@ -1,6 +1,6 @@
 """Load a user's Python file that declares a law (``auvrac verify --file``).
 
-Errors in the user's code are reported as :class:`~auvrac.errors.UserCodeError`
+Errors in the user's code are reported as :class:`~auvrac.core.errors.UserCodeError`
 with the user's own frames only (file, line, the line's text), never a
 traceback through auvrac.
 """

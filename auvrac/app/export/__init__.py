@@ -1,6 +1,6 @@
 """Glue of `auvrac export`: the law from derive, its numbers from a scenario (runtime), the package.
 
-With :mod:`auvrac.cli`, :mod:`auvrac.pipeline` and :mod:`auvrac.study`, one of
+With :mod:`auvrac.app.cli`, :mod:`auvrac.app.pipeline` and :mod:`auvrac.app.study`, one of
 the modules that import both stages.
 """
 
@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.errors import BadInputError
-from auvrac.export_package import check_package, write_package
-from auvrac.laws import law_info
-from auvrac.layout import Layout
-from auvrac.vehicle import Vehicle, load_vehicle
+from auvrac.app.export.package import check_package, write_package
+from auvrac.core.errors import BadInputError
+from auvrac.core.laws import law_info
+from auvrac.core.layout import Layout
+from auvrac.core.vehicle import Vehicle, load_vehicle
 
 __all__ = ["export", "export_law", "check_export", "closed_loop_bandwidth"]
 
@@ -89,9 +89,9 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
         When ``rate`` gives fewer than :data:`SAMPLES_PER_PERIOD` samples per period
         of the loop's fastest mode (:func:`closed_loop_bandwidth`).
     """
-    from auvrac.derive.export import export_prefix, law_bundle
+    from auvrac.app.pipeline import ensure_for
+    from auvrac.derive.exported_law import export_prefix, law_bundle
     from auvrac.derive.generate import generate
-    from auvrac.pipeline import ensure_for
     from auvrac.runtime.closed_loop import build_closed_loop
     from auvrac.runtime.inputs import segments, time_grid
 
@@ -157,7 +157,7 @@ def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
     (bool, list of str)
         True when it does; the reasons when it does not.
     """
-    from auvrac.derive.export import law_bundle
+    from auvrac.derive.exported_law import law_bundle
     from auvrac.derive.generate import generate
 
     man = check_package(folder)

@@ -1,7 +1,7 @@
 """The facade: the whole workflow in a few calls, ``from auvrac import ...``.
 
 Each function is a thin wrapper over the stage that does the work (the
-vehicle loader, :mod:`auvrac.derive`, :mod:`auvrac.pipeline`,
+vehicle loader, :mod:`auvrac.derive`, :mod:`auvrac.app.pipeline`,
 :mod:`auvrac.runtime`), so that a newcomer needs no module paths. It is glue:
 like the command line, it may call both stages.
 """
@@ -37,7 +37,7 @@ def load_vehicle(name_or_path: str | os.PathLike):
     >>> round(v.added_mass["X_udot"], 1)        # primed -7.6e-3 times (rho/2) L^3, kg
     -565.7
     """
-    from auvrac.vehicle import load_vehicle as _load
+    from auvrac.core.vehicle import load_vehicle as _load
 
     return _load(name_or_path)
 
@@ -125,7 +125,7 @@ def generate(vehicle, law: str | None = None, cache: str | os.PathLike | None = 
     ----------
     vehicle : Vehicle or str
     law : str, optional
-        A registered law (:mod:`auvrac.laws`) for the closed loop.
+        A registered law (:mod:`auvrac.core.laws`) for the closed loop.
     cache : path, optional
     force : bool
         Regenerate and rebuild even when up to date.
@@ -142,7 +142,7 @@ def generate(vehicle, law: str | None = None, cache: str | os.PathLike | None = 
     >>> [r.bundle for r in generate("remus100")]      # committed sources: at most a compile
     ['remus100_model']
     """
-    from auvrac.pipeline import ensure_closed_loop, ensure_model
+    from auvrac.app.pipeline import ensure_closed_loop, ensure_model
 
     if isinstance(vehicle, str | os.PathLike):
         vehicle = load_vehicle(vehicle)
@@ -180,7 +180,7 @@ def simulate(scenario, cache: str | os.PathLike | None = None,
     >>> r["e"].shape                              # 6 errors at 101 output times
     (6, 101)
     """
-    from auvrac.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_for
     from auvrac.runtime.simulate import simulate as _simulate
 
     if isinstance(scenario, str | os.PathLike):
@@ -231,7 +231,7 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
     """
     import numpy as np
 
-    from auvrac.pipeline import ensure_model
+    from auvrac.app.pipeline import ensure_model
     from auvrac.runtime.linearize import linearize as _linearize
     from auvrac.runtime.loader import load_model
 
@@ -271,7 +271,7 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
     >>> [c.passed for c in printed]               # corrected, then each printed erratum
     [True, False, False, False, False]
     """
-    from auvrac.verification import verify_file, verify_laws
+    from auvrac.app.verification import verify_file, verify_laws
 
     if callable(law):
         from auvrac.derive.verifier import verify_declaration
@@ -286,7 +286,7 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
               duration: float | None = None, verify: bool = True, log: Callable[[str], None] | None = None,
               parts: tuple[str, ...] | None = None):
-    """Reproduce the paper's simulation study: runs, figures, summary (see :mod:`auvrac.study`).
+    """Reproduce the paper's simulation study: runs, figures, summary (see :mod:`auvrac.app.study`).
 
     Parameters
     ----------
@@ -300,7 +300,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     log : callable, optional
         Receives progress lines.
     parts : tuple of str, optional
-        Parts of the study (:data:`auvrac.study.PARTS`; default all): ``paper``,
+        Parts of the study (:data:`auvrac.app.study.PARTS`; default all): ``paper``,
         ``saturation``, ``pe``, ``baselines``, ``campaigns``.
 
     Returns
@@ -320,6 +320,6 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     >>> sorted(rep.results)
     ['case1-rho0.3', 'case1-rho1', 'case2']
     """
-    from auvrac.study import reproduce as _reproduce
+    from auvrac.app.study import reproduce as _reproduce
 
     return _reproduce(out, cache=cache, duration=duration, log=log, verify=verify, parts=parts)

@@ -1,10 +1,10 @@
-"""Build named layouts together with the symbols they describe (see :mod:`auvrac.layout`)."""
+"""Build named layouts together with the symbols they describe (see :mod:`auvrac.core.layout`)."""
 
 from __future__ import annotations
 
 import sympy as sp
 
-from auvrac.layout import Block, Layout
+from auvrac.core.layout import Block, Layout
 
 __all__ = ["LayoutBuilder", "symmetric_symbols", "matrix_symbols"]
 
@@ -38,7 +38,7 @@ def matrix_symbols(name: str, rows: int, cols: int) -> sp.Matrix:
 
 
 class LayoutBuilder:
-    """Accumulate named blocks of symbols into one flat vector and its :class:`~auvrac.layout.Layout`.
+    """Accumulate named blocks of symbols into one flat vector and its :class:`~auvrac.core.layout.Layout`.
 
     Parameters
     ----------
