@@ -576,7 +576,7 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
         "dead_zone_alpha": law.dead_zone_alpha is not None, "dead_zone_beta": law.dead_zone_beta is not None,
         "gains": list(info.gains), "adapted": [q.name for q in reg.adapted],
         "dae_parameter": ["p", "s"], "saturation_aware": law.saturation_aware,
-        "projection": law.projection is not None,
+        "projection": law.projection is not None, "c_floor": law.c_floor is not None,
     }
     return Bundle(name=name, functions=functions,
                   layouts={k: getattr(parts, k).layout() for k in ("x", "p", "s", "u", "p_true")},

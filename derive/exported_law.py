@@ -130,7 +130,9 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
         "third-order reference filter (Fossen 2021 eq. 12.12)")
     metadata = {"prefix": prefix, "law": {"name": law_name, "description": info.description,
                                           "uses_beta": law.uses_beta, "adapted": [q.name for q in reg.adapted],
-                                          "gains": list(info.gains), "saturation_aware": law.saturation_aware}}
+                                          "gains": list(info.gains), "saturation_aware": law.saturation_aware,
+                                          "c_floor": law.c_floor is not None},
+                "model_units": {q.name: q.unit for q in model_b.parameters}}
     declaration = (law.tau_eta, law.Theta_hat_dot, law.alpha_hat_dot, law.beta_hat_dot, law.dead_zone_alpha,
                    law.dead_zone_beta)
     metadata["law"]["declaration_sha256"] = hashlib.sha256(sp.srepr(declaration).encode()).hexdigest()

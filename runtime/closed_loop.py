@@ -284,13 +284,16 @@ def _theta_hat0(scenario: Scenario, vehicle, adapted: list, theta_nominal) -> np
     return theta0
 
 
-def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None) -> ClosedLoop:
+def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None,
+                      vehicle: Vehicle | None = None) -> ClosedLoop:
     """Load the compiled code for ``scenario`` and assemble its numbers.
 
     Parameters
     ----------
     scenario : Scenario
     cache : path, optional
+    vehicle : Vehicle, optional
+        Instead of the scenario's vehicle file (software in the loop gives one with ideal actuators).
 
     Returns
     -------
@@ -304,7 +307,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     StaleCodeError
         If the code for this vehicle and law has not been generated.
     """
-    vehicle = load_vehicle(scenario.vehicle)
+    vehicle = vehicle or load_vehicle(scenario.vehicle)
     model = load_model(vehicle, cache, compiled=False)   # a few evaluations (M, M0, the LQR gain): the VM
     loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated)
     ctl = scenario.controller

@@ -1,12 +1,16 @@
 """An exported control law (`auvrac export`), built and stepped from Python through ctypes.
 
-The same C the vehicle's computer runs; no CasADi in the loop.
+The same C the vehicle's computer runs; no CasADi in the loop. The package is
+checked first (every file against the hash its manifest records,
+:func:`auvrac.core.exported.read_package`), then compiled into a shared
+library beside it, in double or in float (``-DPREFIX_FLOAT``). The ctypes
+mirror of its structs is built from the manifest's description of them, so
+it cannot disagree with the header.
 """
 
 from __future__ import annotations
 
 import ctypes
-import json
 import os
 import shutil
 import subprocess
@@ -14,13 +18,30 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.core.errors import CompilerNotFoundError, StaleCodeError
+from auvrac.core.errors import BuildError, CompilerNotFoundError
+from auvrac.core.exported import read_package
 
-__all__ = ["Controller", "STATUS"]
+__all__ = ["Controller", "STATUS", "PRECISIONS"]
 
 #: Return codes of PREFIX_step.
 STATUS = {0: "ok", -1: "non-finite input (state unchanged)", -2: "dt <= 0 or non-finite (state unchanged)",
           -3: "non-finite result (state unchanged)"}
+#: The builds a package has: the C type of PREFIX_real, the compiler flag, the library's suffix.
+PRECISIONS = {"double": (ctypes.c_double, [], ""), "float": (ctypes.c_float, ["-D{P}_FLOAT"], "_f32")}
+
+
+def _ctypes(structs: list, real) -> dict:
+    """ctypes classes of the manifest's structs ([[name, [[field, ctype, dims], ...]], ...], in order)."""
+    out = {}
+    for name, fields in structs:
+        members = []
+        for field, ctype, dims in fields:
+            t = {"real": real, "int": ctypes.c_int}.get(ctype) or out[ctype]
+            for d in reversed(dims):
+                t = t * d
+            members.append((field, t))
+        out[name] = type(name, (ctypes.Structure,), {"_fields_": members})
+    return out
 
 
 class Controller:
@@ -32,87 +53,118 @@ class Controller:
         What `auvrac export` wrote.
     compiler : str, optional
         C compiler (default ``$CC`` or ``cc``).
+    precision : str
+        ``"double"`` or ``"float"`` (the package built with ``-DPREFIX_FLOAT``).
 
     Attributes
     ----------
     prefix : str
     manifest : dict
+    params, state : ctypes structures
+        The package's ``PREFIX_params`` and ``PREFIX_state`` (fields by name, as in its header).
+
+    Raises
+    ------
+    BadInputError, ForeignCodeError
+        If ``folder`` holds no package, or one whose files differ from what was exported.
+    CompilerNotFoundError, BuildError
     """
 
-    def __init__(self, folder: str | os.PathLike, compiler: str | None = None) -> None:
+    def __init__(self, folder: str | os.PathLike, compiler: str | None = None, precision: str = "double") -> None:
         folder = Path(folder)
-        try:
-            self.manifest = json.loads((folder / "manifest.json").read_text())
-        except (OSError, ValueError):
-            raise StaleCodeError(f"{folder} holds no exported package", "run `auvrac export` first") from None
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision {precision!r}: use one of {', '.join(PRECISIONS)}")
+        self.manifest = read_package(folder)
         p = self.prefix = self.manifest["package"]
+        self.precision = precision
+        real, flags, suffix = PRECISIONS[precision]
+        self._real = real
         self.n_theta = len(self.manifest["law"]["adapted"])
-        library = folder / f"lib{p}.so"
+        library = folder / f"lib{p}{suffix}.so"
         sources = [folder / f"{p}.c", folder / f"{p}_casadi.c", folder / f"{p}_params.c"]
         if not library.exists() or library.stat().st_mtime < max(s.stat().st_mtime for s in sources):
-            cc = compiler or os.environ.get("CC") or "cc"
-            if shutil.which(cc) is None:
-                raise CompilerNotFoundError(f"no C compiler {cc!r} to build the exported package",
-                                            "install one (gcc or clang) or set CC")
-            subprocess.run([cc, "-O2", "-std=c99", "-fPIC", "-shared", *map(str, sources), "-o", str(library),
-                            "-lm"], check=True, capture_output=True)
+            self._build(library, sources, [f.replace("{P}", p.upper()) for f in flags], compiler)
         self._lib = ctypes.CDLL(str(library))
-        n, n_p = self.n_theta, self._size("p")
-        self.actuator_names = list(self.manifest.get("actuators", {}).get("names", ["X", "Y", "Z", "K", "M", "N"]))
-        m = len(self.actuator_names)
-        self._n_p = n_p
-
-        class Params(ctypes.Structure):
-            _fields_ = [("p", ctypes.c_double * n_p), ("theta_hat0", ctypes.c_double * n),
-                        ("alpha_hat0", ctypes.c_double), ("beta_hat0", ctypes.c_double),
-                        ("allocation", ctypes.c_double * (6 * m)), ("forward", ctypes.c_double * m),
-                        ("reverse", ctypes.c_double * m)]
-
-        class State(ctypes.Structure):
-            _fields_ = [("t", ctypes.c_double), ("theta_hat", ctypes.c_double * n), ("alpha_hat", ctypes.c_double),
-                        ("beta_hat", ctypes.c_double)]
-
-        class Measurement(ctypes.Structure):
-            _fields_ = [("eta", ctypes.c_double * 6), ("nu", ctypes.c_double * 6), ("saturated", ctypes.c_double)]
-
-        class Reference(ctypes.Structure):
-            _fields_ = [("eta_des", ctypes.c_double * 6), ("eta_des_dot", ctypes.c_double * 6),
-                        ("eta_des_ddot", ctypes.c_double * 6)]
-
-        class Output(ctypes.Structure):
-            _fields_ = [("tau", ctypes.c_double * 6), ("tau_eta", ctypes.c_double * 6),
-                        ("thrust", ctypes.c_double * m), ("saturated", ctypes.c_int)]
-
-        self._types = (Params, State, Measurement, Reference, Output)
-        self.params = Params()
+        self._types = _ctypes(self.manifest["structs"], real)
+        self.actuator_names = list(self.manifest["actuators"]["names"])
+        self.params = self._types["params"]()
         getattr(self._lib, f"{p}_params_default")(ctypes.byref(self.params))
-        self.state = State()
+        self.state = self._types["state"]()
         self.reset()
 
-    def _size(self, vector: str) -> int:
-        from auvrac.core.layout import Layout
-
-        return Layout.from_json(self.manifest["layouts"][vector]).size
+    @staticmethod
+    def _build(library: Path, sources: list, flags: list, compiler: str | None) -> None:
+        cc = compiler or os.environ.get("CC") or "cc"
+        if shutil.which(cc) is None:
+            raise CompilerNotFoundError(f"no C compiler {cc!r} to build the exported package",
+                                        "install one (gcc or clang) or set CC")
+        proc = subprocess.run([cc, "-O2", "-std=c99", "-fPIC", "-shared", *flags, *map(str, sources), "-o",
+                               str(library), "-lm"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"the exported package does not compile: {proc.stderr.strip()[-2000:]}",
+                             "export it again; report it if a fresh export does not compile")
 
     def reset(self) -> None:
-        """``PREFIX_init``: t = 0, estimates at their initial values."""
+        """``PREFIX_init``: t = 0, estimates at their initial values, last command 0."""
         getattr(self._lib, f"{self.prefix}_init")(ctypes.byref(self.state), ctypes.byref(self.params))
 
+    def parameter_vector(self) -> np.ndarray:
+        """The gains as the law's flat vector (layout ``p`` of the manifest): ``PREFIX_gains_to_vector``."""
+        from auvrac.core.layout import Layout
+
+        v = (self._real * Layout.from_json(self.manifest["layouts"]["p"]).size)()
+        getattr(self._lib, f"{self.prefix}_gains_to_vector")(ctypes.byref(self.params.gains), v)
+        return np.array(v[:])
+
     def set_parameters(self, p: np.ndarray) -> None:
-        """Replace the law's parameter vector (layout ``p`` of the manifest)."""
-        p = np.asarray(p, float)
-        if p.size != self._n_p:
-            raise ValueError(f"p has {p.size} entries, the law takes {self._n_p}")
-        self.params.p[:] = p.tolist()
+        """Replace the gains from the law's flat vector (``PREFIX_gains_from_vector``).
+
+        Parameters
+        ----------
+        p : ndarray
+            In the layout ``p`` of the manifest.
+
+        Raises
+        ------
+        ValueError
+            For a vector of another size (nothing changes).
+        """
+        from auvrac.core.layout import Layout
+
+        p = np.asarray(p, float).ravel()
+        size = Layout.from_json(self.manifest["layouts"]["p"]).size
+        if p.size != size:
+            raise ValueError(f"p has {p.size} entries, the law takes {size}")
+        getattr(self._lib, f"{self.prefix}_gains_from_vector")((self._real * size)(*p), ctypes.byref(self.params.gains))
 
     def set_state(self, t: float, theta_hat: np.ndarray, alpha_hat: float, beta_hat: float) -> None:
-        """Set the controller's state (s, SI, N m, N)."""
+        """Set the controller's state (s, SI, N m, N); the next step is then a first one (Euler).
+
+        Parameters
+        ----------
+        t : float
+            Time since the controller started, s.
+        theta_hat : ndarray
+        alpha_hat, beta_hat : float
+        """
         self.state.t = t
         self.state.theta_hat[:] = np.asarray(theta_hat, float).tolist()
         self.state.alpha_hat, self.state.beta_hat = alpha_hat, beta_hat
+        self.state.steps = 0
 
     def step(self, eta, nu, eta_des, eta_des_dot, eta_des_ddot, dt: float, saturated: float = 0.0) -> dict:
         """One ``PREFIX_step``: tau now, then the estimates advance by ``dt`` (s).
+
+        Parameters
+        ----------
+        eta, nu : array (6,)
+            Measured pose (m, rad) and body velocities (m/s, rad/s).
+        eta_des, eta_des_dot, eta_des_ddot : array (6,)
+            The reference and its two derivatives.
+        dt : float
+            Sampling period, s.
+        saturated : float
+            1 while the actuators cannot produce the last command (anti-windup laws).
 
         Returns
         -------
@@ -120,13 +172,13 @@ class Controller:
             ``status`` (0 ok, see :data:`STATUS`), ``tau`` and ``tau_eta`` (N, N m), ``thrust`` (the
             actuator forces, clipped to their limits) and ``saturated``.
         """
-        _, _, Measurement, Reference, Output = self._types
-        m = Measurement((ctypes.c_double * 6)(*eta), (ctypes.c_double * 6)(*nu), saturated)
-        r = Reference((ctypes.c_double * 6)(*eta_des), (ctypes.c_double * 6)(*eta_des_dot),
-                      (ctypes.c_double * 6)(*eta_des_ddot))
-        out = Output()
+        T = self._types
+        r6 = lambda v: (self._real * 6)(*np.asarray(v, float))  # noqa: E731
+        m = T["measurement"](r6(eta), r6(nu), saturated)
+        r = T["reference"](r6(eta_des), r6(eta_des_dot), r6(eta_des_ddot))
+        out = T["output"]()
         status = getattr(self._lib, f"{self.prefix}_step")(ctypes.byref(m), ctypes.byref(r), ctypes.byref(self.state),
-                                                            ctypes.byref(self.params), ctypes.c_double(dt),
+                                                            ctypes.byref(self.params), self._real(dt),
                                                             ctypes.byref(out))
         return {"status": int(status), "tau": np.array(out.tau[:]), "tau_eta": np.array(out.tau_eta[:]),
                 "thrust": np.array(out.thrust[:]), "saturated": bool(out.saturated)}

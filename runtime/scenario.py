@@ -20,6 +20,8 @@ from auvrac.core.errors import ScenarioError
 from auvrac.core.laws import GAINS, LAWS, law_info
 from auvrac.core.strict_toml import TableReader, load_toml
 
+from .sensors import NO_SENSORS, Sensors, read_sensors
+
 __all__ = ["ScenarioError", "Scenario", "ControllerSettings", "Uncertainty", "Disturbance", "Reference",
            "Sine", "RunSettings", "load_scenario", "parse_scenario", "scenario_path", "shipped_scenarios", "AXES",
            "MAX_OUTPUT_POINTS", "MIN_RTOL"]
@@ -256,6 +258,9 @@ class Scenario:
         ``[plant] allocation``: ``"in-loop"`` (default), the allocation inside the
         right-hand side (continuous); ``"held"``, a digital allocator at the output
         rate whose commands are held over each output interval.
+    sensors : Sensors
+        ``[sensors]``: the noise and delay a sampled law's measurements carry (software in
+        the loop, :mod:`~auvrac.runtime.sensors`); none by default.
     """
 
     name: str
@@ -272,6 +277,7 @@ class Scenario:
     document: dict = field(repr=False, default_factory=dict)
     actuated: bool = False
     allocation: str = "in-loop"
+    sensors: Sensors = NO_SENSORS
 
     def replace_run(self, **changes) -> Scenario:
         """A copy with some run settings changed (e.g. a shorter duration), checked again.
@@ -612,6 +618,7 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
     reference = _read_reference(top.table_of("reference", "reference filter and set-points"), path)
     eta0, nu0 = _read_initial(top.table_of("initial", "initial state", required=False))
     run = _read_run(top.table_of("simulation", "integration settings"))
+    sensors = read_sensors(top.table_of("sensors", "measurement noise and delay of a sampled law", required=False))
     top.finish()
     if abs(eta0[4]) >= run.pitch_limit:
         raise ScenarioError(path, "initial.attitude_deg", f"initial pitch {np.rad2deg(eta0[4]):.1f} deg is at or "
@@ -619,4 +626,4 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
                             "kinematics T_zyx is singular at +-90 deg)", "start with |pitch| below the limit")
     _check_run(run, path, disturbance, reference)
     return Scenario(name, description, path, vehicle, settings, uncertainty, disturbance, reference,
-                    eta0, nu0, run, doc, actuated, allocation)
+                    eta0, nu0, run, doc, actuated, allocation, sensors)

@@ -1,18 +1,22 @@
 """Software in the loop: the exported controller (C, through ctypes) at its sampling rate, the plant continuous.
 
-The plant is the scenario's closed-loop bundle with actuators, with the lag
-switched off, so the force on the plant is exactly what the exported
-controller commanded at the last sample, held (zero-order hold) until the
-next: tau for per-axis actuators, B^+ tau (B f = tau, no limits) for
-thrusters. The reference the controller tracks is the bundle's own reference
-filter, integrated with the plant (eta_des, its rate and acceleration read from
-the filter's state at each sample), as a user's guidance would feed it.
-Disturbance and current act continuously, as in the simulated loop. The
-output grid is the controller's sampling grid.
+The sampled loop is the deployed one:
 
-With a sampling period dt the trajectory differs from the continuous loop's
-by O(dt) (the hold delays the force by dt/2 on average, and the estimates
-advance by Euler steps): halving dt halves the difference.
+- the controller reads the measurements a vehicle's computer gets: the state
+  ``[sensors] delay`` ago plus noise (:mod:`~auvrac.runtime.sensors`);
+- it tracks the reference its own filter would give, the loop's reference
+  filter integrated with the plant (eta_des and its derivatives at each sample);
+- its actuator forces (``thrust``: its own allocation, clipped to the limits)
+  go, held over the period, into the vehicle's actuators as configured (the
+  lag, when the vehicle file gives one; the limits), and their force into the
+  plant. A vehicle without an ``[actuators]`` block gets one ideal actuator per
+  axis (no limit, no lag), so the force is the command;
+- ``saturated`` goes back to the controller at the next sample, as on a vehicle;
+- disturbance and current act continuously.
+
+The output grid is the controller's sampling grid. With a period dt and no
+noise or delay, the trajectory differs from the continuous loop's by O(dt)
+(the hold delays the force by dt/2 on average).
 """
 
 from __future__ import annotations
@@ -22,14 +26,44 @@ import os
 
 import numpy as np
 
+from auvrac.core.errors import ScenarioError
+from auvrac.core.vehicle import load_vehicle, with_ideal_actuators
+
 from .allocation import Allocation
 from .closed_loop import build_closed_loop
 from .controller import Controller
 from .result import Result
 from .scenario import Scenario
+from .sensors import Measurements
 from .simulate import simulate
 
-__all__ = ["simulate_sil"]
+__all__ = ["simulate_sil", "sil_vehicle"]
+
+
+def sil_vehicle(scenario: Scenario):
+    """The vehicle the sampled loop runs: the scenario's, with ideal per-axis actuators if it has none.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    """
+    vehicle = load_vehicle(scenario.vehicle)
+    return vehicle if vehicle.actuators is not None else with_ideal_actuators(vehicle)
+
+
+def _check(scenario: Scenario, controller: Controller, rate_hz: float) -> None:
+    if not (rate_hz > 0 and np.isfinite(rate_hz)):
+        raise ScenarioError(scenario.path, "--controller-rate", f"{rate_hz} Hz", "give a positive rate")
+    if scenario.reference.sines:
+        raise ScenarioError(scenario.path, "reference.sines", "the exported reference filter has no multi-sine",
+                            "run software in the loop on a set-point scenario")
+    man = controller.manifest
+    vehicle = load_vehicle(scenario.vehicle).name
+    if man["vehicle"] != vehicle or man["law"]["name"] != scenario.controller.law:
+        raise ScenarioError(scenario.path, "plant.vehicle", f"the package {man['package']} is {man['law']['name']} "
+                            f"for {man['vehicle']}, the scenario runs {scenario.controller.law} on {vehicle}",
+                            "export the scenario's law for its vehicle (auvrac export VEHICLE --law LAW "
+                            "--scenario FILE --out DIR), or give that package")
 
 
 def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
@@ -39,9 +73,9 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
     Parameters
     ----------
     scenario : Scenario
-        Its vehicle needs an ``[actuators]`` block (its limits are not applied).
+        Its ``[sensors]`` (noise, delay) act on what the controller reads.
     controller : Controller
-        An exported package of this vehicle and law (`auvrac export`).
+        An exported package of this scenario's vehicle and law (`auvrac export`).
     rate_hz : float
         Sampling rate, Hz; the run's duration must be a whole number of periods.
     cache : path, optional
@@ -50,45 +84,47 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
     -------
     Result
         Like :func:`~auvrac.runtime.simulate.simulate`'s, on the sampling grid; ``tau`` is the
-        force the plant received, ``theta_hat_exported`` the exported controller's estimates.
+        force the plant received, ``theta_hat_exported`` the exported controller's estimates,
+        ``tau_exported`` the force it commanded.
 
     Raises
     ------
     ScenarioError
-        If the duration or an onset is not on the sampling grid, or the reference has sines.
+        If the package is for another vehicle or law, the duration or an onset is not on the
+        sampling grid, or the reference has sines.
     """
-    from auvrac.core.errors import ScenarioError
-
-    if not rate_hz > 0:
-        raise ScenarioError(scenario.path, "--controller-rate", f"{rate_hz} Hz", "give a positive rate")
-    if scenario.reference.sines:
-        raise ScenarioError(scenario.path, "reference.sines", "the exported reference filter has no multi-sine",
-                            "run software in the loop on a set-point scenario")
+    _check(scenario, controller, rate_hz)
     sc = dataclasses.replace(scenario, actuated=True).replace_run(output_step=1.0 / rate_hz, method="bdf")
-    loop = build_closed_loop(sc, cache)
-    p_layout, x_layout = loop.loop.layout("p"), loop.loop.layout("x")
-    loop.p = loop.p.copy()
-    loop.p[p_layout.slice("act.lag")] = 0.0               # the force is the command: a pure hold
+    loop = build_closed_loop(sc, cache, vehicle=sil_vehicle(scenario))
+    x_layout = loop.loop.layout("x")
     B = loop.allocator.B
-    B_pinv = np.linalg.pinv(B)
     controller.reset()
     dt = 1.0 / rate_hz
-    estimates = []
+    measure = Measurements(scenario.sensors, dt)
+    estimates, commanded = [], []
+    last = {"saturated": 0.0}
 
     def commander(t: float, x: np.ndarray) -> Allocation:
-        out = controller.step(x_layout.get(x, "eta"), x_layout.get(x, "nu"), x_layout.get(x, "filter"),
-                              x_layout.get(x, "filter_dot"), x_layout.get(x, "filter_ddot"), dt)
+        eta, nu = measure(x_layout.get(x, "eta"), x_layout.get(x, "nu"))
+        out = controller.step(eta, nu, x_layout.get(x, "filter"), x_layout.get(x, "filter_dot"),
+                              x_layout.get(x, "filter_ddot"), dt, last["saturated"])
         if out["status"] != 0:
             raise RuntimeError(f"the exported controller returned {out['status']} at t = {t:g} s")
+        last["saturated"] = 1.0 if out["saturated"] else 0.0
         estimates.append(controller.theta_hat)
-        f = B_pinv @ out["tau"]                 # B f = tau exactly (B has full rank 6)
-        return Allocation(f, B @ f, np.zeros(f.size, bool), True)
+        commanded.append(out["tau"])
+        f = out["thrust"]
+        at_limit = (f >= loop.allocator.hi * (1 - 1e-12)) | (f <= loop.allocator.lo * (1 - 1e-12))
+        return Allocation(f, B @ f, at_limit, not out["saturated"])
 
     loop.hold(commander)
     result = simulate(sc, closed_loop=loop)
     n = result.t.size
-    est = np.array(estimates[:n]).T if estimates else np.zeros((controller.n_theta, 0))
-    result.signals["theta_hat_exported"] = est
-    result.metadata["sil"] = {"rate_hz": rate_hz, "package": controller.prefix,
-                              "law": controller.manifest["law"]["name"]}
+    result.signals["theta_hat_exported"] = np.array(estimates[:n]).T if estimates else np.zeros((0, 0))
+    result.signals["tau_exported"] = np.array(commanded[:n]).T if commanded else np.zeros((6, 0))
+    result.metadata["sil"] = {"rate_hz": rate_hz, "package": controller.prefix, "precision": controller.precision,
+                              "law": controller.manifest["law"]["name"],
+                              "sensors": {"eta_std": scenario.sensors.eta_std.tolist(),
+                                          "nu_std": scenario.sensors.nu_std.tolist(),
+                                          "delay_s": measure.lag * dt, "seed": scenario.sensors.seed}}
     return result

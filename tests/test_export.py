@@ -90,8 +90,11 @@ def test_check_detects_a_changed_vehicle(tmp_path, cache_dir, capsys):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["nps-auv2", "--law", "remark5", "--rate", "0"], "positive sampling rate"),
-    (["nps-auv2", "--law", "remark5", "--name", "1bad"], "C identifier"),
+    (["nps-auv2", "--law", "remark5", "--rate", "0"], "give a sampling rate from"),
+    (["nps-auv2", "--law", "remark5", "--rate", "1e9"], "give a sampling rate from"),
+    (["nps-auv2", "--law", "remark5", "--name", "1bad"], "cannot name the package"),
+    (["nps-auv2", "--law", "remark5", "--name", "_"], "cannot name the package"),
+    (["nps-auv2", "--law", "remark5", "--name", "int"], "cannot name the package"),
     (["remus100", "--law", "remark5"], "no shipped scenario"),
 ])
 def test_bad_export_input(tmp_path, cache_dir, capsys, args, words):
@@ -160,10 +163,10 @@ def test_step_returns_the_thruster_forces(tmp_path, cache_dir):
 
 def test_set_parameters_replaces_the_whole_vector_and_refuses_a_wrong_size(package):
     ctl = Controller(package)
-    p0 = np.array(ctl.params.p[:])
+    p0 = ctl.parameter_vector()
     ctl.set_parameters(p0 * 1.5)
-    np.testing.assert_array_equal(np.array(ctl.params.p[:]), p0 * 1.5)
+    np.testing.assert_array_equal(ctl.parameter_vector(), p0 * 1.5)
     for size in (p0.size - 1, p0.size + 1):
         with pytest.raises(ValueError, match=f"p has {size} entries"):
             ctl.set_parameters(np.ones(size))
-    np.testing.assert_array_equal(np.array(ctl.params.p[:]), p0 * 1.5)      # untouched by the refusals
+    np.testing.assert_array_equal(ctl.parameter_vector(), p0 * 1.5)      # untouched by the refusals

@@ -21,7 +21,7 @@ import traceback
 import warnings
 from collections.abc import Sequence
 
-from auvrac.core.errors import AuvracError, BadInputError
+from auvrac.core.errors import AuvracError, BadInputError, StaleCodeError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
            "EXIT_INTERNAL"]
@@ -131,23 +131,34 @@ class _Progress:
 
 
 def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
-    """The exported law at --controller-rate against the continuous plant (runtime/sil.py)."""
+    """The exported law at --controller-rate against the continuous plant (runtime/sil.py).
+
+    A package given with --exported must be intact and current (`auvrac export --check`), and of the
+    scenario's vehicle and law; without --exported the scenario's law is exported now.
+    """
     import tempfile
 
-    from auvrac.app.export import export_law
+    from auvrac.app.export import check_export, export_law
     from auvrac.app.pipeline import ensure_for
     from auvrac.runtime.controller import Controller
-    from auvrac.runtime.sil import simulate_sil
+    from auvrac.runtime.sil import sil_vehicle, simulate_sil
 
-    ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=True)
+    ensure_for(sil_vehicle(scenario), scenario.controller.law, cache=args.cache, log=_stderr, actuated=True)
     folder = args.exported
     if folder is None:
         folder = tempfile.mkdtemp(prefix="auvrac-export-")
         export_law(vehicle.path, scenario.controller.law, folder, rate=args.controller_rate,
-                   scenario=scenario.path, cache=args.cache)
+                   scenario=scenario.path, cache=args.cache, overwrite=True, log=_stderr)
+    else:
+        ok, reasons = check_export(folder)
+        if not ok:
+            raise StaleCodeError(f"the package in {folder} is stale: " + "; ".join(reasons),
+                                 f"refresh it: auvrac export {vehicle.path} --law {scenario.controller.law} "
+                                 f"--scenario {scenario.path} --out {folder} --overwrite")
     _stderr(f"software in the loop: {scenario.name} with the exported law ({folder}) at "
             f"{args.controller_rate:g} Hz")
-    return simulate_sil(scenario, Controller(folder), args.controller_rate, cache=args.cache)
+    return simulate_sil(scenario, Controller(folder, precision=args.precision), args.controller_rate,
+                        cache=args.cache)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -165,6 +176,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
                           f"results of scenario {scenario.name!r}")
     vehicle = load_vehicle(scenario.vehicle)
+    if args.exported is not None and args.controller_rate is None:
+        raise BadInputError("--exported needs --controller-rate HZ (the rate the package is stepped at)",
+                            "add --controller-rate, e.g. the package's own rate")
     if args.controller_rate is not None:
         result = _software_in_the_loop(args, scenario, vehicle)
     else:
@@ -258,7 +272,9 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from auvrac.app.export import check_export, export_law
+    import numpy as np
+
+    from auvrac.app.export import check_export, check_sampled, export_law
 
     if args.check:
         ok, reasons = check_export(args.check)
@@ -272,10 +288,22 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
     check_output_folder(args.out, "folder for the exported package")
     files = export_law(args.vehicle, args.law, args.out, rate=args.rate, name=args.name, scenario=args.scenario,
-                       cache=args.cache)
+                       cache=args.cache, overwrite=args.overwrite, update=args.update, log=print)
     print(f"wrote {len(files)} files under {args.out}: " + ", ".join(f.name for f in files))
     print(f"  build: cd {args.out} && make && ./{files[0].stem}_example")
-    return EXIT_OK
+    if not args.check_sampled:
+        return EXIT_OK
+    report = check_sampled(args.out, scenario=args.scenario, cache=args.cache)
+    deg = np.r_[np.ones(3), np.full(3, 180 / np.pi)]
+    print(f"sampled check at {report['rate_hz']:g} Hz (the scenario's actuators and sensors on): "
+          f"{report['message']}")
+    print("  largest |eta_sampled - eta_continuous| (m, m, m, deg, deg, deg): "
+          + np.array2string(report["largest_difference"] * deg, precision=4))
+    after = report["error_after_settling"]
+    print("  largest error after settling, continuous: " + np.array2string(after["continuous"] * deg, precision=4)
+          + "; sampled: " + np.array2string(after["sil"] * deg, precision=4))
+    return EXIT_OK if report["status"] == 0 else EXIT_FAILED
+
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
@@ -365,6 +393,8 @@ def _add_simulate(sub) -> None:
                      help="software in the loop: the exported law sampled at HZ against the continuous plant")
     sim.add_argument("--exported", metavar="DIR", help="with --controller-rate: a package from `auvrac export` "
                      "(default: exported now from the scenario)")
+    sim.add_argument("--precision", choices=("double", "float"), default="double",
+                     help="with --controller-rate: run the package built in double (default) or float")
     sim.set_defaults(run=_cmd_simulate)
 
 
@@ -404,11 +434,18 @@ def _add_export(sub, law_names: list) -> None:
     exp.add_argument("vehicle", nargs="?", help="shipped vehicle name or .toml path")
     exp.add_argument("--law", choices=law_names, help="the controller law")
     exp.add_argument("--out", help="folder for the package")
-    exp.add_argument("--rate", type=float, default=100.0, help="sampling rate of the example, Hz (default 100)")
+    exp.add_argument("--rate", type=float, default=100.0, help="sampling rate, Hz (default 100): of the example, "
+                     "and the rate the sampled robust gain is checked at")
     exp.add_argument("--name", help="C prefix (default <vehicle>_<law>)")
     exp.add_argument("--scenario", help="scenario whose gains fill PREFIX_params_default (default: the shipped one)")
     exp.add_argument("--cache", help="cache folder for compiled libraries")
-    exp.add_argument("--check", metavar="DIR", help="whether an exported package still matches its vehicle and law")
+    exp.add_argument("--overwrite", action="store_true", help="replace the files of a package already in --out")
+    exp.add_argument("--update", choices=("ab2", "euler"), default="ab2",
+                     help="how the package integrates the estimates (params.update; default ab2, second order)")
+    exp.add_argument("--check-sampled", action="store_true", help="after exporting, run the package at its "
+                     "rate against the continuous plant, with the scenario's actuators and sensors, and compare")
+    exp.add_argument("--check", metavar="DIR", help="whether an exported package is intact and still matches its "
+                     "vehicle and law")
     exp.set_defaults(run=_cmd_export)
 
 

@@ -12,6 +12,7 @@ dimensional values only. Nothing missing is filled with a default.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import importlib.resources
 import re
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ from .errors import VehicleFileError
 from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
 
 __all__ = [
+    "with_ideal_actuators",
     "Actuators",
     "CrossFlow",
     "ControllerModel",
@@ -312,6 +314,21 @@ def vehicle_path(name_or_path: str | Path) -> Path:
         raise VehicleFileError(str(name_or_path), "", "is neither a file nor a shipped vehicle",
                                f"use one of {', '.join(shipped_vehicles())} or a path to a .toml file")
     return Path(str(shipped))
+
+
+def with_ideal_actuators(vehicle: Vehicle) -> Vehicle:
+    """``vehicle`` with one ideal actuator per axis (limits of 1e12 N, N m; no lag, no deadband), if it has no
+    ``[actuators]`` block: the force is the command (software in the loop of such a vehicle).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    """
+    if vehicle.actuators is not None:
+        return vehicle
+    ideal = Actuators("axes", ("X", "Y", "Z", "K", "M", "N"), np.full(6, 1e12), np.full(6, 1e12), None,
+                      np.zeros(6), "ideal actuators (no [actuators] block): the force is the command")
+    return dataclasses.replace(vehicle, actuators=ideal)
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:

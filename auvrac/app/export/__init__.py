@@ -1,7 +1,12 @@
 """Glue of `auvrac export`: the law from derive, its numbers from a scenario (runtime), the package.
 
-With :mod:`auvrac.app.cli`, :mod:`auvrac.app.pipeline` and :mod:`auvrac.app.study`, one of
-the modules that import both stages.
+- :func:`export_law`: the package (:mod:`~auvrac.app.export.package`), after the checks a
+  vehicle's computer needs: a C prefix and a rate it can use, an output folder that holds
+  nothing of the user's, and the sampled-gain bound of :mod:`~auvrac.app.export.sampled`
+  over the scenario's continuous run;
+- :func:`check_export`: whether a package is intact and still matches its vehicle and law;
+- :func:`check_sampled`: the package's software-in-the-loop run at its rate, with the
+  scenario's actuators and sensors, against the continuous run.
 """
 
 from __future__ import annotations
@@ -14,16 +19,23 @@ from pathlib import Path
 
 import numpy as np
 
-from auvrac.app.export.package import check_package, write_package
-from auvrac.core.errors import BadInputError
+from auvrac.core.errors import BadInputError, OutputPathError
 from auvrac.core.laws import law_info
 from auvrac.core.layout import Layout
 from auvrac.core.vehicle import Vehicle, load_vehicle
 
-__all__ = ["export", "export_law", "check_export", "closed_loop_bandwidth"]
+from .package import check_package, check_prefix, package_files, write_package
+from .sampled import SampledCheck, check_sampled_gain, gain_along
+
+__all__ = ["export", "export_law", "check_export", "closed_loop_bandwidth", "RATE_RANGE", "UPDATE_SCHEMES",
+           "sampled_gain", "check_sampled"]
 
 #: Samples per period of the fastest closed-loop mode below which the rate draws a warning.
 SAMPLES_PER_PERIOD = 10
+#: Sampling rates export accepts, Hz (the example's loop counts rate x 5 s in a long).
+RATE_RANGE = (0.1, 100_000.0)
+#: ``--update``: how the package integrates the estimates (its params.update).
+UPDATE_SCHEMES = {"euler": 0, "ab2": 1}
 
 
 def _scenario_for(vehicle: Vehicle, law: str, scenario):
@@ -59,8 +71,61 @@ def closed_loop_bandwidth(M0: np.ndarray, K: np.ndarray, omega_ref: np.ndarray) 
     return float(max(s_modes.max(), 1.0, np.max(omega_ref)))
 
 
+def _check_out(out: Path, prefix: str, overwrite: bool) -> None:
+    """Refuse a folder inside the installed package, and a package's files that exist, unless ``overwrite``."""
+    import auvrac
+
+    installed = Path(auvrac.__file__).resolve().parent
+    resolved = out.resolve()
+    if resolved == installed or installed in resolved.parents:
+        raise OutputPathError(f"{out} is inside the installed auvrac package ({installed})",
+                              "export into a folder of your own")
+    if out.is_file():
+        raise OutputPathError(f"{out} is a file", "give a folder for the package")
+    existing = [name for name in package_files(prefix) if (out / name).exists()]
+    if existing and not overwrite:
+        raise OutputPathError(f"{out} already holds {', '.join(existing)}; nothing was written",
+                              "give another --out, or --overwrite to replace those files")
+
+
+def sampled_gain(loop, result, rate: float, floor: bool) -> SampledCheck:
+    """The sampled-gain check of :mod:`~auvrac.app.export.sampled` over a continuous run.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The scenario's closed loop (M0, K).
+    result : Result
+        Its continuous run.
+    rate : float
+        Sampling rate, Hz.
+    floor : bool
+        Whether the law's c(t) has a floor.
+    """
+    S_r = np.linalg.norm(result["S_r"], axis=0)
+    g = gain_along(result["alpha_hat"].ravel(), result["beta_hat"].ravel(), S_r, result["c"].ravel())
+    return check_sampled_gain(loop.M0, loop.K, rate, result.t, g, floor)
+
+
+def _values(sc, loop, code, v: Vehicle, rate: float, update: str) -> dict:
+    from auvrac.runtime.inputs import segments, time_grid
+
+    p_layout = loop.loop.layout("p")
+    blocks = [b.name for b in Layout.from_json(code.manifest["layouts"]["p"]).blocks]
+    p = np.concatenate([np.ravel(loop.p[p_layout.slice(b)]) for b in blocks])
+    p_ref = np.concatenate([loop.p[p_layout.slice("ref.omega")], loop.p[p_layout.slice("ref.zeta")]])
+    x_layout = loop.loop.layout("x")
+    setpoint = segments(sc, time_grid(sc.run.duration, sc.run.output_step))[0].setpoint
+    return {"p": p, "p_ref": p_ref, "theta_hat0": x_layout.get(loop.x0, "theta_hat"),
+            "alpha_hat0": float(x_layout.get(loop.x0, "alpha_hat")),
+            "beta_hat0": float(x_layout.get(loop.x0, "beta_hat")), "eta0": sc.eta0, "setpoint": setpoint,
+            "rate": float(rate), "scenario": sc.name, "vehicle": v.name, "allocation": _allocation(v),
+            "update": UPDATE_SCHEMES[update]}
+
+
 def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rate: float = 100.0,
-               name: str | None = None, scenario=None, cache=None) -> list[Path]:
+               name: str | None = None, scenario=None, cache=None, overwrite: bool = False,
+               update: str = "ab2", log=None) -> list[Path]:
     """Export ``law`` for ``vehicle`` as a C99 package in ``out``.
 
     Parameters
@@ -70,61 +135,86 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
         A registered law.
     out : path
     rate : float
-        Sampling rate of the example and the recommended rate, Hz (> 0).
+        Sampling rate, Hz (in :data:`RATE_RANGE`): of the example, and the rate the
+        sampled-gain bound is checked at.
     name : str, optional
         C prefix (default ``<vehicle>_<law>``).
     scenario : str or path, optional
         Whose gains and filter fill ``PREFIX_params_default`` (default: the shipped
         scenario of this vehicle and law).
     cache : path, optional
+    overwrite : bool
+        Replace the files of a package already in ``out``.
+    update : str
+        ``ab2`` (Adams-Bashforth 2, the default: measured 18-70 times more accurate than Euler at
+        50-200 Hz, tests/test_deployable.py) or ``euler``: how the package integrates the estimates.
+    log : callable, optional
+        Receives the sampled-gain check's text.
 
     Returns
     -------
     list of Path
         The files written.
 
+    Raises
+    ------
+    BadInputError
+        For a prefix, rate or update scheme that cannot be used, or a law with a floor on c(t) whose
+        sampled gain on S passes the hold's stability limit over the scenario (the rate needed is in
+        the fix).
+
     Warns
     -----
     UserWarning
-        When ``rate`` gives fewer than :data:`SAMPLES_PER_PERIOD` samples per period
-        of the loop's fastest mode (:func:`closed_loop_bandwidth`).
+        When the law's c(t) has no floor (its robust gain grows without bound), when such a law's gain
+        passes the limit within the scenario (with the rate it would need), and when ``rate`` gives
+        fewer than :data:`SAMPLES_PER_PERIOD` samples per period of the loop's fastest mode.
     """
     from auvrac.app.pipeline import ensure_for
     from auvrac.derive.exported_law import export_prefix, law_bundle
     from auvrac.derive.generate import generate
     from auvrac.runtime.closed_loop import build_closed_loop
-    from auvrac.runtime.inputs import segments, time_grid
+    from auvrac.runtime.simulate import simulate
 
     info = law_info(law)
-    if not (rate > 0 and np.isfinite(rate)):
-        raise BadInputError(f"--rate {rate} Hz", "give a positive sampling rate in Hz, e.g. --rate 100")
+    if not (np.isfinite(rate) and RATE_RANGE[0] <= rate <= RATE_RANGE[1]):
+        raise BadInputError(f"--rate {rate} Hz", f"give a sampling rate from {RATE_RANGE[0]:g} to "
+                            f"{RATE_RANGE[1]:g} Hz, e.g. --rate 100")
+    if update not in UPDATE_SCHEMES:
+        raise BadInputError(f"--update {update!r}", f"give one of {', '.join(UPDATE_SCHEMES)}")
     v = load_vehicle(vehicle)
-    prefix = name or export_prefix(v.name, law)
-    if not prefix.isidentifier() or not prefix.isascii():
-        raise BadInputError(f"--name {prefix!r} is not a C identifier", "use letters, digits and '_'")
+    prefix = check_prefix(name or export_prefix(v.name, law))
+    out = Path(out)
+    _check_out(out, prefix, overwrite)
     sc = _scenario_for(v, law, scenario)
     sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, law=law))
-    ensure_for(v, law, cache=cache)
+    ensure_for(v, law, cache=cache, actuated=sc.actuated)
     loop = build_closed_loop(sc, cache)
-    code = generate(law_bundle(v, info.name, prefix))
-    p_layout = loop.loop.layout("p")
-    blocks = [b.name for b in Layout.from_json(code.manifest["layouts"]["p"]).blocks]
-    p = np.concatenate([np.ravel(loop.p[p_layout.slice(b)]) for b in blocks])
-    p_ref = np.concatenate([loop.p[p_layout.slice("ref.omega")], loop.p[p_layout.slice("ref.zeta")]])
-    bandwidth = closed_loop_bandwidth(loop.M0, loop.K, loop.p[p_layout.slice("ref.omega")])
+    floor = bool(loop.law.get("c_floor"))
+    if not floor:
+        warnings.warn(f"{law}: c(t) = delta exp(-sigma t) decays to 0, so the robust and adaptive gains "
+                      "beta_hat^2 / c and alpha_hat^2 ||S_r||^2 / c grow without bound: sampled at any rate the "
+                      "loop eventually diverges. Export the law's -floor variant (c_min > 0) for a vehicle",
+                      stacklevel=2)
+    check = sampled_gain(loop, simulate(sc, closed_loop=loop), rate, floor)
+    if log is not None:
+        log(check.text)
+    if not check.ok and floor:          # a law meant for sampling, at a rate where its bounded gain is too high
+        raise BadInputError(f"{law} sampled at {rate:g} Hz: {check.text}",
+                            f"export with --rate {np.ceil(check.needed_hz * 1.25):g} or faster, or a larger c_min")
+    if not check.ok:
+        warnings.warn(f"{law} sampled at {rate:g} Hz passes the hold's stability limit within the scenario: "
+                      f"sample at {np.ceil(check.needed_hz * 1.25):g} Hz or faster for it, or use {law}-floor",
+                      stacklevel=2)
+    bandwidth = closed_loop_bandwidth(loop.M0, loop.K, loop.p[loop.loop.layout("p").slice("ref.omega")])
     if rate < SAMPLES_PER_PERIOD * bandwidth / (2 * np.pi):
         warnings.warn(f"{rate:g} Hz is slow for this loop: its fastest mode is {bandwidth:.3g} rad/s "
                       f"({bandwidth / (2 * np.pi):.3g} Hz); sample at {SAMPLES_PER_PERIOD} times that or faster",
                       stacklevel=2)
-    x_layout = loop.loop.layout("x")
-    setpoint = segments(sc, time_grid(sc.run.duration, sc.run.output_step))[0].setpoint
-    values = {"p": p, "p_ref": p_ref, "theta_hat0": x_layout.get(loop.x0, "theta_hat"),
-              "alpha_hat0": float(x_layout.get(loop.x0, "alpha_hat")),
-              "beta_hat0": float(x_layout.get(loop.x0, "beta_hat")), "eta0": sc.eta0, "setpoint": setpoint,
-              "rate": float(rate), "scenario": sc.name, "vehicle": v.name, "allocation": _allocation(v)}
+    code = generate(law_bundle(v, info.name, prefix))
     provenance = {"vehicle_file": str(v.path), "vehicle_file_sha256": _file_sha(v.path),
-                  "bandwidth_rad_s": bandwidth}
-    return write_package(out, prefix, code, values, provenance)
+                  "bandwidth_rad_s": bandwidth, "sampled_gain": dataclasses.asdict(check)}
+    return write_package(out, prefix, code, _values(sc, loop, code, v, rate, update), provenance)
 
 
 def _allocation(vehicle: Vehicle) -> dict:
@@ -134,7 +224,7 @@ def _allocation(vehicle: Vehicle) -> dict:
     """
     act = vehicle.actuators
     if act is None:
-        return {"P": np.eye(6), "forward": np.full(6, 1e300), "reverse": np.full(6, 1e300),
+        return {"P": np.eye(6), "forward": np.full(6, np.inf), "reverse": np.full(6, np.inf),
                 "names": ["X", "Y", "Z", "K", "M", "N"], "kind": "axes, unlimited (no [actuators] block)"}
     B = vehicle.actuator_matrix()
     W = np.diag(np.maximum(act.forward, act.reverse) ** 2)
@@ -150,17 +240,30 @@ def _file_sha(path) -> str:
 
 
 def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
-    """Whether the package in ``folder`` matches today's vehicle file and law.
+    """Whether the package in ``folder`` is intact and matches today's vehicle file and law.
+
+    Parameters
+    ----------
+    folder : path
 
     Returns
     -------
     (bool, list of str)
         True when it does; the reasons when it does not.
+
+    Raises
+    ------
+    BadInputError
+        If ``folder`` holds no package.
     """
+    from auvrac.core.errors import ForeignCodeError
     from auvrac.derive.exported_law import law_bundle
     from auvrac.derive.generate import generate
 
-    man = check_package(folder)
+    try:
+        man = check_package(folder)
+    except ForeignCodeError as exc:
+        return False, [exc.problem]
     reasons = []
     path = man.get("vehicle_file", "")
     if _file_sha(path) != man.get("vehicle_file_sha256"):
@@ -172,6 +275,49 @@ def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
     except (OSError, ValueError) as exc:
         reasons.append(f"cannot regenerate the law: {exc}")
     return not reasons, reasons
+
+
+def check_sampled(folder: str | os.PathLike, scenario=None, cache=None, precision: str = "double") -> dict:
+    """The package's software-in-the-loop run at its rate against the continuous run of its scenario.
+
+    The scenario's actuators (limits, lag, the package's own allocation) and sensors (noise, delay)
+    are on in the sampled loop (:func:`auvrac.runtime.sil.simulate_sil`).
+
+    Parameters
+    ----------
+    folder : path
+        An exported package.
+    scenario : str or path, optional
+        Default: the scenario it was exported from (by name, among the shipped ones).
+    cache : path, optional
+    precision : str
+        ``double`` or ``float``: which build of the package runs.
+
+    Returns
+    -------
+    dict
+        ``rate_hz``, ``status``, ``message``, ``largest_difference`` (per axis, m and rad),
+        ``error_after_settling`` (continuous and sampled, per axis), the results ``continuous`` and ``sil``.
+    """
+    from auvrac.runtime.controller import Controller
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.runtime.sil import simulate_sil
+    from auvrac.runtime.simulate import simulate
+
+    man = check_package(folder)
+    sc = load_scenario(scenario or man["scenario"])
+    ctl = Controller(folder, precision=precision)
+    rate = float(man["rate_hz"])
+    ref = simulate(sc, cache=cache)
+    sil = simulate_sil(sc, ctl, rate, cache=cache)
+    common = np.arange(0, min(ref.t[-1], sil.t[-1]) + 1e-9, max(sc.run.output_step, 1.0 / rate))
+    a = np.round(common / sc.run.output_step).astype(int)
+    b = np.round(common * rate).astype(int)
+    diff = np.abs(ref["eta"][:, a] - sil["eta"][:, b]).max(axis=1)
+    settle = min(20.0, 0.2 * sc.run.duration)
+    after = lambda r: np.abs(r["e"][:, r.t >= settle]).max(axis=1)  # noqa: E731
+    return {"rate_hz": rate, "status": sil.status, "message": sil.message, "largest_difference": diff,
+            "error_after_settling": {"continuous": after(ref), "sil": after(sil)}, "continuous": ref, "sil": sil}
 
 
 #: The facade name of :func:`export_law`.

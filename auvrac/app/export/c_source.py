@@ -96,6 +96,10 @@ def header(p: str, n: int, n_p: int, n_act: int, law: dict, act: dict, declarati
     void {p}_params_default({p}_params* params);
     void {p}_reference_params_default({p}_reference_filter* filter);
 
+    /* The gains as the law's flat parameter vector ({P}_N_P reals, the layout "p" of manifest.json), and back. */
+    void {p}_gains_to_vector(const {p}_gains* gains, {p}_real* v);
+    void {p}_gains_from_vector(const {p}_real* v, {p}_gains* gains);
+
     /* t = 0, estimates at their initial values, last command 0. Returns {P}_OK. */
     int {p}_init({p}_state* state, const {p}_params* params);
 
@@ -214,7 +218,7 @@ def _step(p: str, law_fn: dict, sizes: dict) -> str:
             || !all_finite(state->theta_hat, {P}_N_THETA) || !isfinite(state->alpha_hat)
             || !isfinite(state->beta_hat) || !isfinite(state->t))
             return {P}_BAD_INPUT;
-        pack(&params->gains, v);
+        {p}_gains_to_vector(&params->gains, v);
         if (!all_finite(v, {P}_N_P)) return {P}_BAD_INPUT;
         /* inputs in the order of the generated function: {", ".join(law_fn["inputs"])} */
         arg[0] = &state->t; arg[1] = m->eta; arg[2] = m->nu; arg[3] = r->eta_des; arg[4] = r->eta_des_dot;

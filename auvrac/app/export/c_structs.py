@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from auvrac.core.layout import Block, Layout
 
 __all__ = ["Field", "gains_struct", "pack_source", "struct_specs", "c_identifier", "C_KEYWORDS", "package_structs",
-           "declarations"]
+           "declarations", "unique_names"]
 
 #: C99's keywords (a field or a prefix may not be one).
 C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto if
@@ -68,7 +68,8 @@ class Field:
     doc: str
 
 
-def _unique(names: list[str]) -> list[str]:
+def unique_names(names: list[str]) -> list[str]:
+    """``names`` with a repeated one numbered (``X_u``, ``X_u_1``): field names must differ."""
     seen: dict[str, int] = {}
     out = []
     for n in names:
@@ -79,7 +80,7 @@ def _unique(names: list[str]) -> list[str]:
 
 
 def _model_fields(block: Block, units: dict) -> list[Field]:
-    names = _unique([c_identifier(e) for e in block.elements])
+    names = unique_names([c_identifier(e) for e in block.elements])
     return [Field(n, "real", (), units.get(e, ""), f"nominal {e}") for n, e in zip(names, block.elements, strict=True)]
 
 
@@ -111,7 +112,7 @@ def gains_struct(layout: Layout, model_units: dict) -> tuple[list[Field], list[F
 
 
 def pack_source(layout: Layout, p: str) -> str:
-    """C of ``static void pack(const PREFIX_gains* g, PREFIX_real* v)``: the struct into the flat vector.
+    """C of ``PREFIX_gains_to_vector(const PREFIX_gains* g, PREFIX_real* v)``: the struct into the flat vector.
 
     Parameters
     ----------
@@ -119,11 +120,12 @@ def pack_source(layout: Layout, p: str) -> str:
     p : str
         C prefix.
     """
-    lines = [f"static void pack(const {p}_gains* g, {p}_real* v) {{", "    int i, j, k;", "    (void)i; (void)j;"]
+    lines = [f"void {p}_gains_to_vector(const {p}_gains* g, {p}_real* v) {{", "    int i, j, k;",
+             "    (void)i; (void)j;"]
     for block in layout.blocks:
         o = block.offset
         if block.name == "model":
-            names = _unique([c_identifier(e) for e in block.elements])
+            names = unique_names([c_identifier(e) for e in block.elements])
             lines += [f"    v[{o + k}] = g->model.{n};" for k, n in enumerate(names)]
             continue
         f = c_identifier(block.name)
@@ -142,14 +144,15 @@ def pack_source(layout: Layout, p: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def struct_specs(structs: dict[str, list[Field]]) -> dict:
-    """The structs as JSON for the manifest: name -> [[field, ctype, dims], ...], in declaration order.
+def struct_specs(structs: dict[str, list[Field]]) -> list:
+    """The structs as JSON for the manifest: [[name, [[field, ctype, dims], ...]], ...], in declaration order
+    (a list: the manifest's keys are sorted, and a struct must come after those it contains).
 
     Parameters
     ----------
     structs : dict of str to list of Field
     """
-    return {name: [[f.name, f.ctype, list(f.dims)] for f in fields] for name, fields in structs.items()}
+    return [[name, [[f.name, f.ctype, list(f.dims)] for f in fields]] for name, fields in structs.items()]
 
 
 def _f(name, ctype, dims=(), unit="", doc=""):

@@ -17,7 +17,7 @@ import numpy as np
 from auvrac import __version__
 from auvrac.core.layout import Layout
 
-from .c_structs import c_identifier
+from .c_structs import c_identifier, unique_names
 
 __all__ = ["params_source", "example_source", "build_files", "readme", "c_number", "c_array"]
 
@@ -36,14 +36,13 @@ def c_array(values) -> str:
 
 
 def _unpack(layout: Layout, p: str) -> str:
-    """C of ``unpack``: the flat vector into the named fields (symmetric blocks both triangles)."""
-    lines = [f"static void unpack(const {p}_real* v, {p}_gains* g) {{", "    int i, j, k;", "    (void)i; (void)j;"]
+    """C of ``PREFIX_gains_from_vector``: the flat vector into the named fields (symmetric blocks both triangles)."""
+    lines = [f"void {p}_gains_from_vector(const {p}_real* v, {p}_gains* g) {{", "    int i, j, k;",
+             "    (void)i; (void)j;"]
     for block in layout.blocks:
         o = block.offset
         if block.name == "model":
-            from .c_structs import _unique
-
-            names = _unique([c_identifier(e) for e in block.elements])
+            names = unique_names([c_identifier(e) for e in block.elements])
             lines += [f"    g->model.{n} = v[{o + k}];" for k, n in enumerate(names)]
             continue
         f = c_identifier(block.name)
@@ -91,7 +90,7 @@ def params_source(p: str, layout: Layout, values: dict) -> str:
         static const {p}_real forward[{P}_N_ACT] = {{{c_array(a['forward'])}}};
         static const {p}_real reverse[{P}_N_ACT] = {{{c_array(a['reverse'])}}};
         int i;
-        unpack(v, &params->gains);
+        {p}_gains_from_vector(v, &params->gains);
         for (i = 0; i < 6; ++i) {{
             params->limits.tau_max[i] = INFINITY;
             params->limits.tau_rate_max[i] = INFINITY;
@@ -99,7 +98,7 @@ def params_source(p: str, layout: Layout, values: dict) -> str:
         for (i = 0; i < {P}_N_THETA; ++i) params->theta_hat0[i] = theta0[i];
         params->alpha_hat0 = {c_number(values['alpha_hat0'])};
         params->beta_hat0 = {c_number(values['beta_hat0'])};
-        params->update = {'{P}_AB2' if values.get('update', 0) == 1 else f'{P}_EULER'};
+        params->update = {P + '_AB2' if values.get('update', 0) == 1 else P + '_EULER'};
         for (i = 0; i < {P}_N_ACT * 6; ++i) params->allocation[i] = P[i];
         for (i = 0; i < {P}_N_ACT; ++i) {{
             params->forward[i] = forward[i];

@@ -1,454 +1,139 @@
-"""`auvrac export`: the verified law as a self-contained C99 package.
+"""`auvrac export`: the verified law as a self-contained C99 package, written and checked.
 
 The package (in ``DIR``):
 
 - ``PREFIX_casadi.c``: the law and the reference filter as CasADi generates
   them from the declaration the verifier certifies (:mod:`auvrac.derive.exported_law`);
   no CasADi needed to build it, no malloc, no mutable globals;
-- ``PREFIX.h``, ``PREFIX.c``: the API (state, parameters, step), documented
-  field by field in the header;
-- ``PREFIX_params.c``: ``PREFIX_params_default()`` with the numbers of the
-  scenario given (gains, nominal model, M0, the filter);
-- ``CMakeLists.txt`` and ``Makefile``, ``main.c`` (an example), ``README.md``,
-  ``manifest.json`` (provenance: the law declaration's hash, the generated
-  code's hash, the vehicle file's hash).
-
-Discretisation of the estimates, over one sampling period dt: forward Euler
-on Theta_hat, and on alpha_hat, beta_hat followed by max(0, .). The
-continuous rates of alpha_hat and beta_hat are >= 0 (the verifier's
-"estimates non-negative" step), so Euler alone keeps them >= 0; the max is
-a guard against round-off, never active in exact arithmetic. The reference
-filter advances by one classical Runge-Kutta (RK4) step (it is linear; RK4 is
-accurate to (omega dt)^5 / 120 per step).
+- ``PREFIX.h``, ``PREFIX.c``: the API (:mod:`~auvrac.app.export.c_source`), with
+  the gains as named fields with units (:mod:`~auvrac.app.export.c_structs`),
+  double or float (``-DPREFIX_FLOAT``);
+- ``PREFIX_params.c``, ``PREFIX_example.c``, ``CMakeLists.txt``, ``Makefile``,
+  ``README.md`` (:mod:`~auvrac.app.export.files`);
+- ``manifest.json``: provenance (the law declaration's hash, the generated
+  code's hash, the vehicle file's hash), the structs for a ctypes mirror, and
+  every other file's SHA-256, which :func:`check_package` compares.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
-import textwrap
+import re
 from pathlib import Path
-
-import numpy as np
 
 from auvrac import __version__
 from auvrac.core.errors import BadInputError
+from auvrac.core.exported import read_package, text_sha256
 from auvrac.core.layout import Layout
 from auvrac.runtime.build import atomic_write
 
-__all__ = ["write_package", "check_package", "PACKAGE_FILES"]
+from .c_source import header, source
+from .c_structs import C_KEYWORDS, declarations, pack_source, package_structs, struct_specs
+from .files import build_files, example_source, params_source, readme
 
-PACKAGE_FILES = ("{p}.h", "{p}.c", "{p}_casadi.c", "{p}_params.c", "main.c", "CMakeLists.txt", "Makefile",
-                 "README.md", "manifest.json")
+__all__ = ["write_package", "check_package", "package_files", "check_prefix", "DISCRETISATION"]
+
 _PRAGMA = ('/* CasADi-generated code: every function takes (arg, res, iw, w, mem), some unused. */\n'
-           '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n')
+           '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
+           '#ifdef {P}_FLOAT\n#define casadi_real float\n#endif\n')
+#: How the estimates are integrated (the manifest and the README say it).
+DISCRETISATION = ("forward Euler ({P}_EULER) or Adams-Bashforth 2 ({P}_AB2, params.update) on Theta_hat, "
+                  "alpha_hat, beta_hat, the last two kept >= 0; RK4 for the reference filter")
 
 
-def _array(values) -> str:
-    return ", ".join(repr(float(v)) for v in np.asarray(values, float).ravel())
+def package_files(prefix: str) -> tuple[str, ...]:
+    """The files a package of ``prefix`` consists of (manifest.json last).
+
+    Parameters
+    ----------
+    prefix : str
+    """
+    return (f"{prefix}.h", f"{prefix}.c", f"{prefix}_casadi.c", f"{prefix}_params.c", f"{prefix}_example.c",
+            "CMakeLists.txt", "Makefile", "README.md", "manifest.json")
 
 
-def _layout_doc(layout: dict) -> str:
-    lines = []
-    for block in Layout.from_json(layout).blocks:
-        lines.append(f" *   [{block.offset}, {block.offset + block.size}) {block.name} "
-                     f"({block.packing}, {block.unit}): {block.description}")
-    return "\n".join(lines)
+def check_prefix(prefix: str) -> str:
+    """``prefix`` if it can name the package's C symbols and files, else a BadInputError.
+
+    A letter first, then letters, digits and '_', at most 40 characters, no C keyword; not a
+    name whose files would collide with the package's own (``CMakeLists``, ``Makefile``).
+
+    Parameters
+    ----------
+    prefix : str
+    """
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,39}", prefix or "") or prefix in C_KEYWORDS \
+            or prefix.lower() in ("cmakelists", "makefile", "readme", "manifest"):
+        raise BadInputError(f"--name {prefix!r} cannot name the package's C functions and files",
+                            "give a letter, then letters, digits or '_' (at most 40), not a C keyword, e.g. "
+                            "--name nps_remark5")
+    return prefix
 
 
-def _unindent(text: str) -> str:
-    """textwrap.dedent for templates with interpolated unindented lines: strips 4 spaces where present."""
-    return "\n".join(line[4:] if line.startswith("    ") else line for line in text.splitlines()) + "\n"
+def _sizes(code, prefix: str) -> dict:
+    import casadi as ca
+
+    functions = json.loads(code.serialized)
+    law_f = ca.Function.deserialize(functions[f"{prefix}_law_eval"])
+    ref_f = ca.Function.deserialize(functions[f"{prefix}_filter_eval"])
+    return {"law_w": law_f.sz_w(), "law_iw": law_f.sz_iw(), "law_arg": law_f.sz_arg(), "law_res": law_f.sz_res(),
+            "ref_w": ref_f.sz_w(), "ref_iw": ref_f.sz_iw(), "ref_arg": ref_f.sz_arg(), "ref_res": ref_f.sz_res()}
 
 
-def _header(p: str, n: int, n_p: int, n_ref: int, manifest: dict, law: dict, sizes: dict, act: dict) -> str:
-    """The package's header: its conventions and sizes, the caller's structs, the functions."""
-    return (_header_preamble(p, n, n_p, n_ref, law, sizes, act) + _header_types(p, manifest)
-            + _header_functions(p))
-
-
-def _header_preamble(p: str, n: int, n_p: int, n_ref: int, law: dict, sizes: dict, act: dict) -> str:
-    """The header's opening comment (units, frames, re-entrancy), guard, sizes and return codes."""
-    guard = p.upper() + "_H"
-    return _unindent(f"""\
-    /* {p}.h: {law['description']}, exported by auvrac {__version__}.
-     *
-     * Generated by `auvrac export`; do not edit (manifest.json holds the hashes).
-     *
-     * Conventions (Fossen 2021): eta = [x, y, z, phi, theta, psi], position in NED
-     * (m, z down) and zyx Euler angles (rad); nu = [u, v, w, p, q, r], body-fixed
-     * linear (m/s) and angular (rad/s) velocities; tau = [X, Y, Z, K, M, N] in the
-     * body frame (N, N m). |theta| must stay below 90 deg (T_zyx is singular there).
-     *
-     * Re-entrant: all state is in the structs the caller owns; no malloc, no
-     * mutable globals. Work space lives on the stack ({p.upper()}_STACK_DOUBLES doubles).
-     */
-    #ifndef {guard}
-    #define {guard}
-
-    #define {p.upper()}_STACK_DOUBLES {sizes["law_w"] + sizes["ref_w"] + 90}
-    #define {p.upper()}_N_THETA {n}      /* adapted parameters: {", ".join(law["adapted"])} */
-    #define {p.upper()}_N_P {n_p}        /* law parameters (layout below) */
-    #define {p.upper()}_N_P_REF {n_ref}   /* reference filter parameters */
-    #define {p.upper()}_N_ACT {len(act["names"])}     /* actuators: {", ".join(act["names"])} ({act["kind"]}) */
-    #define {p.upper()}_OK 0
-    #define {p.upper()}_BAD_INPUT (-1)   /* a non-finite measurement, reference or state: nothing changed */
-    #define {p.upper()}_BAD_DT (-2)      /* dt <= 0 or not finite: nothing changed */
-    #define {p.upper()}_BAD_RESULT (-3)  /* the law produced a non-finite value: nothing changed */
-    """)
-
-
-def _header_types(p: str, manifest: dict) -> str:
-    """The structs the caller owns: measurement, reference, state, parameters, output, reference filter."""
-    return _unindent(f"""\
-    /* What the navigation filter gives, and the actuators' state. */
-    typedef struct {{
-        double eta[6];      /* m, m, m, rad, rad, rad (NED, zyx Euler angles) */
-        double nu[6];       /* m/s, m/s, m/s, rad/s, rad/s, rad/s (body frame) */
-        double saturated;   /* 1 while the actuators cannot produce the last command, else 0
-                               (read by the anti-windup laws only; give 0 otherwise) */
-    }} {p}_measurement;
-
-    /* The desired trajectory at the step's time (from {p}_reference_step or your guidance). */
-    typedef struct {{
-        double eta_des[6];       /* m, rad */
-        double eta_des_dot[6];   /* m/s, rad/s (the rate of eta_des, earth frame) */
-        double eta_des_ddot[6];  /* m/s^2, rad/s^2 */
-    }} {p}_reference;
-
-    /* The controller's own state. */
-    typedef struct {{
-        double t;                          /* s since {p}_init (c(t) = delta exp(-sigma t)) */
-        double theta_hat[{p.upper()}_N_THETA];   /* estimates of Theta_p, SI of each parameter */
-        double alpha_hat;                  /* estimate of alpha, >= 0 */
-        double beta_hat;                   /* estimate of beta, N, >= 0 (constant for Theorem 1) */
-    }} {p}_state;
-
-    /* Parameters: p in the layout below, and the initial estimates.
-     * Layout of p (offsets, as in the closed loop auvrac simulates):
-    {_layout_doc(manifest["layouts"]["p"])}
-     */
-    typedef struct {{
-        double p[{p.upper()}_N_P];
-        double theta_hat0[{p.upper()}_N_THETA];
-        double alpha_hat0;
-        double beta_hat0;
-        /* Allocation, thrust = clip(P tau): P = W B^T (B W B^T)^-1 (row by row, N_ACT x 6), the
-           weighted pseudo-inverse with W = diag(fmax^2) (exact B thrust = tau while no limit acts;
-           no redistribution: the simulation's allocation redistributes, runtime/allocation.py). */
-        double allocation[{p.upper()}_N_ACT * 6];
-        double forward[{p.upper()}_N_ACT];   /* largest forward force of each actuator, N (N m) */
-        double reverse[{p.upper()}_N_ACT];   /* largest reverse force (magnitude), N (N m) */
-    }} {p}_params;
-
-    typedef struct {{
-        double tau[6];      /* body-frame force and moment to command, N, N m */
-        double tau_eta[6];  /* the same in the earth frame (paper eq. 6) */
-        double thrust[{p.upper()}_N_ACT];  /* actuator forces for tau, within their limits, N (N m) */
-        int saturated;      /* 1 if a force was clipped (feed it back as measurement.saturated) */
-    }} {p}_output;
-
-    /* Reference filter (Fossen 2021 eq. 12.12), state x = [x_f; x_f_dot; x_f_ddot].
-     * Layout of p_ref:
-    {_layout_doc(manifest["layouts"]["p_ref"])}
-     */
-    typedef struct {{
-        double x[18];
-        double setpoint[6];                 /* m, rad */
-        double p_ref[{p.upper()}_N_P_REF];
-    }} {p}_reference_filter;
-    """)
-
-
-def _header_functions(p: str) -> str:
-    """The header's prototypes and its closing guard."""
-    return _unindent(f"""\
-    /* The parameters of the scenario the package was exported from. */
-    void {p}_params_default({p}_params* params);
-    void {p}_reference_params_default({p}_reference_filter* filter);
-
-    /* t = 0, estimates at their initial values. Returns {p.upper()}_OK. */
-    int {p}_init({p}_state* state, const {p}_params* params);
-
-    /* One sampling period: tau at the current state, then the estimates advance by dt
-     * (forward Euler; alpha_hat, beta_hat kept >= 0) and t by dt. On any error code
-     * the state and the output are unchanged. */
-    int {p}_step(const {p}_measurement* measurement, const {p}_reference* reference,
-                 {p}_state* state, const {p}_params* params, double dt, {p}_output* output);
-
-    /* Start the filter at rest at eta0 (m, rad), heading for setpoint. */
-    void {p}_reference_init({p}_reference_filter* filter, const double eta0[6], const double setpoint[6]);
-
-    /* The reference at the current time into out, then one RK4 step of dt. */
-    int {p}_reference_step({p}_reference_filter* filter, double dt, {p}_reference* out);
-
-    #endif
-    """)
-
-
-def _source(p: str, law_fn: dict, sizes: dict) -> str:
-    """The package's C source: init and step around the generated law, then the reference filter."""
-    return _source_law(p, law_fn, sizes) + _source_reference(p, sizes)
-
-
-def _source_law(p: str, law_fn: dict, sizes: dict) -> str:
-    """Includes, work-space sizes, ``init`` and ``step`` (checks, the law, clipped allocation, Euler update)."""
-    P = p.upper()
-    return textwrap.dedent(f"""\
-    /* {p}.c: state, step and reference filter around the generated law. Generated by `auvrac export`. */
-    #include <math.h>
-    #include <string.h>
-    #include "{p}.h"
-
-    typedef long long casadi_int_t;  /* matches casadi_int of {p}_casadi.c */
-    int {p}_law_eval(const double** arg, double** res, casadi_int_t* iw, double* w, int mem);
-    int {p}_filter_eval(const double** arg, double** res, casadi_int_t* iw, double* w, int mem);
-
-    #define LAW_W {max(sizes["law_w"], 1)}
-    #define LAW_IW {max(sizes["law_iw"], 1)}
-    #define REF_W {max(sizes["ref_w"], 1)}
-    #define REF_IW {max(sizes["ref_iw"], 1)}
-
-    static int all_finite(const double* v, int n) {{
-        int i;
-        for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
-        return 1;
-    }}
-
-    int {p}_init({p}_state* state, const {p}_params* params) {{
-        state->t = 0.0;
-        memcpy(state->theta_hat, params->theta_hat0, sizeof state->theta_hat);
-        state->alpha_hat = params->alpha_hat0;
-        state->beta_hat = params->beta_hat0;
-        return {P}_OK;
-    }}
-
-    int {p}_step(const {p}_measurement* m, const {p}_reference* r, {p}_state* state,
-                 const {p}_params* params, double dt, {p}_output* output) {{
-        double tau[6], tau_eta[6], theta_dot[{P}_N_THETA], alpha_dot, beta_dot;
-        double w[LAW_W];
-        casadi_int_t iw[LAW_IW];
-        const double* arg[{sizes["law_arg"]}];
-        double* res[{sizes["law_res"]}];
-        int i;
-        if (!(dt > 0.0) || !isfinite(dt)) return {P}_BAD_DT;
-        if (!all_finite(m->eta, 6) || !all_finite(m->nu, 6) || !isfinite(m->saturated)
-            || !all_finite(r->eta_des, 6) || !all_finite(r->eta_des_dot, 6) || !all_finite(r->eta_des_ddot, 6)
-            || !all_finite(state->theta_hat, {P}_N_THETA) || !isfinite(state->alpha_hat)
-            || !isfinite(state->beta_hat) || !isfinite(state->t))
-            return {P}_BAD_INPUT;
-        /* inputs in the order of the generated function: {", ".join(law_fn["inputs"])} */
-        arg[0] = &state->t; arg[1] = m->eta; arg[2] = m->nu; arg[3] = r->eta_des; arg[4] = r->eta_des_dot;
-        arg[5] = r->eta_des_ddot; arg[6] = state->theta_hat; arg[7] = &state->alpha_hat;
-        arg[8] = &state->beta_hat; arg[9] = &m->saturated; arg[10] = params->p;
-        /* outputs: {", ".join(law_fn["outputs"])} */
-        res[0] = tau; res[1] = tau_eta; res[2] = theta_dot; res[3] = &alpha_dot; res[4] = &beta_dot;
-        if ({p}_law_eval(arg, res, iw, w, 0) != 0) return {P}_BAD_RESULT;
-        if (!all_finite(tau, 6) || !all_finite(tau_eta, 6) || !all_finite(theta_dot, {P}_N_THETA)
-            || !isfinite(alpha_dot) || !isfinite(beta_dot))
-            return {P}_BAD_RESULT;
-        memcpy(output->tau, tau, sizeof tau);
-        memcpy(output->tau_eta, tau_eta, sizeof tau_eta);
-        output->saturated = 0;
-        for (i = 0; i < {P}_N_ACT; ++i) {{
-            int k;
-            double f = 0.0;
-            for (k = 0; k < 6; ++k) f += params->allocation[6 * i + k] * tau[k];
-            if (f > params->forward[i]) {{ f = params->forward[i]; output->saturated = 1; }}
-            if (f < -params->reverse[i]) {{ f = -params->reverse[i]; output->saturated = 1; }}
-            output->thrust[i] = f;
-        }}
-        for (i = 0; i < {P}_N_THETA; ++i) state->theta_hat[i] += dt * theta_dot[i];
-        state->alpha_hat = fmax(0.0, state->alpha_hat + dt * alpha_dot);
-        state->beta_hat = fmax(0.0, state->beta_hat + dt * beta_dot);
-        state->t += dt;
-        return {P}_OK;
-    }}
-
-    """)
-
-
-def _source_reference(p: str, sizes: dict) -> str:
-    """The reference filter: ``reference_init`` and one RK4 ``reference_step`` (Fossen 2021 eq. 12.12)."""
-    P = p.upper()
-    return textwrap.dedent(f"""\
-    void {p}_reference_init({p}_reference_filter* f, const double eta0[6], const double setpoint[6]) {{
-        memset(f->x, 0, sizeof f->x);
-        memcpy(f->x, eta0, 6 * sizeof(double));
-        memcpy(f->setpoint, setpoint, 6 * sizeof(double));
-    }}
-
-    static int reference_eval(const {p}_reference_filter* f, const double* x, double* x_dot, {p}_reference* out) {{
-        double w[REF_W], dummy[18];
-        casadi_int_t iw[REF_IW];
-        const double* arg[{sizes["ref_arg"]}];
-        double* res[{sizes["ref_res"]}];
-        arg[0] = x; arg[1] = f->setpoint; arg[2] = f->p_ref;
-        res[0] = x_dot; res[1] = out ? out->eta_des : dummy; res[2] = out ? out->eta_des_dot : dummy + 6;
-        res[3] = out ? out->eta_des_ddot : dummy + 12;
-        return {p}_filter_eval(arg, res, iw, w, 0);
-    }}
-
-    int {p}_reference_step({p}_reference_filter* f, double dt, {p}_reference* out) {{
-        double k1[18], k2[18], k3[18], k4[18], x[18];
-        int i;
-        if (!(dt > 0.0) || !isfinite(dt)) return {P}_BAD_DT;
-        if (!all_finite(f->x, 18) || !all_finite(f->setpoint, 6)) return {P}_BAD_INPUT;
-        if (reference_eval(f, f->x, k1, out) != 0) return {P}_BAD_RESULT;
-        for (i = 0; i < 18; ++i) x[i] = f->x[i] + 0.5 * dt * k1[i];
-        reference_eval(f, x, k2, 0);
-        for (i = 0; i < 18; ++i) x[i] = f->x[i] + 0.5 * dt * k2[i];
-        reference_eval(f, x, k3, 0);
-        for (i = 0; i < 18; ++i) x[i] = f->x[i] + dt * k3[i];
-        reference_eval(f, x, k4, 0);
-        for (i = 0; i < 18; ++i) f->x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        return {P}_OK;
-    }}
-    """)
-
-
-def _params_source(p: str, values: dict) -> str:
-    return textwrap.dedent(f"""\
-    /* {p}_params.c: the numbers of scenario {values['scenario']!r} (vehicle {values['vehicle']!r}).
-     * Generated by `auvrac export`; re-export after editing the scenario or the vehicle. */
-    #include "{p}.h"
-
-    void {p}_params_default({p}_params* params) {{
-        static const double p[{p.upper()}_N_P] = {{{_array(values['p'])}}};
-        static const double theta0[{p.upper()}_N_THETA] = {{{_array(values['theta_hat0'])}}};
-        int i;
-        for (i = 0; i < {p.upper()}_N_P; ++i) params->p[i] = p[i];
-        for (i = 0; i < {p.upper()}_N_THETA; ++i) params->theta_hat0[i] = theta0[i];
-        params->alpha_hat0 = {float(values['alpha_hat0'])!r};
-        params->beta_hat0 = {float(values['beta_hat0'])!r};
-        {{
-            static const double P[{p.upper()}_N_ACT * 6] = {{{_array(values['allocation']['P'])}}};
-            static const double forward[{p.upper()}_N_ACT] = {{{_array(values['allocation']['forward'])}}};
-            static const double reverse[{p.upper()}_N_ACT] = {{{_array(values['allocation']['reverse'])}}};
-            for (i = 0; i < {p.upper()}_N_ACT * 6; ++i) params->allocation[i] = P[i];
-            for (i = 0; i < {p.upper()}_N_ACT; ++i) {{
-                params->forward[i] = forward[i];
-                params->reverse[i] = reverse[i];
-            }}
-        }}
-    }}
-
-    void {p}_reference_params_default({p}_reference_filter* filter) {{
-        static const double p_ref[{p.upper()}_N_P_REF] = {{{_array(values['p_ref'])}}};
-        int i;
-        for (i = 0; i < {p.upper()}_N_P_REF; ++i) filter->p_ref[i] = p_ref[i];
-    }}
-    """)
-
-
-def _main(p: str, values: dict) -> str:
-    return textwrap.dedent(f"""\
-    /* Example: the controller at {values['rate']:g} Hz against a vehicle at rest at the initial state,
-     * tracking the scenario's first set-point. Prints t and tau every second. */
-    #include <stdio.h>
-    #include "{p}.h"
-
-    int main(void) {{
-        {p}_params params;
-        {p}_state state;
-        {p}_reference_filter filter;
-        {p}_reference ref;
-        {p}_measurement m = {{{{{_array(values['eta0'])}}}, {{0, 0, 0, 0, 0, 0}}, 0.0}};
-        {p}_output out;
-        const double setpoint[6] = {{{_array(values['setpoint'])}}};
-        const double dt = {1.0 / values['rate']!r};
-        int k, rc;
-        {p}_params_default(&params);
-        {p}_init(&state, &params);
-        {p}_reference_params_default(&filter);
-        {p}_reference_init(&filter, m.eta, setpoint);
-        for (k = 0; k <= {int(round(values['rate'] * 5))}; ++k) {{
-            if ((rc = {p}_reference_step(&filter, dt, &ref)) != {p.upper()}_OK) return 1;
-            if ((rc = {p}_step(&m, &ref, &state, &params, dt, &out)) != {p.upper()}_OK) return 1;
-            if (k % {int(round(values['rate']))} == 0)
-                printf("t = %5.2f s  tau = [%.6g %.6g %.6g %.6g %.6g %.6g]\\n", state.t - dt, out.tau[0],
-                       out.tau[1], out.tau[2], out.tau[3], out.tau[4], out.tau[5]);
-        }}
-        return 0;
-    }}
-    """)
-
-
-def _build_files(p: str) -> dict[str, str]:
-    flags = "-O2 -std=c99 -Wall -Wextra -pedantic"
-    return {
-        "CMakeLists.txt": textwrap.dedent(f"""\
-            cmake_minimum_required(VERSION 3.10)
-            project({p} C)
-            set(CMAKE_C_STANDARD 99)
-            add_library({p} STATIC {p}.c {p}_casadi.c {p}_params.c)
-            target_include_directories({p} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})
-            find_library(M_LIB m)
-            if(M_LIB)
-              target_link_libraries({p} PUBLIC ${{M_LIB}})
-            endif()
-            add_executable({p}_example main.c)
-            target_link_libraries({p}_example {p})
-            """),
-        "Makefile": textwrap.dedent(f"""\
-            CC ?= cc
-            CFLAGS ?= {flags}
-            all: lib{p}.a {p}_example
-            lib{p}.a: {p}.o {p}_casadi.o {p}_params.o
-            \tar rcs $@ $^
-            %.o: %.c {p}.h
-            \t$(CC) $(CFLAGS) -fPIC -c $< -o $@
-            lib{p}.so: {p}.c {p}_casadi.c {p}_params.c {p}.h
-            \t$(CC) $(CFLAGS) -fPIC -shared {p}.c {p}_casadi.c {p}_params.c -o $@ -lm
-            {p}_example: main.c lib{p}.a
-            \t$(CC) $(CFLAGS) main.c lib{p}.a -o $@ -lm
-            clean:
-            \trm -f *.o lib{p}.a lib{p}.so {p}_example
-            .PHONY: all clean
-            """),
+def _texts(prefix: str, code, values: dict, provenance: dict) -> dict[str, str]:
+    P = prefix.upper()
+    man = code.manifest
+    law = man["metadata"]["law"]
+    n = len(law["adapted"])
+    p_layout, ref_layout = (Layout.from_json(man["layouts"][k]) for k in ("p", "p_ref"))
+    if len(values["p"]) != p_layout.size or len(values["p_ref"]) != ref_layout.size:
+        raise BadInputError(f"parameter vectors of {len(values['p'])} and {len(values['p_ref'])} numbers for a "
+                            f"law that takes {p_layout.size} and {ref_layout.size}",
+                            "export from a scenario of this vehicle and law")
+    act = values["allocation"]
+    structs = package_structs(p_layout, man["metadata"].get("model_units", {}), n, len(act["names"]), ref_layout)
+    sizes = _sizes(code, prefix)
+    entries = {e["name"]: e for e in man["functions"]}
+    law_doc = {k: [port["name"] for port in entries[f"{prefix}_law_eval"][k]] for k in ("inputs", "outputs")}
+    casadi_c = _PRAGMA.replace("{P}", P) + code.c_source
+    manifest = {
+        "package": prefix, "auvrac": __version__, "law": law, "code_sha256": man["hash"],
+        "layouts": man["layouts"], "rate_hz": values["rate"], "scenario": values["scenario"],
+        "vehicle": values["vehicle"], "sizes": sizes, **provenance,
+        "actuators": {"names": list(act["names"]), "kind": act["kind"]},
+        "structs": struct_specs(structs), "discretisation": DISCRETISATION.replace("{P}", P),
     }
-
-
-def _readme(p: str, manifest: dict, values: dict) -> str:
-    return textwrap.dedent(f"""\
-        # {p}: {manifest['law']['description']}
-
-        Exported by `auvrac export` (auvrac {__version__}) for vehicle `{values['vehicle']}`, with the
-        numbers of scenario `{values['scenario']}`. Plain C99, no CasADi, no malloc, re-entrant.
-
-            make                # lib{p}.a and the example {p}_example
-            ./{p}_example
-            # or: cmake -S . -B build && cmake --build build
-
-        API and data layout: `{p}.h` (every field with its unit). Call `{p}_params_default`,
-        `{p}_init`, then at every sampling period `{p}_reference_step` (or fill a
-        `{p}_reference` from your guidance) and `{p}_step`, which returns the body-frame tau.
-
-        Discretisation: forward Euler on the estimates, alpha_hat and beta_hat kept >= 0 (their
-        continuous rates are >= 0, as `auvrac verify` proves); the reference filter by RK4.
-
-        Provenance (`manifest.json`): the law declaration's hash
-        `{manifest['law']['declaration_sha256'][:16]}...`, the generated code's hash
-        `{manifest['code_sha256'][:16]}...`. `auvrac export --check .` tells whether this package
-        still matches the vehicle and law it came from.
-        """)
+    stack = sizes["law_w"] + sizes["ref_w"] + p_layout.size + 120
+    texts = {
+        f"{prefix}.h": header(prefix, n, p_layout.size, len(act["names"]), law, act, declarations(prefix, structs),
+                              stack),
+        f"{prefix}.c": source(prefix, law_doc, sizes, pack_source(p_layout, prefix)),
+        f"{prefix}_casadi.c": casadi_c,
+        f"{prefix}_params.c": params_source(prefix, p_layout, values),
+        f"{prefix}_example.c": example_source(prefix, values),
+        **build_files(prefix),
+    }
+    texts["README.md"] = readme(prefix, manifest, values)
+    manifest["files_sha256"] = {name: text_sha256(text) for name, text in texts.items()}
+    texts["manifest.json"] = json.dumps(manifest, indent=1, sort_keys=True) + "\n"
+    return texts
 
 
 def write_package(out: str | os.PathLike, prefix: str, code, values: dict, provenance: dict) -> list[Path]:
-    """Write the package into ``out`` (created; existing package files are replaced atomically).
+    """Write the package into ``out`` (created); each file atomically, the manifest last.
 
     Parameters
     ----------
     out : path
     prefix : str
-        C prefix.
+        C prefix (:func:`check_prefix`).
     code : GeneratedCode
         Of :func:`auvrac.derive.exported_law.law_bundle`.
     values : dict
         ``p``, ``p_ref``, ``theta_hat0``, ``alpha_hat0``, ``beta_hat0``, ``eta0``,
-        ``setpoint``, ``rate`` (Hz), ``scenario``, ``vehicle``, and ``allocation`` (``P``,
-        ``forward``, ``reverse``, ``names``, ``kind``).
+        ``setpoint``, ``rate`` (Hz), ``update`` (0 Euler, 1 AB2), ``scenario``, ``vehicle``,
+        and ``allocation`` (``P``, ``forward``, ``reverse``, ``names``, ``kind``).
     provenance : dict
         Recorded in ``manifest.json`` (vehicle file hash, law, ...).
 
@@ -456,62 +141,28 @@ def write_package(out: str | os.PathLike, prefix: str, code, values: dict, prove
     -------
     list of Path
     """
-    import casadi as ca
-
+    texts = _texts(check_prefix(prefix), code, values, provenance)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    functions = json.loads(code.serialized)
-    law_f = ca.Function.deserialize(functions[f"{prefix}_law_eval"])
-    ref_f = ca.Function.deserialize(functions[f"{prefix}_filter_eval"])
-    sizes = {"law_w": law_f.sz_w(), "law_iw": law_f.sz_iw(), "law_arg": law_f.sz_arg(), "law_res": law_f.sz_res(),
-             "ref_w": ref_f.sz_w(), "ref_iw": ref_f.sz_iw(), "ref_arg": ref_f.sz_arg(), "ref_res": ref_f.sz_res()}
-    man = code.manifest
-    n = len(man["metadata"]["law"]["adapted"])
-    n_p, n_ref = (Layout.from_json(man["layouts"][k]).size for k in ("p", "p_ref"))
-    if len(values["p"]) != n_p or len(values["p_ref"]) != n_ref:
-        raise BadInputError(f"parameter vectors of {len(values['p'])} and {len(values['p_ref'])} numbers for a "
-                            f"law that takes {n_p} and {n_ref}", "export from a scenario of this vehicle and law")
-    entries = {e["name"]: e for e in man["functions"]}
-    law_doc = {k: [port["name"] for port in entries[f"{prefix}_law_eval"][k]] for k in ("inputs", "outputs")}
-    casadi_c = _PRAGMA + code.c_source
-    manifest = {
-        "package": prefix, "auvrac": __version__, "law": man["metadata"]["law"],
-        "code_sha256": man["hash"], "casadi_c_sha256": hashlib.sha256(casadi_c.encode()).hexdigest(),
-        "layouts": man["layouts"], "rate_hz": values["rate"], "scenario": values["scenario"],
-        "vehicle": values["vehicle"], "sizes": sizes, **provenance,
-        "actuators": {"names": list(values["allocation"]["names"]), "kind": values["allocation"]["kind"]},
-        "discretisation": "forward Euler on the estimates, alpha_hat and beta_hat kept >= 0; RK4 for the filter",
-    }
-    texts = {
-        f"{prefix}.h": _header(prefix, n, n_p, n_ref, man, man["metadata"]["law"], sizes, values["allocation"]),
-        f"{prefix}.c": _source(prefix, law_doc, sizes),
-        f"{prefix}_casadi.c": casadi_c,
-        f"{prefix}_params.c": _params_source(prefix, values),
-        "main.c": _main(prefix, values),
-        **_build_files(prefix),
-        "README.md": _readme(prefix, manifest, values),
-        "manifest.json": json.dumps(manifest, indent=1, sort_keys=True) + "\n",
-    }
     written = []
-    for name, text in texts.items():
+    for name, text in texts.items():           # manifest.json is the last: a partial package has none
         atomic_write(out / name, text)
         written.append(out / name)
     return written
 
 
 def check_package(folder: str | os.PathLike) -> dict:
-    """Read an exported package's manifest (for ``auvrac export --check``).
+    """An exported package's manifest, its files compared with the hashes it records.
 
-    Raises
-    ------
-    BadInputError
-        If ``folder`` holds no package manifest.
+    The same check the runtime makes before it builds a package (:func:`auvrac.core.exported.read_package`).
+
+    Parameters
+    ----------
+    folder : path
+
+    Returns
+    -------
+    dict
+        The manifest.
     """
-    path = Path(folder) / "manifest.json"
-    try:
-        manifest = json.loads(path.read_text())
-        manifest["package"], manifest["code_sha256"]
-    except (OSError, ValueError, KeyError):
-        raise BadInputError(f"{folder} holds no exported package (no readable manifest.json)",
-                            "give the folder `auvrac export` wrote") from None
-    return manifest
+    return read_package(folder)
