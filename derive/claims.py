@@ -87,7 +87,12 @@ def _dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
 
 
 def true_S_r(law: ControllerLaw) -> sp.Matrix:
-    """S_r as the dynamics define it: M_eta S_dot = M_eta S_r - M_eta eta_dd (corrected, eq. 13)."""
+    """S_r as the dynamics define it: M_eta S_dot = M_eta S_r - M_eta eta_dd (corrected, eq. 13).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    """
     return law.sig.eta_des_ddot + law.sig.e_dot
 
 

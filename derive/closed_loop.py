@@ -45,6 +45,7 @@ Functions of the bundle:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import sympy as sp
@@ -152,7 +153,7 @@ def controller_law(vehicle: Vehicle, law_name: str):
     return model_b, model, reg, sig0, declare(law_name, sig0)
 
 
-def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
+def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw) -> tuple[dict, dict, sp.Symbol]:
     """The parameter blocks the law reads: the nominal model's vector, M0, K, Gamma, gains, kappa_g.
 
     Shared by the closed loop and the exported law (:mod:`~auvrac.derive.exported_law`), so that
@@ -210,7 +211,7 @@ def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw):
 
 def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, kappa_g: sp.Symbol, eta: sp.Matrix,
              eta_dot: sp.Matrix, eta_des: sp.Matrix, eta_des_dot: sp.Matrix, eta_des_ddot: sp.Matrix,
-             tau_eta: sp.Matrix, bind) -> tuple[tuple, sp.Matrix]:
+             tau_eta: sp.Matrix, bind: Callable) -> tuple[tuple, sp.Matrix]:
     """The signals the law reads, as lets over the vehicle's model, and tau_eta (paper eq. 6).
 
     Shared by the closed loop and the exported law, so both evaluate the law on the same signals.

@@ -67,7 +67,12 @@ def symbol_column(name: str, k: int) -> sp.Matrix:
 
 
 def norm(x: sp.Matrix) -> sp.Expr:
-    """Euclidean norm sqrt(x^T x) of a column of real expressions."""
+    """Euclidean norm sqrt(x^T x) of a column of real expressions.
+
+    Parameters
+    ----------
+    x : sp.Matrix
+    """
     return sp.sqrt(sum((xi**2 for xi in x), sp.S.Zero))
 
 

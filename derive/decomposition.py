@@ -74,7 +74,7 @@ def lemma_context(plant: PlantSymbols, facts: Facts, law: ControllerLaw | None =
                                 (plant.Delta, (plant.beta,), "||Delta|| <= beta")), facts=facts, boxes=boxes)
 
 
-def identity_step(size, slack: SlackTemplate | None, seed: int, known: tuple | None = None,
+def identity_step(size: object, slack: SlackTemplate | None, seed: int, known: tuple | None = None,
                   describe: bool = True) -> StepResult:
     """The identity at one size; ``known`` is its normal form if already computed (no slack), and
     ``describe`` whether to spell out a non-zero residual (the smallest failing size's is enough).
@@ -115,7 +115,13 @@ def identity_step(size, slack: SlackTemplate | None, seed: int, known: tuple | N
 
 
 def residual_text(rest: sp.Expr, law: ControllerLaw) -> str:
-    """A non-zero residual in words: its largest terms in S = e_dot + e, the largest first."""
+    """A non-zero residual in words: its largest terms in S = e_dot + e, the largest first.
+
+    Parameters
+    ----------
+    rest : sp.Expr
+    law : ControllerLaw
+    """
     sig = law.sig
     S_sym = sp.Matrix(sp.symbols(f"S0:{sig.n}", real=True))
     in_S = rest.xreplace({sig.e_dot[i]: S_sym[i] - sig.e[i] for i in range(sig.n)})

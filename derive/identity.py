@@ -90,7 +90,12 @@ def powers_as_exp(expr: sp.Expr) -> sp.Expr:
 
 
 def exact_numbers(expr: sp.Expr) -> sp.Expr:
-    """``expr`` with every Float the exact rational of its binary value (0.3 K stays 0.3 K, exactly)."""
+    """``expr`` with every Float the exact rational of its binary value (0.3 K stays 0.3 K, exactly).
+
+    Parameters
+    ----------
+    expr : sp.Expr
+    """
     expr = sp.sympify(expr)
     floats = expr.atoms(sp.Float)
     return expr.xreplace({f: sp.Rational(float(f)) if f.is_finite else f for f in floats}) if floats else expr

@@ -242,7 +242,12 @@ def _c_nonpositive(context: LemmaContext, expr):
 
 
 def ramp(x: sp.Expr) -> sp.Expr:
-    """The canonical C^1 ramp: 0 for x <= 0, 1 for x >= 1, 3 x^2 - 2 x^3 between (in [0, 1])."""
+    """The canonical C^1 ramp: 0 for x <= 0, 1 for x >= 1, 3 x^2 - 2 x^3 between (in [0, 1]).
+
+    Parameters
+    ----------
+    x : sp.Expr
+    """
     return sp.Piecewise((0, x <= 0), (1, x >= 1), (3 * x**2 - 2 * x**3, True))
 
 

@@ -137,7 +137,12 @@ def positive_definite_matrix(name: str, n: int, semi: bool = False) -> sp.Matrix
 
 
 def declared_definite(M: sp.Matrix) -> str | None:
-    """The declared definiteness of ``M`` if it is exactly a declared matrix, else None."""
+    """The declared definiteness of ``M`` if it is exactly a declared matrix, else None.
+
+    Parameters
+    ----------
+    M : sp.Matrix
+    """
     if not isinstance(M, sp.MatrixBase) or M.shape[0] != M.shape[1]:
         return None
     hit = _DECLARED.get(_key(M))
@@ -151,6 +156,10 @@ def declared_matrices(symbols: set) -> list[tuple[sp.Matrix, str]]:
 
     A declared matrix that is a leading block of another one found (``K`` at n = 2 inside
     ``K`` at n = 6: the same symbols by name) is left out.
+
+    Parameters
+    ----------
+    symbols : set
     """
     found = [(set(key), M, kind) for key, (M, kind) in _DECLARED.items() if set(key) <= symbols]
     found.sort(key=lambda f: -len(f[0]))
@@ -167,6 +176,10 @@ def declared_blocks(symbols: set) -> list[tuple[sp.Matrix, str]]:
 
     Each block once (a declared matrix and its leading blocks share their symbols' names), with its
     declared kind; what :meth:`~auvrac.derive.signs.Z3Problem.add_definiteness` constrains.
+
+    Parameters
+    ----------
+    symbols : set
     """
     out, seen = [], set()
     for M, kind in _DECLARED.values():

@@ -19,7 +19,12 @@ TAU_UNITS = "N, N, N, N m, N m, N m"
 
 
 def parameter_table(body: BodyModel) -> list[dict]:
-    """The manifest's description of a model's parameter vector, in order."""
+    """The manifest's description of a model's parameter vector, in order.
+
+    Parameters
+    ----------
+    body : BodyModel
+    """
     return [{"name": p.name, "unit": p.unit, "description": p.description} for p in body.parameters]
 
 

@@ -14,7 +14,7 @@ agree to rounding (the order of floating-point additions may differ).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
@@ -27,7 +27,7 @@ def _cse(exprs):
     return sp.cse(exprs, order="none", optimizations=None)
 
 
-def numpy_function(symbols: Sequence[sp.Symbol], exprs):
+def numpy_function(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -> Callable:
     """A NumPy function of ``symbols`` returning ``exprs`` (as ``sympy.lambdify`` would).
 
     Parameters

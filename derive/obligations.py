@@ -30,12 +30,22 @@ __all__ = ["size_text", "well_formed", "implementable", "constant_gains", "gains
 
 
 def size_text(law: ControllerLaw) -> str:
-    """``"n=6, p=3"``: the size a step was checked at."""
+    """``"n=6, p=3"``: the size a step was checked at.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    """
     return f"n={law.sig.n}, p={law.sig.p}"
 
 
 def plant_like(s: sp.Symbol) -> bool:
-    """Whether a symbol's name is one of the plant's (a law building ``Theta0`` by name reads Theta_p)."""
+    """Whether a symbol's name is one of the plant's (a law building ``Theta0`` by name reads Theta_p).
+
+    Parameters
+    ----------
+    s : sp.Symbol
+    """
     return bool(re.fullmatch(r"(Theta|d|Delta|eta_dd)\d+|MD(dot)?_\d+_\d+|alpha[12]?|beta", s.name))
 
 
@@ -115,7 +125,13 @@ def implementable(law: ControllerLaw, plant: PlantSymbols, rebound: list[str]) -
 
 
 def constant_gains(law: ControllerLaw, plant: PlantSymbols) -> StepResult:
-    """Step 1b: no gain contains a time-varying signal (V_dot would miss its rate)."""
+    """Step 1b: no gain contains a time-varying signal (V_dot would miss its rate).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    """
     varying = time_varying(law, plant)
     bad = []
     gain_names = [n for n in ("K", "Gamma", "gamma_a", "gamma_b", "rho", "delta", "sigma", "epsilon", "width",
@@ -135,7 +151,12 @@ def constant_gains(law: ControllerLaw, plant: PlantSymbols) -> StepResult:
 
 
 def gains_definite(law: ControllerLaw) -> list[StepResult]:
-    """Step 2: K and Gamma positive definite (their symmetric parts, for a quadratic form)."""
+    """Step 2: K and Gamma positive definite (their symmetric parts, for a quadratic form).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    """
     out = []
     for name, M in (("K", law.sig.K), ("Gamma", law.sig.Gamma)):
         d = prove_definite(M)
@@ -145,7 +166,12 @@ def gains_definite(law: ControllerLaw) -> list[StepResult]:
 
 
 def gains_positive(law: ControllerLaw) -> list[StepResult]:
-    """Step 2b: every scalar constant the claim relies on, decided in range from the declaration."""
+    """Step 2b: every scalar constant the claim relies on, decided in range from the declaration.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    """
     sig = law.sig
     scalars = [("gamma_a", sig.gamma_a, "V's weight 1/(2 gamma_a)")]
     if law.uses_beta:
@@ -164,7 +190,13 @@ def gains_positive(law: ControllerLaw) -> list[StepResult]:
 
 
 def smoothing_term(law: ControllerLaw, facts: Facts) -> StepResult:
-    """c(t) > 0, and integrable, or integrable up to the floor the law declares (derive/smoothing.py)."""
+    """c(t) > 0, and integrable, or integrable up to the floor the law declares (derive/smoothing.py).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    facts : Facts
+    """
     sig = law.sig
     s = analyse_smoothing(law.c, sig.t, facts)
     name = "c(t) positive and integrable"
@@ -265,6 +297,11 @@ def switches_and_invariance(law: ControllerLaw, facts: Facts) -> tuple[list[Step
         The switches' steps, then the invariance step.
     facts : Facts
         ``facts`` with the estimates proven >= 0 and the switches proven in [0, 1].
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    facts : Facts
     """
     switches = [(name, w) for name, w in (("beta_hat", law.dead_zone_beta), ("alpha_hat", law.dead_zone_alpha))
                 if w is not None]
@@ -308,7 +345,13 @@ def _denominators(expr: sp.Expr, conditions: tuple = ()):
 
 
 def defined_everywhere(law: ControllerLaw, facts: Facts) -> StepResult:
-    """Step 5: every denominator decided non-zero and every square root's argument >= 0 on its branch."""
+    """Step 5: every denominator decided non-zero and every square root's argument >= 0 on its branch.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    facts : Facts
+    """
     seen = {}
     for e in law.expressions():
         for base, kind, conds in _denominators(e):
@@ -335,7 +378,13 @@ def defined_everywhere(law: ControllerLaw, facts: Facts) -> StepResult:
 
 
 def lyapunov_positive(law: ControllerLaw, gain_steps: list[StepResult]) -> StepResult:
-    """Step 6: V > 0 from the weights shown positive definite (and M_eta > 0 assumed)."""
+    """Step 6: V > 0 from the weights shown positive definite (and M_eta > 0 assumed).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    gain_steps : list[StepResult]
+    """
     failed = [s.step for s in gain_steps if not s.passed]
     terms = "e^T K e + 1/2 S^T M_eta S + alpha_tilde^2/(2 gamma_a) + 1/2 Theta_tilde^T Gamma^-1 Theta_tilde"
     if law.uses_beta:

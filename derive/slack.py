@@ -57,7 +57,13 @@ class SlackTemplate:
 
 
 def natural_vectors(law: ControllerLaw, plant: PlantSymbols) -> dict[str, sp.Matrix]:
-    """The vectors a quadratic-form residual is written in."""
+    """The vectors a quadratic-form residual is written in.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    """
     sig = law.sig
     return {"S": sig.e_dot + sig.e, "e": sig.e, "e_dot": sig.e_dot, "Theta_tilde": plant.Theta - sig.Theta_hat}
 

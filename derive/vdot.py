@@ -38,7 +38,13 @@ def _dot(a, b):
 
 
 def plant_force(law: ControllerLaw, plant: PlantSymbols) -> sp.Matrix:
-    """F with M_eta eta_dd = F: eq. 5 (Theorem 1) or eq. 20-21 (laws with beta_hat)."""
+    """F with M_eta eta_dd = F: eq. 5 (Theorem 1) or eq. 20-21 (laws with beta_hat).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    """
     sig = law.sig
     if law.uses_beta:
         return law.tau_eta - plant.Delta - sig.H0 - sig.zeta * plant.Theta
@@ -46,7 +52,13 @@ def plant_force(law: ControllerLaw, plant: PlantSymbols) -> sp.Matrix:
 
 
 def time_varying(law: ControllerLaw, plant: PlantSymbols) -> set:
-    """Every symbol that changes along a run (signals, estimates, time, the plant's signals)."""
+    """Every symbol that changes along a run (signals, estimates, time, the plant's signals).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    plant : PlantSymbols
+    """
     sig = law.sig
     out = {sig.t, sig.alpha_hat, sig.beta_hat, sig.sat}
     for m in (sig.e, sig.e_dot, sig.eta_des_dot, sig.eta_des_ddot, sig.zeta, sig.H0, sig.g_eta, sig.Theta_hat,

@@ -379,7 +379,12 @@ def verify_declaration(declared: Callable[[object], ControllerLaw], points: int 
 
 
 def verify_job(job: tuple) -> Certificate:
-    """Verify one registered law: ``job = (name, errata, points, seed)`` (picklable, for process pools)."""
+    """Verify one registered law: ``job = (name, errata, points, seed)`` (picklable, for process pools).
+
+    Parameters
+    ----------
+    job : tuple
+    """
     name, errata, points, seed = job
     return verify_declaration(lambda sig: declare(name, sig, errata), points=points, seed=seed)
 

@@ -13,6 +13,7 @@ of Case II) or, with ``reduce``, only what the caller keeps of it.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -64,8 +65,8 @@ def forked_map(function: Callable, items: Sequence, workers: int | None = None) 
         _WORK = None
 
 
-def simulate_many(scenarios: Mapping[str, object], cache=None, workers: int | None = None,
-                  reduce: Callable | None = None) -> dict:
+def simulate_many(scenarios: Mapping[str, object], cache: str | os.PathLike | None = None,
+                  workers: int | None = None, reduce: Callable | None = None) -> dict:
     """Simulate every scenario, on up to ``workers`` processes.
 
     Parameters

@@ -233,7 +233,12 @@ def library_path(manifest: dict, cache: str | os.PathLike | None = None) -> Path
 
 
 def record_path(library: Path) -> Path:
-    """The record of a compiled library (size, SHA-256, source hash, flags): beside it, ``.json`` added."""
+    """The record of a compiled library (size, SHA-256, source hash, flags): beside it, ``.json`` added.
+
+    Parameters
+    ----------
+    library : Path
+    """
     return library.with_name(library.name + ".json")
 
 

@@ -72,12 +72,22 @@ def cache_dir(override: str | os.PathLike | None = None) -> Path:
 
 
 def library_dir(cache: str | os.PathLike | None = None) -> Path:
-    """``<cache>/lib``, created if missing."""
+    """``<cache>/lib``, created if missing.
+
+    Parameters
+    ----------
+    cache : str | os.PathLike | None
+    """
     return _usable_dir(cache_dir(cache) / "lib", "compiled libraries")
 
 
 def sources_dir(cache: str | os.PathLike | None = None) -> Path:
-    """``<cache>/sources``, created if missing."""
+    """``<cache>/sources``, created if missing.
+
+    Parameters
+    ----------
+    cache : str | os.PathLike | None
+    """
     return _usable_dir(cache_dir(cache) / "sources", "generated sources")
 
 
@@ -112,7 +122,12 @@ def bundle_lock(bundle: str, exclusive: bool, cache: str | os.PathLike | None = 
 
 
 def file_mode(executable: bool = False) -> int:
-    """The mode a new file gets under the user's umask (0666 or 0777 masked)."""
+    """The mode a new file gets under the user's umask (0666 or 0777 masked).
+
+    Parameters
+    ----------
+    executable : bool
+    """
     mask = None
     try:  # Linux: read it without changing it (os.umask would, briefly, for every thread)
         for line in Path("/proc/self/status").read_text().splitlines():

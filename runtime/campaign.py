@@ -27,8 +27,12 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 from .campaign_file import Campaign, apply_overrides, check_unchanged
 from .campaign_metrics import AXES, PER_AXIS, PER_PARAMETER, SCALARS, failed_metrics, run_metrics
@@ -51,7 +55,7 @@ def _closed_loop(scenario, cache):
     from .closed_loop import ClosedLoop, build_closed_loop
 
     loop = build_closed_loop(scenario, cache)
-    key = (loop.loop.manifest["hash"], loop.model.manifest["hash"], str(cache))
+    key = (loop.bundle.manifest["hash"], loop.model.manifest["hash"], str(cache))
     if key in _LOOPS:
         loop = ClosedLoop(**{**loop.__dict__, "functions": _LOOPS[key]})
     else:
@@ -100,7 +104,12 @@ def _write_row(runs_dir: Path, row: dict) -> None:
 
 
 def load_runs(runs_dir: str | os.PathLike) -> dict[int, dict]:
-    """The finished runs in ``runs_dir`` (unreadable files, e.g. from a kill, are ignored)."""
+    """The finished runs in ``runs_dir`` (unreadable files, e.g. from a kill, are ignored).
+
+    Parameters
+    ----------
+    runs_dir : str | os.PathLike
+    """
     rows = {}
     for path in sorted(Path(runs_dir).glob("*.json")):
         try:
@@ -196,10 +205,10 @@ def _dask(tasks: list[dict], client, on_row: Callable[[dict], None]) -> None:
         fut.release()
 
 
-def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None = None, client=None,
+def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None = None, client: object | None = None,
                  resume: bool = False, cache: str | os.PathLike | None = None, settle_time: float = 20.0,
                  lyapunov: bool = True, keep_every: int = 0,
-                 progress: Callable[[int, int, int], None] | None = None):
+                 progress: Callable[[int, int, int], None] | None = None) -> xr.Dataset:
     """Run every run of ``campaign`` not yet done; return the campaign's dataset.
 
     Parameters
@@ -267,7 +276,7 @@ def _coord_name(key: str) -> str:
     return "factor_" + "".join(c if c.isalnum() else "_" for c in key)
 
 
-def to_dataset(campaign: Campaign, rows: dict[int, dict], parameters: list[str]):
+def to_dataset(campaign: Campaign, rows: dict[int, dict], parameters: list[str]) -> xr.Dataset:
     """The campaign's rows as an xarray Dataset (dimension ``run``; factors as coordinates).
 
     Parameters

@@ -114,7 +114,12 @@ def shipped_campaigns() -> list[str]:
 
 
 def campaign_path(name_or_path: str | os.PathLike) -> Path:
-    """The file of a shipped campaign name, or the path given."""
+    """The file of a shipped campaign name, or the path given.
+
+    Parameters
+    ----------
+    name_or_path : str | os.PathLike
+    """
     text = str(name_or_path)
     if text.endswith(".toml") or os.sep in text:
         return Path(text)
@@ -131,6 +136,10 @@ def load_campaign(name_or_path: str | os.PathLike) -> Campaign:
     ------
     ScenarioError
         Naming the campaign file, the key and the fix.
+
+    Parameters
+    ----------
+    name_or_path : str | os.PathLike
     """
     path = campaign_path(name_or_path)
     try:

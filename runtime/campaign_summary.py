@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["summary_table", "summary_figures", "fig_ecdf", "fig_against_factor", "success", "fig_rho_sweep",
            "rho_sweep_table"]
@@ -29,7 +34,7 @@ def _values(ds, name: str) -> np.ndarray:
     return (v[:, axis] if axis is not None else v) * scale
 
 
-def success(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> np.ndarray:
+def success(ds: xr.Dataset, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> np.ndarray:
     """Per run: reached the end, and every error after settling within the bounds.
 
     Parameters
@@ -48,7 +53,7 @@ def success(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> 
     return ok
 
 
-def summary_table(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> str:
+def summary_table(ds: xr.Dataset, max_position_m: float = 0.05, max_attitude_deg: float = 2.0) -> str:
     """A Markdown table: runs, failures, success rate, and quantiles of the metrics.
 
     Parameters
@@ -74,7 +79,7 @@ def summary_table(ds, max_position_m: float = 0.05, max_attitude_deg: float = 2.
     return "\n".join(lines) + "\n"
 
 
-def summary_figures(ds, out: str | os.PathLike, max_position_m: float = 0.05,
+def summary_figures(ds: xr.Dataset, out: str | os.PathLike, max_position_m: float = 0.05,
                     max_attitude_deg: float = 2.0, workers: int | None = None) -> list[Path]:
     """ECDFs of the metrics, each metric against each factor, and the success rate against each factor.
 
@@ -117,7 +122,7 @@ def _grid():
     return fig, axes
 
 
-def fig_ecdf(ds):
+def fig_ecdf(ds: xr.Dataset) -> Figure:
     """The empirical CDF of each metric of :data:`SHOWN` over the campaign's runs.
 
     Parameters
@@ -136,7 +141,7 @@ def fig_ecdf(ds):
     return fig
 
 
-def fig_against_factor(ds, coord: str, ok: np.ndarray):
+def fig_against_factor(ds: xr.Dataset, coord: str, ok: np.ndarray) -> Figure:
     """Each metric against one factor, and the success rate in bins of it.
 
     Parameters
@@ -175,7 +180,7 @@ def fig_against_factor(ds, coord: str, ok: np.ndarray):
     return fig
 
 
-def fig_rho_sweep(ds):
+def fig_rho_sweep(ds: xr.Dataset) -> Figure:
     """RMS attitude error after settling against rho (mean and range over the seeds), log-log.
 
     Parameters
@@ -203,8 +208,13 @@ def fig_rho_sweep(ds):
     return fig
 
 
-def rho_sweep_table(ds) -> list[dict]:
-    """Per rho: the RMS attitude errors after settling (deg), averaged over the other factors."""
+def rho_sweep_table(ds: xr.Dataset) -> list[dict]:
+    """Per rho: the RMS attitude errors after settling (deg), averaged over the other factors.
+
+    Parameters
+    ----------
+    ds
+    """
     rho = ds["factor_controller_rho"].values
     v = ds["rms_error_after_settling"].values[:, 3:] * 180 / np.pi
     return [{"rho": float(r), **dict(zip(("roll", "pitch", "yaw"), v[rho == r].mean(axis=0).tolist(), strict=True))}

@@ -108,7 +108,7 @@ class ClosedLoop:
     ----------
     scenario : Scenario
     vehicle : Vehicle
-    model, loop : LoadedBundle
+    model, bundle : LoadedBundle
         The vehicle's model bundle and the closed-loop bundle.
     p : ndarray
         The run's parameter vector (layout ``p``).
@@ -125,7 +125,7 @@ class ClosedLoop:
     scenario: Scenario
     vehicle: Vehicle
     model: LoadedBundle
-    loop: LoadedBundle
+    bundle: LoadedBundle
     p: np.ndarray
     p_true: np.ndarray
     x0: np.ndarray
@@ -162,17 +162,17 @@ class ClosedLoop:
         if self.allocator is None:
             raise ValueError("held actuator commands need a scenario with actuators ([plant] actuators = true)")
         self.p = self.p.copy()
-        self.p[self.loop.layout("p").slice("act.held")] = 1.0
+        self.p[self.bundle.layout("p").slice("act.held")] = 1.0
         self.held, self.commander = True, commander
 
     @property
     def law(self) -> dict:
         """The law's metadata from the manifest (uses_beta, dead zones, adapted, ...)."""
-        return self.loop.manifest["metadata"]["law"]
+        return self.bundle.manifest["metadata"]["law"]
 
     def state_names(self) -> list[str]:
         """Names of the state entries."""
-        return self.loop.layout("x").element_names()
+        return self.bundle.layout("x").element_names()
 
     def segment_vector(self, t_offset: float, gate: float, gate_rate: float, setpoint: np.ndarray) -> np.ndarray:
         """The segment parameters s (layout ``s``).
@@ -186,12 +186,12 @@ class ClosedLoop:
         setpoint : ndarray (6,)
             m and rad
         """
-        return self.loop.layout("s").pack({"t_offset": t_offset, "gate": gate, "gate_rate": gate_rate,
+        return self.bundle.layout("s").pack({"t_offset": t_offset, "gate": gate, "gate_rate": gate_rate,
                                            "setpoint": setpoint})
 
     def with_p_true(self, alpha: float, beta: float) -> np.ndarray:
         """p_true with the measured bounds alpha and beta."""
-        layout = self.loop.layout("p_true")
+        layout = self.bundle.layout("p_true")
         out = self.p_true.copy()
         out[layout.slice("alpha")] = alpha
         out[layout.slice("beta")] = beta
@@ -379,6 +379,10 @@ def allocator_for(vehicle: Vehicle) -> Allocator:
     ------
     VehicleFileError
         If the vehicle has no ``[actuators]`` block.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
     """
     act = _require_actuators(vehicle)
     return Allocator(vehicle.actuator_matrix(), act.forward, act.reverse, act.deadband)

@@ -99,7 +99,7 @@ def _integrator(loop: ClosedLoop, n_intervals: int, method: str) -> list:
     key = ("integrator", method, n_intervals, run.output_step, rtol, atol, steps)
     if key not in loop.functions:
         local = np.arange(n_intervals + 1) * run.output_step
-        F = ca.integrator("closed_loop", "cvodes", loop.loop.function("dae"), 0.0, local,
+        F = ca.integrator("closed_loop", "cvodes", loop.bundle.function("dae"), 0.0, local,
                           {"abstol": atol, "reltol": rtol, "max_num_steps": steps,
                            "disable_internal_warnings": True, **METHODS[method]})
         loop.functions[key] = [Bound(F, ["xf"]), {}]
@@ -139,7 +139,12 @@ def _call_stats(entry: list) -> dict[str, int]:
 
 
 def work(stats: dict[str, int]) -> float:
-    """The work of an integration in RHS evaluations: RHS calls plus weighted Jacobians."""
+    """The work of an integration in RHS evaluations: RHS calls plus weighted Jacobians.
+
+    Parameters
+    ----------
+    stats : dict[str, int]
+    """
     return stats["nfevals"] + JACOBIAN_WEIGHT * stats["njevals"]
 
 
@@ -178,7 +183,7 @@ class Integration:
         self.X = np.full((loop.x0.size, self.grid.size), np.nan)
         self.X[:, 0] = loop.x0
         if loop.allocator is not None:
-            u = loop.loop.layout("u")
+            u = loop.bundle.layout("u")
             noise, self.U = self.U, np.zeros((u.size, self.grid.size))
             self.U[u.slice("noise")] = noise
         self.stats = dict.fromkeys(_STAT_KEYS.values(), 0)
@@ -197,10 +202,10 @@ class Integration:
     def _start_actuators(self) -> None:
         """The actuators start at the first in-loop command (no start-up transient)."""
         seg = segments(self.loop.scenario, self.grid)[0]
-        f = self.loop.loop.function("outputs")
+        f = self.loop.bundle.function("outputs")
         out = f(t=0.0, x=self.X[:, 0], p=self.loop.p, s=self._segment(seg, 0), u=self.U[:, 0],
                 p_true=self.loop.p_true)
-        self.X[self.loop.loop.layout("x").slice("thrust_lag"), 0] = np.asarray(out["command"]).ravel()
+        self.X[self.loop.bundle.layout("x").slice("thrust_lag"), 0] = np.asarray(out["command"]).ravel()
 
     def _segment(self, seg: Segment, k0: int) -> np.ndarray:
         """The segment parameters s for integrating from output k0 (time offset t_k0, gate there)."""
@@ -296,12 +301,12 @@ class Integration:
             a = loop.commander(float(self.grid[k]), self.X[:, k])
         else:
             if "command" not in loop.functions:
-                loop.functions["command"] = loop.loop.function("command")
+                loop.functions["command"] = loop.bundle.function("command")
             # (u is an input of the function for the shared definitions; the command does not depend on it)
             tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, self._segment(seg, k),
                                                            self.U[:, k])).ravel()
             a = loop.allocator(tau_cmd)
-        u, x = loop.loop.layout("u"), loop.loop.layout("x")
+        u, x = loop.bundle.layout("u"), loop.bundle.layout("x")
         cols = ([0] if k == 0 else []) + ([k + 1] if k + 1 < self.grid.size else [])
         for c in cols:
             self.U[u.slice("command"), c] = a.force

@@ -180,8 +180,16 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
     return np.stack([C @ np.linalg.solve(1j * w * eye - A, B) + D for w in np.asarray(omega, float)])
 
 
-def as_statespace(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
-    """``control.StateSpace(A, B, C, D)`` (python-control, optional)."""
+def as_statespace(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> object:
+    """``control.StateSpace(A, B, C, D)`` (python-control, optional).
+
+    Parameters
+    ----------
+    A : np.ndarray
+    B : np.ndarray
+    C : np.ndarray
+    D : np.ndarray
+    """
     try:
         import control
     except ImportError as exc:

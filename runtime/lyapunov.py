@@ -15,13 +15,14 @@ import numpy as np
 
 from auvrac.core.bundle_names import c_name
 
+from .loader import LoadedBundle
 from .result import Result
 from .scenario import Scenario
 
 __all__ = ["inertia_mismatch", "integrated_inequality"]
 
 
-def inertia_mismatch(model, p_model: np.ndarray, vehicle_name: str, M0: np.ndarray,
+def inertia_mismatch(model: LoadedBundle, p_model: np.ndarray, vehicle_name: str, M0: np.ndarray,
                      roll_pitch_deg: float = 30.0, steps: int = 13, seed: int = 0) -> dict:
     """Sizes of M_Delta = M_eta(eta) - M0 and of dM_eta/dt over an attitude envelope.
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -14,6 +15,9 @@ import numpy as np  # noqa: E402
 from .build import atomic_write_bytes  # noqa: E402
 from .result import Result  # noqa: E402
 
+if TYPE_CHECKING:  # noqa: E402
+    from matplotlib.figure import Figure
+
 __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
            "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates",
            "fig_frequency_response"]
@@ -21,7 +25,7 @@ __all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "f
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
-def save_figure(fig, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
     """Save as PNG atomically and close the figure.
 
     Parameters
@@ -65,7 +69,7 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     return forked_map(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), workers)
 
 
-def fig_noise(result: Result, title: str):
+def fig_noise(result: Result, title: str) -> Figure:
     """Fig. 1: the zero-mean white Gaussian noise disturbance (earth frame).
 
     Parameters
@@ -89,7 +93,7 @@ def fig_noise(result: Result, title: str):
     return fig
 
 
-def fig_attitude_errors(results: dict[str, Result], title: str):
+def fig_attitude_errors(results: dict[str, Result], title: str) -> Figure:
     """Fig. 2 / Fig. 4: roll angle, pitch error, yaw error (deg) for one or more runs.
 
     Parameters
@@ -127,7 +131,7 @@ def _estimates(ax, r: Result, names: list[str], rho: float, panels: str):
     ax.ravel()[0].legend(fontsize=7)
 
 
-def fig_added_mass(r: Result, rho: float, title: str):
+def fig_added_mass(r: Result, rho: float, title: str) -> Figure:
     """Fig. 3: the six added-mass estimates divided by the water density, m^3 / m^5.
 
     Parameters
@@ -145,7 +149,7 @@ def fig_added_mass(r: Result, rho: float, title: str):
     return fig
 
 
-def fig_relative_estimates(results: dict[str, Result], title: str):
+def fig_relative_estimates(results: dict[str, Result], title: str) -> Figure:
     """Each estimate over its plant value against time, one panel per adapted parameter.
 
     Parameters
@@ -175,7 +179,7 @@ def fig_relative_estimates(results: dict[str, Result], title: str):
     return fig
 
 
-def fig_frequency_response(omega: np.ndarray, open_loop: np.ndarray, closed_loop: np.ndarray, title: str):
+def fig_frequency_response(omega: np.ndarray, open_loop: np.ndarray, closed_loop: np.ndarray, title: str) -> Figure:
     """Bode magnitude of the diagonal: eta_i per input i, open loop and closed loop.
 
     Parameters
@@ -205,7 +209,7 @@ def fig_frequency_response(omega: np.ndarray, open_loop: np.ndarray, closed_loop
     return fig
 
 
-def fig_estimation_error(r: Result, title: str):
+def fig_estimation_error(r: Result, title: str) -> Figure:
     """Fig. 5: norm of the parameter estimation error, absolute and relative.
 
     Parameters
@@ -228,7 +232,7 @@ def fig_estimation_error(r: Result, title: str):
     return fig
 
 
-def fig_selected_estimates(r: Result, rho: float, title: str):
+def fig_selected_estimates(r: Result, rho: float, title: str) -> Figure:
     """Fig. 6: estimates of Z_wdot, K_pdot, N_rdot (divided by the water density).
 
     Parameters
@@ -245,7 +249,7 @@ def fig_selected_estimates(r: Result, rho: float, title: str):
     return fig
 
 
-def fig_saturation(results: dict[str, Result], axis: int, title: str):
+def fig_saturation(results: dict[str, Result], axis: int, title: str) -> Figure:
     """Actuators at their limits: the law's command against the force achieved on one axis,
     the error there, the share of actuators at a limit, and alpha_hat and beta_hat (winding
     up, or frozen by an anti-windup law).
@@ -286,7 +290,7 @@ def fig_saturation(results: dict[str, Result], axis: int, title: str):
     return fig
 
 
-def fig_baselines(rows: list[dict]):
+def fig_baselines(rows: list[dict]) -> Figure:
     """RMS attitude error after settling and peak force, per law and case (the reproduction's baselines).
 
     Parameters

@@ -308,6 +308,10 @@ def scenario_path(name_or_path: str | Path) -> Path:
     ------
     ScenarioError
         For an unknown name or a missing file.
+
+    Parameters
+    ----------
+    name_or_path : str | Path
     """
     path = Path(name_or_path)
     if not (path.suffix == ".toml" or path.exists()):

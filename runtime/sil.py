@@ -27,7 +27,7 @@ import os
 import numpy as np
 
 from auvrac.core.errors import ScenarioError
-from auvrac.core.vehicle import load_vehicle, with_ideal_actuators
+from auvrac.core.vehicle import Vehicle, load_vehicle, with_ideal_actuators
 
 from .allocation import Allocation
 from .closed_loop import build_closed_loop
@@ -40,7 +40,7 @@ from .simulate import simulate
 __all__ = ["simulate_sil", "sil_vehicle"]
 
 
-def sil_vehicle(scenario: Scenario):
+def sil_vehicle(scenario: Scenario) -> Vehicle:
     """The vehicle the sampled loop runs: the scenario's, with ideal per-axis actuators if it has none.
 
     Parameters
@@ -96,7 +96,7 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
     _check(scenario, controller, rate_hz)
     sc = dataclasses.replace(scenario, actuated=True).replace_run(output_step=1.0 / rate_hz, method="bdf")
     loop = build_closed_loop(sc, cache, vehicle=sil_vehicle(scenario))
-    x_layout = loop.loop.layout("x")
+    x_layout = loop.bundle.layout("x")
     B = loop.allocator.B
     controller.reset()
     dt = 1.0 / rate_hz

@@ -47,7 +47,7 @@ def _segment_matrix(loop: ClosedLoop, grid: np.ndarray, keep: int) -> np.ndarray
     The outputs are evaluated at the run's time itself, so the time offset is 0.
     """
     segs = segments(loop.scenario, grid)
-    S = np.empty((loop.loop.layout("s").size, keep))
+    S = np.empty((loop.bundle.layout("s").size, keep))
     for seg in segs:
         hi = min(seg.k1 + (1 if seg is segs[-1] else 0), keep)
         if hi <= seg.k0:
@@ -78,7 +78,7 @@ def _evaluate(loop: ClosedLoop, name: str, t: np.ndarray, X: np.ndarray, S: np.n
     key = ("map", name, N, wanted)
     if key not in loop.functions:
         # p and p_true are the same at every output time; s, u, x and t are not.
-        bundle = loop.loop
+        bundle = loop.bundle
         source = str(bundle.library) if bundle.compiled else None  # the library's name carries its hash
         loop.functions[key] = BatchEvaluator(bundle.function(name), N, {"p", "p_true"},
                                              list(wanted) if wanted is not None else None, source)
@@ -115,7 +115,7 @@ def _largest(v: np.ndarray, k: int, names: tuple, offset: int, unit: str) -> str
 
 def _guard(loop: ClosedLoop, X: np.ndarray, signals: dict, keep: int) -> tuple[int, int, str]:
     """The first output index past a limit, its status and a message naming the axis (keep, 0, '' if none)."""
-    layout = loop.loop.layout("x")
+    layout = loop.bundle.layout("x")
     eta, nu = layout.get(X, "eta"), layout.get(X, "nu")
     g = guard_limits(loop.scenario, loop.vehicle)
     tau, e = signals.get("tau_cmd", signals["tau"]), signals["e"]   # the law's force, before any limits
@@ -208,7 +208,7 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         signals = {k: v[..., :keep] if v.ndim <= 2 else v[:keep] for k, v in signals.items()}
     failure = None if run.status == 0 else {"t": float(t[-1]), "state": X[:, -1].tolist(),
                                             "status": run.status}
-    layout = loop.loop.layout("x")
+    layout = loop.bundle.layout("x")
     for block in layout.names:
         signals[block] = layout.get(X, block)
     signals["theta_true"], signals["theta_nominal"] = loop.theta_true, loop.theta_nominal
@@ -218,7 +218,7 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "vehicle": {"name": loop.vehicle.name, "path": loop.vehicle.path, "source": loop.vehicle.source},
         "versions": {"auvrac": __version__, "casadi": ca.__version__, "numpy": np.__version__},
         "code": {b.manifest["bundle"]: {"hash": b.manifest["hash"], "compiled": b.compiled}
-                 for b in (loop.model, loop.loop)},
+                 for b in (loop.model, loop.bundle)},
         "integrator": {"solver": "cvodes", "rtol": scenario.run.rtol, "atol": scenario.run.atol,
                        "max_num_steps": scenario.run.max_num_steps, "method": run.method,
                        "choices": run.choices,

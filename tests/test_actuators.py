@@ -177,9 +177,9 @@ def _estimate_rates(r) -> dict:
     from auvrac.runtime.simulate import _segment_matrix  # the segment parameters of the outputs
 
     loop = build_closed_loop(load_scenario(r.metadata["scenario"]["name"]))
-    dae, x_layout = loop.loop.function("dae"), loop.loop.layout("x")
+    dae, x_layout = loop.bundle.function("dae"), loop.bundle.layout("x")
     S = _segment_matrix(loop, r.t, r.t.size)                # for the run's own time (offset 0)
-    u = np.zeros(loop.loop.layout("u").size)
+    u = np.zeros(loop.bundle.layout("u").size)
     ode = np.column_stack([np.array(dae(r.t[k], r.y[:, k], ca.DM(0, 1), np.r_[loop.p, S[:, k]], u)[0]).ravel()
                            for k in range(r.t.size)])
     return {key: x_layout.get(ode, key) for key in ("alpha_hat", "beta_hat")}

@@ -29,7 +29,7 @@ def test_analytic_case_error_scales_with_tolerance(rtol, ensured):
     scenario = scenario.replace_run(rtol=rtol, atol=rtol * 1e-3)
     loop = build_closed_loop(scenario)
     setpoint = scenario.reference.setpoints[0]
-    x = loop.loop.layout("x")
+    x = loop.bundle.layout("x")
     loop.x0[x.slice("filter")] = setpoint      # reference filter at rest on the set-point
     loop.x0[x.slice("theta_hat")] = loop.theta_true   # exact model
     result = simulate(scenario, closed_loop=loop)
@@ -47,11 +47,11 @@ def test_norms_at_zero_give_finite_rhs_and_jacobian(ensured):
     for name in ("case2", "case1-rho1"):
         scenario = ensured(load_scenario(name))
         loop = build_closed_loop(scenario)
-        dae = loop.loop.function("dae")
+        dae = loop.bundle.function("dae")
         s = loop.segment_vector(0.0, 0.0, 0.0, loop.x0[:6])  # set-point at the current position: e = 0
         args = [0.0, loop.x0, ca.DM(0, 1), np.r_[loop.p, s], np.zeros(6)]
         out = dae(*args)
-        jac = ca.external("jacF", str(loop.loop.library))(*args)
+        jac = ca.external("jacF", str(loop.bundle.library))(*args)
         for value in (*out, *jac):
             assert np.all(np.isfinite(np.array(value))), name
 
@@ -72,13 +72,13 @@ def test_theorem2_remark5_converges_and_dead_zone_stops_beta(ensured):
     assert inside.sum() > 100
     # The law: beta_hat_dot = gamma_b w(||e||) ||S|| is exactly 0 wherever ||e|| <= epsilon.
     loop = build_closed_loop(scenario)
-    dae = loop.loop.function("dae")
+    dae = loop.bundle.function("dae")
     k = np.flatnonzero(inside)
     gate = (result.t[k] >= scenario.disturbance.onset).astype(float)
     s = np.column_stack([loop.segment_vector(0.0, g, 0.0, scenario.reference.setpoints[0]) for g in gate])
     ps = np.vstack([np.tile(loop.p[:, None], (1, k.size)), s])
     rates = np.array(dae.map(k.size)(result.t[k][None, :], result.y[:, k], ca.DM(0, k.size), ps,
-                                     np.zeros((6, k.size)))[0])[loop.loop.layout("x").slice("beta_hat")]
+                                     np.zeros((6, k.size)))[0])[loop.bundle.layout("x").slice("beta_hat")]
     assert np.all(rates == 0.0)
     # Sampled: between two samples well inside, beta_hat stays put (the error may still leave
     # the zone between samples, so allow 1 % of the intervals).
@@ -179,12 +179,12 @@ def test_compiled_closed_loop_equals_its_sympy_declaration(name, functions, ensu
     bundle = closed_loop_bundle(loop.vehicle, scenario.controller.law)
     bundle = dataclasses.replace(bundle, functions=tuple(f for f in bundle.functions
                                                          if f.name.rsplit("_", 1)[-1] in functions))
-    layout = loop.loop.layout("x")
+    layout = loop.bundle.layout("x")
     rng = np.random.default_rng(3)
     p_true = loop.with_p_true(1.3e4, 5e3)
     for spec in bundle.functions:
         reference = spec.lambdify()
-        compiled = loop.loop[spec.name]
+        compiled = loop.bundle[spec.name]
         for _ in range(10):
             x = loop.x0.copy()
             x[:12] += np.r_[rng.normal(0, 1, 3), rng.uniform(-0.5, 0.5, 3), rng.normal(0, 0.5, 6)]
@@ -222,7 +222,7 @@ def test_closed_loop_plant_is_the_model_plant(ensured):
     loop = build_closed_loop(scenario)
     result = simulate(scenario.replace_run(duration=3.0), closed_loop=loop)
     fd, J = loop.model["nps_auv2_forward_dynamics"], loop.model["nps_auv2_J"]
-    p_plant = loop.p[loop.loop.layout("p").slice("plant")]
+    p_plant = loop.p[loop.bundle.layout("p").slice("plant")]
     for k in (5, 30, 59):
         eta, nu = result["eta"][:, k], result["nu"][:, k]
         force = result["tau"][:, k] + np.array(J(eta)).T @ result["d"][:, k]

@@ -37,14 +37,14 @@ def bluerov2_package(tmp_path_factory, cache_dir):
 def _outputs(loop, psi, psi_des):
     """The closed loop's outputs at rest, at heading psi, with the reference filter at psi_des (rad)."""
     x = loop.x0.copy()
-    xl = loop.loop.layout("x")
+    xl = loop.bundle.layout("x")
     eta = np.array([0, 0, 1.0, 0, 0, psi])
     ref = np.array([0, 0, 1.0, 0, 0, psi_des])
     x[xl.slice("eta")], x[xl.slice("filter")], x[xl.slice("filter_dot")] = eta, ref, 0.0
     x[xl.slice("nu")] = 0.0
     s = loop.segment_vector(0.0, 0.0, 0.0, ref)
-    u = np.zeros(loop.loop.layout("u").size)
-    out = loop.loop.function("outputs").call({"t": 1.0, "x": x, "p": loop.p, "s": s, "u": u, "p_true": loop.p_true})
+    u = np.zeros(loop.bundle.layout("u").size)
+    out = loop.bundle.function("outputs").call({"t": 1.0, "x": x, "p": loop.p, "s": s, "u": u, "p_true": loop.p_true})
     return {k: np.array(v).ravel() for k, v in out.items()}
 
 

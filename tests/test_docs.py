@@ -54,33 +54,72 @@ def test_every_key_of_the_shipped_files_is_documented(path):
             assert table in DOC, (path, table)
 
 
-PUBLIC_MODULES = [
-    "auvrac.core.vehicle", "auvrac.core.sname", "auvrac.core.bundle_names", "auvrac.app.pipeline", "auvrac.app.study",
-    "auvrac.derive.kinematics", "auvrac.derive.rigid_body", "auvrac.derive.restoring",
-    "auvrac.derive.hydrodynamics", "auvrac.derive.parameters", "auvrac.derive.model", "auvrac.derive.regressor",
-    "auvrac.derive.checks", "auvrac.derive.to_casadi", "auvrac.derive.functions", "auvrac.derive.model_functions",
-    "auvrac.derive.generate", "auvrac.derive.controllers", "auvrac.derive.closed_loop", "auvrac.derive.lemmas",
-    "auvrac.derive.verifier", "auvrac.runtime.build", "auvrac.runtime.cache", "auvrac.runtime.loader",
-    "auvrac.runtime.scenario", "auvrac.runtime.inputs", "auvrac.runtime.closed_loop", "auvrac.runtime.simulate",
-    "auvrac.runtime.result", "auvrac.runtime.plots", "auvrac.runtime.lyapunov",
-    "auvrac.derive.actuators", "auvrac.derive.exported_law", "auvrac.runtime.allocation", "auvrac.runtime.integration",
-    "auvrac.runtime.controller", "auvrac.runtime.campaign", "auvrac.runtime.campaign_file",
-    "auvrac.runtime.campaign_metrics", "auvrac.runtime.campaign_summary", "auvrac.app.campaign", "auvrac.app.export",
-    "auvrac.app.export.package",
-]
+def _modules() -> list[str]:
+    """Every module of the four floors: the docstring rules hold over the whole package."""
+    import pkgutil
+
+    out = []
+    for package in ("auvrac.core", "auvrac.app", "auvrac.derive", "auvrac.runtime"):
+        out.append(package)
+        out += [m.name for m in pkgutil.walk_packages(importlib.import_module(package).__path__, package + ".")]
+    return out
+
+
+PUBLIC_MODULES = _modules()
+_SECTIONS = r"\n(Returns|Yields|Raises|Warns|Examples|Notes|Attributes|See Also)\n"
+
+
+def _documented(doc: str, name: str) -> bool:
+    """Whether ``name`` has an entry ("name : type" or "a, name : type") in the Parameters section."""
+    parts = doc.split("Parameters\n", 1)
+    if len(parts) < 2:
+        return False
+    body = re.split(_SECTIONS, parts[1])[0]
+    for line in body.splitlines():
+        if line and not line.startswith(" "):
+            if name in [n.strip().lstrip("*") for n in line.split(":")[0].split(",")]:
+                return True
+    return False
 
 
 @pytest.mark.parametrize("name", PUBLIC_MODULES)
 def test_public_functions_have_numpydoc_docstrings(name):
+    # Every public function (in __all__, defined here): a docstring, every argument in its
+    # Parameters section, every argument and the return typed.
     module = importlib.import_module(name)
     assert module.__doc__, name
+    problems = []
     for attr in getattr(module, "__all__", []):
-        obj = getattr(module, attr)
-        if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+        obj = getattr(module, attr, None)
+        if getattr(obj, "__module__", None) != name or not (inspect.isfunction(obj) or inspect.isclass(obj)):
             continue
         doc = inspect.getdoc(obj)
-        assert doc, f"{name}.{attr} has no docstring"
-        if inspect.isfunction(obj):
-            params = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")]
-            if len(params) > 1 and "Parameters\n" not in doc and "Parameters are those of" not in doc:
-                pytest.fail(f"{name}.{attr}: no numpydoc Parameters section for {params}")
+        if not doc:
+            problems.append(f"{attr}: no docstring")
+            continue
+        if inspect.isclass(obj):
+            continue
+        sig = inspect.signature(obj)
+        params = [p for p in sig.parameters.values() if p.name not in ("self", "cls")
+                  and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
+        if "Parameters are those of" not in doc:
+            problems += [f"{attr}: {p.name} is not in its Parameters section" for p in params
+                         if not _documented(doc, p.name)]
+        problems += [f"{attr}: {p.name} has no type" for p in params if p.annotation is inspect.Parameter.empty]
+        if sig.return_annotation is inspect.Signature.empty:
+            problems.append(f"{attr}: no return annotation")
+    assert not problems, problems
+
+
+def test_the_docstring_rules_can_fail():
+    def undocumented(a: int, b: int) -> int:
+        """A sum.
+
+        Parameters
+        ----------
+        a : int
+        """
+        return a + b
+
+    assert _documented(inspect.getdoc(undocumented), "a") and not _documented(inspect.getdoc(undocumented), "b")
+    assert len(PUBLIC_MODULES) > 80

@@ -37,9 +37,9 @@ def test_package_builds_strict_and_its_example_runs(package):
 def test_step_computes_the_simulated_law_at_random_states(package, cache_dir):
     loop = build_closed_loop(load_scenario("case2"), cache_dir)
     ctl = Controller(package)
-    x_layout = loop.loop.layout("x")
-    outputs = loop.loop.function("outputs")
-    dae = loop.loop.function("dae")
+    x_layout = loop.bundle.layout("x")
+    outputs = loop.bundle.function("outputs")
+    dae = loop.bundle.function("dae")
     rng = np.random.default_rng(7)
     for _ in range(8):
         x = loop.x0.copy()
@@ -52,7 +52,7 @@ def test_step_computes_the_simulated_law_at_random_states(package, cache_dir):
         x[x_layout.slice("filter_dot")] = rng.uniform(-1, 1, 6) * 0.1
         t = rng.uniform(0, 50)
         s = loop.segment_vector(0.0, 0.0, 0.0, rng.uniform(-1, 1, 6))
-        u = np.zeros(loop.loop.layout("u").size)
+        u = np.zeros(loop.bundle.layout("u").size)
         out = outputs.call({"t": t, "x": x, "p": loop.p, "s": s, "u": u, "p_true": loop.p_true})
         ode = np.array(dae.call({"t": t, "x": x, "p": np.r_[loop.p, s], "u": u})["ode"]).ravel()
         theta = x[x_layout.slice("theta_hat")]

@@ -89,7 +89,7 @@ def _analytic(t, e0, a):
 def test_damping_and_net_buoyancy_are_compensated_exactly(ensured):
     scenario = ensured(load_scenario(DATA / "heave-damped-theorem1.toml"))
     loop = build_closed_loop(scenario)
-    layout = loop.loop.layout("x")
+    layout = loop.bundle.layout("x")
     setpoint = scenario.reference.setpoints[0]
     loop.x0[layout.slice("filter")] = setpoint
     result = simulate(scenario, closed_loop=loop)

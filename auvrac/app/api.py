@@ -1,23 +1,46 @@
 """The facade: the whole workflow in a few calls, ``from auvrac import ...``.
 
-Each function is a thin wrapper over the stage that does the work (the
-vehicle loader, :mod:`auvrac.derive`, :mod:`auvrac.app.pipeline`,
-:mod:`auvrac.runtime`), so that a newcomer needs no module paths. It is glue:
-like the command line, it may call both stages.
+Nouns (``Vehicle``, ``Scenario``, ``ClosedLoop``, ``Result``, ``Certificate``,
+``Linearization`` and the errors, imported lazily by ``auvrac``) and verbs,
+each a thin wrapper over the stage that does the work (the vehicle loader,
+:mod:`auvrac.derive`, :mod:`auvrac.app.pipeline`, :mod:`auvrac.runtime`), so
+that a newcomer needs no module paths::
+
+    import auvrac
+    loop = auvrac.closed_loop("case2")           # generated and compiled if stale
+    result = auvrac.simulate(loop, duration=20)  # or auvrac.simulate("case2")
+    lin = auvrac.linearize("nps-auv2", eta)      # lin.A, lin.B, lin.states, lin.inputs
+    cert = auvrac.verify("remark5")              # a Certificate
+
+It is glue: like the command line, it may call both stages.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-__all__ = ["load_vehicle", "load_scenario", "derive_model", "DerivedModel", "generate", "simulate", "linearize",
-           "verify", "reproduce"]
+import numpy as np
+
+if TYPE_CHECKING:
+    from auvrac.app.pipeline import GenerationReport
+    from auvrac.app.study.run import Reproduction
+    from auvrac.core.vehicle import Vehicle
+    from auvrac.derive.certificate import Certificate
+    from auvrac.derive.model import BodyModel, EarthModel
+    from auvrac.derive.regressor import Regressor
+    from auvrac.runtime.closed_loop import ClosedLoop
+    from auvrac.runtime.result import Result
+    from auvrac.runtime.scenario import Scenario
+
+__all__ = ["load_vehicle", "load_scenario", "derive_model", "DerivedModel", "generate", "closed_loop", "simulate",
+           "linearize", "Linearization", "verify", "verify_as_printed", "reproduce"]
 
 
-def load_vehicle(name_or_path: str | os.PathLike):
+def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
     """Read and validate a vehicle file: a shipped name or a path.
 
     Parameters
@@ -42,7 +65,7 @@ def load_vehicle(name_or_path: str | os.PathLike):
     return _load(name_or_path)
 
 
-def load_scenario(name_or_path: str | os.PathLike):
+def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     """Read and validate a scenario file: a shipped name or a path.
 
     Parameters
@@ -80,12 +103,12 @@ class DerivedModel:
         H0 and zeta (controller model only).
     """
 
-    body: object
-    earth: object
-    regressor: object | None
+    body: BodyModel
+    earth: EarthModel
+    regressor: Regressor | None
 
 
-def derive_model(vehicle, part: str = "plant") -> DerivedModel:
+def derive_model(vehicle: Vehicle | str | os.PathLike, part: str = "plant") -> DerivedModel:
     """Derive the symbolic 6-DOF model of a vehicle (SymPy).
 
     Parameters
@@ -117,16 +140,18 @@ def derive_model(vehicle, part: str = "plant") -> DerivedModel:
     return DerivedModel(body, earth, reg)
 
 
-def generate(vehicle, law: str | None = None, cache: str | os.PathLike | None = None, force: bool = False,
-             out: str | os.PathLike | None = None) -> list:
+def generate(vehicle: Vehicle | str | os.PathLike, law: str | None = None, cache: str | os.PathLike | None = None,
+             force: bool = False, out: str | os.PathLike | None = None) -> list[GenerationReport]:
     """Generate and compile a vehicle's model (and the closed loop under ``law``), if stale.
 
     Parameters
     ----------
     vehicle : Vehicle or str
+        A loaded vehicle, a shipped name or a path.
     law : str, optional
         A registered law (:mod:`auvrac.core.laws`) for the closed loop.
     cache : path, optional
+        Cache of compiled libraries (default ``$AUVRAC_CACHE`` or the user cache).
     force : bool
         Regenerate and rebuild even when up to date.
     out : path, optional
@@ -152,15 +177,48 @@ def generate(vehicle, law: str | None = None, cache: str | os.PathLike | None = 
     return reports
 
 
-def simulate(scenario, cache: str | os.PathLike | None = None,
-             progress: Callable[[float, float], None] | None = None, duration: float | None = None):
-    """Simulate a scenario's closed loop, generating what is stale first.
+def closed_loop(scenario: Scenario | str | os.PathLike, cache: str | os.PathLike | None = None) -> ClosedLoop:
+    """The scenario's closed loop, its code generated and compiled first if stale; reuse it for many runs.
 
     Parameters
     ----------
     scenario : Scenario or str
         A loaded scenario, a shipped name or a path.
     cache : path, optional
+        Cache of compiled libraries.
+
+    Returns
+    -------
+    ClosedLoop
+        The compiled closed loop with the scenario's numbers; :func:`simulate` runs it.
+
+    Examples
+    --------
+    >>> from auvrac import closed_loop
+    >>> loop = closed_loop("case2")
+    >>> loop.bundle.name, loop.K.shape
+    ('nps_auv2_remark5', (6, 6))
+    """
+    from auvrac.app.pipeline import ensure_for
+    from auvrac.runtime.closed_loop import build_closed_loop
+
+    if isinstance(scenario, str | os.PathLike):
+        scenario = load_scenario(scenario)
+    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated)
+    return build_closed_loop(scenario, cache)
+
+
+def simulate(loop_or_scenario: ClosedLoop | Scenario | str | os.PathLike, cache: str | os.PathLike | None = None,
+             progress: Callable[[float, float], None] | None = None, duration: float | None = None) -> Result:
+    """Simulate a closed loop, or a scenario's (generating what is stale first).
+
+    Parameters
+    ----------
+    loop_or_scenario : ClosedLoop, Scenario or str
+        A loop from :func:`closed_loop` (the fastest for many runs), a loaded scenario, a
+        shipped name or a path.
+    cache : path, optional
+        Cache of compiled libraries.
     progress : callable, optional
         ``progress(t_reached, t_end)`` in s.
     duration : float, optional
@@ -180,20 +238,56 @@ def simulate(scenario, cache: str | os.PathLike | None = None,
     >>> r["e"].shape                              # 6 errors at 101 output times
     (6, 101)
     """
-    from auvrac.app.pipeline import ensure_for
+    from auvrac.runtime.closed_loop import ClosedLoop
     from auvrac.runtime.simulate import simulate as _simulate
 
-    if isinstance(scenario, str | os.PathLike):
-        scenario = load_scenario(scenario)
-    if duration is not None:
-        scenario = scenario.replace_run(duration=duration)
-    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated)
-    return _simulate(scenario, cache=cache, progress=progress)
+    if isinstance(loop_or_scenario, ClosedLoop):
+        loop = loop_or_scenario
+        scenario = loop.scenario if duration is None else loop.scenario.replace_run(duration=duration)
+        return _simulate(scenario, cache=cache, progress=progress, closed_loop=loop)
+    loop = closed_loop(loop_or_scenario, cache)
+    scenario = loop.scenario if duration is None else loop.scenario.replace_run(duration=duration)
+    return _simulate(scenario, cache=cache, progress=progress, closed_loop=loop)
 
 
-def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False,
-              cache: str | os.PathLike | None = None, trim: bool = True):
-    """The vehicle's nominal model linearised at a trim point: (A, B, C, D), x = [eta; nu], u = tau.
+@dataclass(frozen=True)
+class Linearization:
+    """A vehicle's nominal model linearised at a trim point: x_dot = A x + B u, y = C x + D u.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        (12, 12), (12, 6), (12, 12), (12, 6).
+    states : tuple of str
+        x = [eta; nu]: ``x``, ``y``, ``z`` (m), ``phi``, ``theta``, ``psi`` (rad), ``u``, ``v``, ``w`` (m/s),
+        ``p``, ``q``, ``r`` (rad/s).
+    inputs : tuple of str
+        u = tau, body frame (``X``, ``Y``, ``Z`` in N, ``K``, ``M``, ``N`` in N m), or the earth-frame
+        force v when gravity-compensated.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        """Unpacks as the four matrices: ``A, B, C, D = linearize(...)``."""
+        return iter((self.A, self.B, self.C, self.D))
+
+    def as_statespace(self):
+        """A ``control.StateSpace`` (python-control must be installed)."""
+        from auvrac.runtime.linearize import as_statespace
+
+        return as_statespace(self.A, self.B, self.C, self.D)
+
+
+def linearize(vehicle: Vehicle | str | os.PathLike, eta: np.ndarray | list, nu: np.ndarray | list | None = None,
+              tau: np.ndarray | list | str | None = None, gravity_compensated: bool = False,
+              cache: str | os.PathLike | None = None, trim: bool = True) -> Linearization:
+    """The vehicle's nominal model linearised at a trim point, x = [eta; nu], u = tau.
 
     Parameters
     ----------
@@ -209,28 +303,27 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
     gravity_compensated : bool
         The input is an earth-frame force v with tau = J^T (g_eta + v).
     cache : path, optional
+        Cache of compiled libraries.
     trim : bool
         Refuse a point that is not an equilibrium (default; the message gives the
         force that holds ``nu``). False: the Jacobians at any point.
 
     Returns
     -------
-    A, B, C, D : ndarray
-        (12, 12), (12, 6), (12, 12), (12, 6); ``auvrac.runtime.linearize.as_statespace``
-        makes a ``control.StateSpace`` of them when python-control is installed.
+    Linearization
+        A, B, C, D with the names of the states and inputs; it unpacks as ``A, B, C, D``, and
+        ``.as_statespace()`` makes a ``control.StateSpace`` when python-control is installed.
 
     Examples
     --------
     >>> import numpy as np
     >>> from auvrac import linearize
-    >>> A, B, C, D = linearize("nps-auv2", np.zeros(6))
-    >>> A.shape, B.shape
-    ((12, 12), (12, 6))
-    >>> bool(np.linalg.eigvals(A).real.max() <= 1e-9)       # at rest: damped and neutrally stable
+    >>> lin = linearize("nps-auv2", np.zeros(6))
+    >>> lin.A.shape, lin.B.shape, lin.states[5], lin.inputs[5]
+    ((12, 12), (12, 6), 'psi', 'N')
+    >>> bool(np.linalg.eigvals(lin.A).real.max() <= 1e-9)       # at rest: damped and neutrally stable
     True
     """
-    import numpy as np
-
     from auvrac.app.pipeline import ensure_model
     from auvrac.runtime.linearize import linearize as _linearize
     from auvrac.runtime.loader import load_model
@@ -240,10 +333,13 @@ def linearize(vehicle, eta, nu=None, tau=None, gravity_compensated: bool = False
     ensure_model(vehicle, cache=cache, compile=False)     # linearised on the expression graphs
     model = load_model(vehicle, cache, compiled=False)
     p = model.parameter_vector("p", vehicle.nominal_values())
-    return _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated, trim)
+    A, B, C, D = _linearize(model, p, np.asarray(eta, float), nu, tau, gravity_compensated, trim)
+    inputs = ("v_x", "v_y", "v_z", "v_phi", "v_theta", "v_psi") if gravity_compensated else \
+        ("X", "Y", "Z", "K", "M", "N")
+    return Linearization(A, B, C, D, ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"), inputs)
 
 
-def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed: int = 0):
+def verify(law: str | Callable | os.PathLike = "theorem1", points: int = 10_000, seed: int = 0) -> Certificate:
     """Verify a law's Lyapunov claim: a registered name, a ``declare(sig)`` function or a file.
 
     Parameters
@@ -251,15 +347,15 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
     law : str, callable or path
         A registered law (``"remark5"``), a function ``declare(sig) -> ControllerLaw``, or a
         Python file defining ``declare``.
-    as_printed : bool
-        For a registered law: also each printed erratum of the paper (list of certificates).
     points : int
         Random points of the counterexample search.
     seed : int
+        Of the search.
 
     Returns
     -------
-    Certificate or list of Certificate
+    Certificate
+        ``passed``, the steps (each with the engine that decided it), a counterexample if any.
 
     Examples
     --------
@@ -267,9 +363,6 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
     >>> cert = verify("theorem2", points=500)
     >>> cert.passed
     True
-    >>> printed = verify("theorem1", as_printed=True, points=500)
-    >>> [c.passed for c in printed]               # corrected, then each printed erratum
-    [True, False, False, False, False]
     """
     from auvrac.app.verification import verify_file, verify_laws
 
@@ -279,13 +372,42 @@ def verify(law="theorem1", as_printed: bool = False, points: int = 10_000, seed:
         return verify_declaration(law, points=points, seed=seed)
     if isinstance(law, os.PathLike) or (isinstance(law, str) and law.endswith(".py")):
         return verify_file(Path(law), points=points, seed=seed)
-    certificates, _, _ = verify_laws(law, as_printed, points=points, seed=seed)
-    return certificates if as_printed else certificates[0]
+    certificates, _, _ = verify_laws(law, False, points=points, seed=seed)
+    return certificates[0]
+
+
+def verify_as_printed(law: str = "theorem1", points: int = 10_000, seed: int = 0) -> list[Certificate]:
+    """A registered law corrected, then each printed erratum of the paper that applies to it.
+
+    Parameters
+    ----------
+    law : str
+        A registered law with errata (``theorem1``, ``theorem2``, ``remark5``).
+    points : int
+        Random points of the counterexample search.
+    seed : int
+        Of the search.
+
+    Returns
+    -------
+    list of Certificate
+        The corrected law's first: it must pass, each erratum's must not.
+
+    Examples
+    --------
+    >>> from auvrac import verify_as_printed
+    >>> [c.passed for c in verify_as_printed("theorem1", points=500)]
+    [True, False, False, False, False]
+    """
+    from auvrac.app.verification import verify_laws
+
+    certificates, _, _ = verify_laws(law, True, points=points, seed=seed)
+    return certificates
 
 
 def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike | None = None,
               duration: float | None = None, verify: bool = True, log: Callable[[str], None] | None = None,
-              parts: tuple[str, ...] | None = None):
+              parts: tuple[str, ...] | None = None) -> Reproduction:
     """Reproduce the paper's simulation study: runs, figures, summary (see :mod:`auvrac.app.study`).
 
     Parameters
@@ -293,6 +415,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     out : path
         Output folder (replaced only if it holds an earlier reproduction).
     cache : path, optional
+        Cache of compiled libraries.
     duration : float, optional
         Shorten every run, s.
     verify : bool

@@ -9,8 +9,12 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from auvrac.core.errors import BadInputError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["run_campaign"]
 
@@ -34,10 +38,11 @@ class _Bar:
         self.bar.close()
 
 
-def run_campaign(campaign, client=None, out: str | os.PathLike | None = None, workers: int | None = None,
+def run_campaign(campaign: str | os.PathLike | object, client: object | None = None,
+                 out: str | os.PathLike | None = None, workers: int | None = None,
                  scheduler: str | None = None, resume: bool = False, cache: str | os.PathLike | None = None,
                  keep_every: int = 0, lyapunov: bool = True, log: Callable[[str], None] | None = None,
-                 progress: bool = False, connect_timeout: float = 10.0):
+                 progress: bool = False, connect_timeout: float = 10.0) -> xr.Dataset:
     """Run a campaign: a shipped name, a ``.toml`` path or a loaded Campaign.
 
     Parameters

@@ -146,7 +146,7 @@ def shipped_closed_loops() -> list[tuple[str, str, bool]]:
     return out
 
 
-def ensure_all(pairs, cache: str | os.PathLike | None = None, log: Callable[[str], None] | None = None,
+def ensure_all(pairs: list[tuple], cache: str | os.PathLike | None = None, log: Callable[[str], None] | None = None,
                workers: int | None = None) -> list[GenerationReport]:
     """:func:`ensure_for` for several (vehicle, law) pairs, each distinct bundle once, concurrently
     (the models' sources only, as there).

@@ -14,17 +14,21 @@ import json
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from auvrac.core.cores import worker_count
 from auvrac.core.errors import UserCodeError
 from auvrac.core.laws import LAWS, law_info
 from auvrac.core.user_code import call_user, load_user_module
 
+if TYPE_CHECKING:
+    from auvrac.derive.certificate import Certificate
+
 __all__ = ["verify_file", "verify_laws", "write_certificates", "law_jobs", "start_certificates",
            "cached_certificates", "PendingCertificates", "certificate_job"]
 
 
-def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0):
+def verify_file(path: str | os.PathLike, points: int = 10_000, seed: int = 0) -> Certificate:
     """Verify the law a user's file declares (``declare(sig) -> ControllerLaw``).
 
     Parameters
@@ -87,7 +91,7 @@ def law_jobs(name: str | None, as_printed: bool) -> list[tuple[str, tuple[str, .
 
 
 def verify_laws(name: str | None = None, as_printed: bool = False, points: int = 10_000, seed: int = 0,
-                printer: Callable | None = None, workers: int | None = None):
+                printer: Callable | None = None, workers: int | None = None) -> tuple[list[Certificate], bool, str]:
     """Verify registered laws (and each printed erratum): certificates, verdict, summary line.
 
     Parameters
@@ -144,7 +148,7 @@ class PendingCertificates:
             self.pool = None
 
 
-def certificate_job(job: tuple):
+def certificate_job(job: tuple) -> Certificate:
     """One registered law's certificate, from the cache or verified now and then stored there.
 
     Runs in a worker process of :func:`start_certificates` (the law's digest, which names the
@@ -169,7 +173,8 @@ def certificate_job(job: tuple):
     return cert
 
 
-def start_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> PendingCertificates:
+def start_certificates(jobs: list[tuple[str, tuple[str, ...]]], points: int, seed: int, workers: int | None = None,
+                       cache: str | os.PathLike | None = None) -> PendingCertificates:
     """Start verifying registered laws in background processes, reusing cached certificates.
 
     A certificate is stored in ``<cache>/certificates`` under a hash of the law's
@@ -204,7 +209,8 @@ def start_certificates(jobs, points: int, seed: int, workers: int | None = None,
     return PendingCertificates(futures, pool)
 
 
-def cached_certificates(jobs, points: int, seed: int, workers: int | None = None, cache=None) -> list:
+def cached_certificates(jobs: list[tuple[str, tuple[str, ...]]], points: int, seed: int, workers: int | None = None,
+                        cache: str | os.PathLike | None = None) -> list[Certificate]:
     """Certificates of registered laws, reusing those in the cache; see :func:`start_certificates`.
 
     Parameters
@@ -217,7 +223,7 @@ def cached_certificates(jobs, points: int, seed: int, workers: int | None = None
     return start_certificates(jobs, points, seed, workers, cache).result()
 
 
-def write_certificates(path: str | os.PathLike, certificates) -> None:
+def write_certificates(path: str | os.PathLike, certificates: list[Certificate]) -> None:
     """Write certificates as JSON, atomically.
 
     Parameters

@@ -15,18 +15,33 @@ __all__ = ["c_name", "model_bundle_name", "model_structure", "closed_loop_bundle
 
 
 def c_name(text: str) -> str:
-    """A C identifier from a vehicle or bundle name (``nps-auv2`` -> ``nps_auv2``)."""
+    """A C identifier from a vehicle or bundle name (``nps-auv2`` -> ``nps_auv2``).
+
+    Parameters
+    ----------
+    text : str
+    """
     out = "".join(ch if ch.isalnum() else "_" for ch in text)
     return out if not out[0].isdigit() else f"_{out}"
 
 
 def model_bundle_name(vehicle_name: str) -> str:
-    """Name of a vehicle's model bundle (``nps_auv2_model``)."""
+    """Name of a vehicle's model bundle (``nps_auv2_model``).
+
+    Parameters
+    ----------
+    vehicle_name : str
+    """
     return f"{c_name(vehicle_name)}_model"
 
 
 def model_structure(vehicle: Vehicle) -> dict:
-    """What the model bundle of ``vehicle`` is generated from (numbers excluded)."""
+    """What the model bundle of ``vehicle`` is generated from (numbers excluded).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    """
     return {"kind": "model", "vehicle": vehicle.structure(),
             "theta_p": list(vehicle.controller.adapted)}
 

@@ -60,7 +60,12 @@ GAINS = (
 
 
 def gain(key: str) -> Gain:
-    """The gain called ``key``."""
+    """The gain called ``key``.
+
+    Parameters
+    ----------
+    key : str
+    """
     for g in GAINS:
         if g.key == key:
             return g
@@ -181,6 +186,10 @@ def law_info(name: str) -> LawInfo:
     ------
     BadInputError
         Naming the registered laws.
+
+    Parameters
+    ----------
+    name : str
     """
     try:
         return LAWS[name]

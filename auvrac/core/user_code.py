@@ -12,6 +12,7 @@ import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from .errors import UserCodeError
@@ -30,7 +31,7 @@ def _user_frames(exc: BaseException, path: Path) -> str:
     return f"line {last.lineno} in {last.name}: {(last.line or '').strip()}"
 
 
-def load_user_module(path: str | Path, what: str = "a Python file that defines declare(sig)"):
+def load_user_module(path: str | Path, what: str = "a Python file that defines declare(sig)") -> ModuleType:
     """Import a user's Python file as a module.
 
     Parameters

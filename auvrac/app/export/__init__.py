@@ -15,7 +15,9 @@ import dataclasses
 import hashlib
 import os
 import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +25,10 @@ from auvrac.core.errors import BadInputError, OutputPathError
 from auvrac.core.laws import law_info
 from auvrac.core.layout import Layout
 from auvrac.core.vehicle import Vehicle, load_vehicle
+
+if TYPE_CHECKING:
+    from auvrac.runtime.closed_loop import ClosedLoop
+    from auvrac.runtime.result import Result
 
 from .package import check_package, check_prefix, package_files, write_package
 from .sampled import SampledCheck, check_sampled_gain, gain_along
@@ -88,7 +94,7 @@ def _check_out(out: Path, prefix: str, overwrite: bool) -> None:
                               "give another --out, or --overwrite to replace those files")
 
 
-def sampled_gain(loop, result, rate: float, floor: bool) -> SampledCheck:
+def sampled_gain(loop: ClosedLoop, result: Result, rate: float, floor: bool) -> SampledCheck:
     """The sampled-gain check of :mod:`~auvrac.app.export.sampled` over a continuous run.
 
     Parameters
@@ -110,11 +116,11 @@ def sampled_gain(loop, result, rate: float, floor: bool) -> SampledCheck:
 def _values(sc, loop, code, v: Vehicle, rate: float, update: str) -> dict:
     from auvrac.runtime.inputs import segments, time_grid
 
-    p_layout = loop.loop.layout("p")
+    p_layout = loop.bundle.layout("p")
     blocks = [b.name for b in Layout.from_json(code.manifest["layouts"]["p"]).blocks]
     p = np.concatenate([np.ravel(loop.p[p_layout.slice(b)]) for b in blocks])
     p_ref = np.concatenate([loop.p[p_layout.slice("ref.omega")], loop.p[p_layout.slice("ref.zeta")]])
-    x_layout = loop.loop.layout("x")
+    x_layout = loop.bundle.layout("x")
     setpoint = segments(sc, time_grid(sc.run.duration, sc.run.output_step))[0].setpoint
     return {"p": p, "p_ref": p_ref, "theta_hat0": x_layout.get(loop.x0, "theta_hat"),
             "alpha_hat0": float(x_layout.get(loop.x0, "alpha_hat")),
@@ -124,8 +130,9 @@ def _values(sc, loop, code, v: Vehicle, rate: float, update: str) -> dict:
 
 
 def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rate: float = 100.0,
-               name: str | None = None, scenario=None, cache=None, overwrite: bool = False,
-               update: str = "ab2", log=None) -> list[Path]:
+               name: str | None = None, scenario: str | os.PathLike | None = None,
+               cache: str | os.PathLike | None = None, overwrite: bool = False, update: str = "ab2",
+               log: Callable[[str], None] | None = None) -> list[Path]:
     """Export ``law`` for ``vehicle`` as a C99 package in ``out``.
 
     Parameters
@@ -206,7 +213,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
         warnings.warn(f"{law} sampled at {rate:g} Hz passes the hold's stability limit within the scenario: "
                       f"sample at {np.ceil(check.needed_hz * 1.25):g} Hz or faster for it, or use {law}-floor",
                       stacklevel=2)
-    bandwidth = closed_loop_bandwidth(loop.M0, loop.K, loop.p[loop.loop.layout("p").slice("ref.omega")])
+    bandwidth = closed_loop_bandwidth(loop.M0, loop.K, loop.p[loop.bundle.layout("p").slice("ref.omega")])
     if rate < SAMPLES_PER_PERIOD * bandwidth / (2 * np.pi):
         warnings.warn(f"{rate:g} Hz is slow for this loop: its fastest mode is {bandwidth:.3g} rad/s "
                       f"({bandwidth / (2 * np.pi):.3g} Hz); sample at {SAMPLES_PER_PERIOD} times that or faster",
@@ -277,7 +284,8 @@ def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
     return not reasons, reasons
 
 
-def check_sampled(folder: str | os.PathLike, scenario=None, cache=None, precision: str = "double") -> dict:
+def check_sampled(folder: str | os.PathLike, scenario: str | os.PathLike | None = None,
+                  cache: str | os.PathLike | None = None, precision: str = "double") -> dict:
     """The package's software-in-the-loop run at its rate against the continuous run of its scenario.
 
     The scenario's actuators (limits, lag, the package's own allocation) and sensors (noise, delay)

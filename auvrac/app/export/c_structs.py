@@ -69,7 +69,12 @@ class Field:
 
 
 def unique_names(names: list[str]) -> list[str]:
-    """``names`` with a repeated one numbered (``X_u``, ``X_u_1``): field names must differ."""
+    """``names`` with a repeated one numbered (``X_u``, ``X_u_1``): field names must differ.
+
+    Parameters
+    ----------
+    names : list[str]
+    """
     seen: dict[str, int] = {}
     out = []
     for n in names:

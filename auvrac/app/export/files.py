@@ -23,15 +23,25 @@ __all__ = ["params_source", "example_source", "build_files", "readme", "c_number
 
 
 def c_number(x: float) -> str:
-    """A C literal valid in double and in float: INFINITY beyond float's range (which gcc warns about)."""
+    """A C literal valid in double and in float: INFINITY beyond float's range (which gcc warns about).
+
+    Parameters
+    ----------
+    x : float
+    """
     x = float(x)
     if not math.isfinite(x) or abs(x) > 3e38:
         return "INFINITY" if x > 0 else "-INFINITY"
     return repr(x) if x != int(x) or abs(x) >= 1e15 else f"{x:.1f}"
 
 
-def c_array(values) -> str:
-    """Comma-separated C literals."""
+def c_array(values: np.ndarray | list) -> str:
+    """Comma-separated C literals.
+
+    Parameters
+    ----------
+    values
+    """
     return ", ".join(c_number(v) for v in np.asarray(values, float).ravel())
 
 

@@ -21,12 +21,16 @@ import json
 import os
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from auvrac import __version__
 from auvrac.core.errors import BadInputError
 from auvrac.core.exported import read_package, text_sha256
 from auvrac.core.layout import Layout
 from auvrac.runtime.build import atomic_write
+
+if TYPE_CHECKING:
+    from auvrac.derive.generate import GeneratedCode
 
 from .c_source import header, source
 from .c_structs import C_KEYWORDS, declarations, pack_source, package_structs, struct_specs
@@ -120,7 +124,8 @@ def _texts(prefix: str, code, values: dict, provenance: dict) -> dict[str, str]:
     return texts
 
 
-def write_package(out: str | os.PathLike, prefix: str, code, values: dict, provenance: dict) -> list[Path]:
+def write_package(out: str | os.PathLike, prefix: str, code: GeneratedCode, values: dict,
+                  provenance: dict) -> list[Path]:
     """Write the package into ``out`` (created); each file atomically, the manifest last.
 
     Parameters
