@@ -18,7 +18,7 @@ them by name only):
 - ``p_true``, for the outputs: the true Theta_p, the plant's M, and the
   bounds alpha and beta measured over the run.
 
-Plant with a current v_c (NED), Fossen 2021 eq. 10.x:
+Plant with a current v_c (NED), the hydrodynamic forces on the relative velocity (Fossen 2021, ch. 10):
 
     M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r + g
         = tau + J^T d_eta,   nu_r = nu - nu_c.
@@ -45,40 +45,37 @@ Functions of the bundle:
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import sympy as sp
 
 from auvrac.core.bundle_names import closed_loop_bundle_name, closed_loop_structure
-from auvrac.core.laws import GAINS, law_info
+from auvrac.core.laws import law_info
 from auvrac.core.vehicle import Vehicle
 
 from .actuators import actuator_model, allocation_matrix, in_loop_allocation
-from .angles import angle_error
-from .claims import PlantSymbols, claimed_bound, lyapunov_function
-from .controllers import ControllerLaw, declare, signals
+from .closed_loop_ports import (
+    ACCELERATIONS,
+    RATES,
+    allocation_ports,
+    diagnostic_ports,
+    lyapunov_ports,
+    output_ports,
+    true_inertia,
+)
+from .closed_loop_ports import col as _col
+from .closed_loop_ports import sym as _sym
+from .controllers import ControllerLaw
 from .environment import current, disturbance
 from .functions import Bundle, FunctionSpec, Let, Port
-from .layout_builder import LayoutBuilder, matrix_symbols, symmetric_symbols
+from .law_signals import controller_law, law_lets, law_parameters
+from .layout_builder import LayoutBuilder, matrix_symbols
 from .model import BodyModel, body_model, earth_model
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
-from .regressor import Regressor, regressor
+from .regressor import Regressor
 
 __all__ = ["closed_loop_bundle", "law_parameters", "law_lets", "GUARDS"]
-
-RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
-ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
-
-
-def _col(name: str, k: int, **assumptions) -> sp.Matrix:
-    return sp.Matrix([sp.Symbol(f"{name}[{i}]", real=True, **assumptions) for i in range(k)])
-
-
-def _sym(name: str, **assumptions) -> sp.Symbol:
-    return sp.Symbol(name, real=True, **assumptions)
-
 
 @dataclass
 class _Parts:
@@ -124,136 +121,6 @@ def _parameters(p: LayoutBuilder, plant_b: BodyModel, model_b: BodyModel, law: C
                   "inverse of the plant's (perturbed) inertia M, row by row", packing="matrix")
     own, binding, kappa_g = law_parameters(p, model_b, law)
     return M_inv, own, binding, kappa_g
-
-
-def controller_law(vehicle: Vehicle, law_name: str):
-    """The controller's model of ``vehicle`` and the law declared over it.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-    law_name : str
-
-    Returns
-    -------
-    model_b : BodyModel
-        The controller's (nominal) model in the body frame.
-    model : EarthModel
-        The same in the earth frame (M_eta, C_eta, D_eta, g_eta).
-    reg : Regressor
-        zeta over the vehicle's adapted parameters.
-    sig0 : Signals
-        The abstract signals the law is declared over (n = 6, p = the adapted count).
-    law : ControllerLaw
-    """
-    model_b = body_model(vehicle, "controller")
-    model = earth_model(model_b)
-    reg = regressor(model, vehicle.controller.adapted)
-    sig0 = signals(6, len(reg.adapted))
-    return model_b, model, reg, sig0, declare(law_name, sig0)
-
-
-def law_parameters(p: LayoutBuilder, model_b: BodyModel, law: ControllerLaw) -> tuple[dict, dict, sp.Symbol]:
-    """The parameter blocks the law reads: the nominal model's vector, M0, K, Gamma, gains, kappa_g.
-
-    Shared by the closed loop and the exported law (:mod:`~auvrac.derive.exported_law`), so that
-    both read the same blocks by the same names.
-
-    Parameters
-    ----------
-    p : LayoutBuilder
-        The parameter vector the blocks are appended to.
-    model_b : BodyModel
-        The controller's nominal model (body frame).
-    law : ControllerLaw
-        The declared law (its signals give the size of Gamma).
-
-    Returns
-    -------
-    own : dict
-        The model's parameter symbols to their ``model.*`` block symbols.
-    binding : dict
-        The law's gain symbols (K, M0, Gamma, the scalar gains, the projection box) to
-        the parameter blocks' symbols.
-    kappa_g : Symbol
-    """
-    sig = law.sig
-    own = {q.symbol: _sym(f"model.{q.name}") for q in model_b.parameters}
-    p.add("model", sp.Matrix([own[q.symbol] for q in model_b.parameters]), "see elements",
-          "the controller's nominal model's parameter vector (model bundle's p_model)",
-          elements=[q.name for q in model_b.parameters])
-    # The law's matrix gains become symmetric parameter blocks; its symbols are replaced.
-    M0 = symmetric_symbols("M0", 6)
-    K = symmetric_symbols("K", 6)
-    Gamma = symmetric_symbols("Gamma", sig.p)
-    p.add("M0", M0, "kg, kg m, kg m^2", "nominal M0 = M_eta of the model at an attitude", packing="symmetric")
-    p.add("K", K, "N/m, N m/rad (on S)", "gain K = K^T > 0", packing="symmetric")
-    p.add("Gamma", Gamma, "per parameter", "adaptation gain Gamma = Gamma^T > 0", packing="symmetric")
-    gains = {}
-    for g in GAINS:
-        gains[g.signal] = p.add(f"gain.{g.key}", sp.Matrix([_sym(f"gain.{g.key}")]), g.unit, g.description)[0]
-    kappa_g = p.add("kappa_g", sp.Matrix([_sym("kappa_g")]), "-", "1: the model's g_eta is in H0; 0: in d")[0]
-    center = p.add("proj.center", _col("proj.center", sig.p), "SI of each parameter",
-                   "centre of the box the projection keeps Theta_hat in (laws with projection)")
-    radius = p.add("proj.radius", _col("proj.radius", sig.p), "SI of each parameter", "its half-widths (> 0)")
-    binding = {sig.K[i, j]: K[i, j] for i in range(sig.n) for j in range(sig.n)}
-    if law.reads(sig.K_lin):          # only the laws that read it have the block
-        K_lin = matrix_symbols("K_lin", sig.n, 2 * sig.n)
-        p.add("K_lin", K_lin, "N/m, N m/rad; N s/m, N m s/rad", "state feedback gain on [e; e_dot] (LQR)",
-              packing="matrix")
-        binding |= {sig.K_lin[i, j]: K_lin[i, j] for i in range(sig.n) for j in range(2 * sig.n)}
-    binding |= {sig.M0[i, j]: M0[i, j] for i in range(sig.n) for j in range(sig.n)}
-    binding |= {sig.Gamma[i, j]: Gamma[i, j] for i in range(sig.p) for j in range(sig.p)}
-    binding |= {getattr(sig, name): value for name, value in gains.items()}
-    binding |= {sig.theta_c[i]: center[i] for i in range(sig.p)} | {sig.theta_r[i]: radius[i] for i in range(sig.p)}
-    return own, binding, kappa_g
-
-
-def law_lets(law: ControllerLaw, reg: Regressor, g_eta: sp.Matrix, own: dict, kappa_g: sp.Symbol, eta: sp.Matrix,
-             eta_dot: sp.Matrix, eta_des: sp.Matrix, eta_des_dot: sp.Matrix, eta_des_ddot: sp.Matrix,
-             tau_eta: sp.Matrix, bind: Callable) -> tuple[tuple, sp.Matrix]:
-    """The signals the law reads, as lets over the vehicle's model, and tau_eta (paper eq. 6).
-
-    Shared by the closed loop and the exported law, so both evaluate the law on the same signals.
-
-    Parameters
-    ----------
-    law : ControllerLaw
-    reg : Regressor
-        The controller model's H0 and zeta.
-    g_eta : Matrix (6, 1)
-        The controller model's restoring forces, in H0 when kappa_g = 1.
-    own : dict
-        Model parameter symbols to their ``model.*`` blocks (:func:`law_parameters`).
-    kappa_g : Symbol
-    eta, eta_dot : Matrix (6, 1)
-        Measured position and attitude (m, rad), and their rate.
-    eta_des, eta_des_dot, eta_des_ddot : Matrix (6, 1)
-        The reference and its derivatives.
-    tau_eta : Matrix (6, 1)
-        The symbols tau_eta is bound to.
-    bind : callable
-        Replaces the law's gain symbols by the parameter blocks' (:func:`law_parameters`).
-
-    Returns
-    -------
-    lets : tuple of Let
-    H0 : Matrix (6, 1)
-        H0 over the model's parameter blocks.
-    """
-    sig = law.sig
-    H0 = (reg.H0 + kappa_g * g_eta).xreplace(own)
-    gravity = (Let(sig.g_eta, value=g_eta.xreplace(own)),) if law.reads(sig.g_eta) else ()
-    lets = gravity + (
-        Let(sig.zeta.reshape(6 * sig.p, 1), value=reg.zeta.xreplace(own).reshape(6 * sig.p, 1)),
-        Let(sig.H0, value=H0),
-        Let(sig.e, value=angle_error(eta_des, eta)),                     # the heading the short way
-        Let(sig.e_dot, value=eta_des_dot - eta_dot),
-        Let(sig.eta_des_dot, value=eta_des_dot),
-        Let(sig.eta_des_ddot, value=eta_des_ddot),
-        Let(tau_eta, value=law.tau_eta.applyfunc(bind)),                 # paper eq. 6
-    )
-    return lets, H0
 
 
 #: The guard limits, in the order of the ``guard`` block of p.
@@ -347,6 +214,27 @@ def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBu
     return actuator_model(B, command, state, lag, rate), allocation, command, sat
 
 
+_NU_R = _col("nu_r", 6)
+
+
+def _plant_lets(plant_b: BodyModel, nu: sp.Matrix, cur, d_sym: sp.Matrix, d) -> tuple:
+    """The relative velocity nu_r = nu - nu_c (the current) and the disturbance, as lets."""
+    return (Let(_NU_R, value=nu - cur.nu_c), Let(d_sym, value=d.d_eta))
+
+
+def _hydro(plant_b: BodyModel, nu: sp.Matrix) -> sp.Matrix:
+    """C_A(nu_r) nu_r + D(nu_r) nu_r: hydrodynamic forces act on the velocity relative to the current."""
+    to_rel = dict(zip(nu, _NU_R, strict=True))
+    return plant_b.C_A.xreplace(to_rel) * _NU_R + plant_b.D.xreplace(to_rel) * _NU_R
+
+
+def _guard_block(p: LayoutBuilder) -> sp.Matrix:
+    """The ``guard`` block of p: the limits past which the state freezes (:data:`GUARDS`)."""
+    return p.add("guard", sp.Matrix([_sym(f"guard.{g}") for g, _, _ in GUARDS]),
+                 ", ".join(unit for _, unit, _ in GUARDS), "limits past which the state freezes",
+                 elements=[f"guard.{g}" for g, _, _ in GUARDS])
+
+
 def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
     plant_b = body_model(vehicle, "plant")
     plant = earth_model(plant_b)
@@ -356,9 +244,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     eta, nu, x_f, x_f_dot, x_f_ddot = _state(x, plant_b, law, reg)
     M_inv, own, binding, kappa_g = _parameters(p, plant_b, model_b, law)
     ref_p, dist_p, cur_p = _environment_parameters(p)
-    guard = p.add("guard", sp.Matrix([_sym(f"guard.{g}") for g, _, _ in GUARDS]),
-                  ", ".join(unit for _, unit, _ in GUARDS), "limits past which the state freezes",
-                  elements=[f"guard.{g}" for g, _, _ in GUARDS])
+    guard = _guard_block(p)
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
     tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
@@ -366,9 +252,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
                                            else (None, None, None, sp.S.Zero))
     theta_true, M_plant, alpha, beta = _truth(p_true, sig.p)
 
-    t_int = _sym("t_int")
-    t_run = t_int + t_offset
-    J = plant_b.J
+    t_int, J = _sym("t_int"), plant_b.J
     ref = reference(sig.t, x_f, x_f_dot, x_f_ddot, setpoint, ref_p["omega"], ref_p["zeta"], ref_p["amplitude"],
                     ref_p["frequency"], ref_p["phase"])
     d = disturbance(sig.t, gate0 + gate_rate * t_int, dist_p["bias"], dist_p["amplitude"], dist_p["omega"],
@@ -380,41 +264,34 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     binding[sig0.sat] = sat          # the allocation's saturation indicator (0 with ideal actuators)
     bind = lambda e: e.xreplace(binding)  # noqa: E731
 
-    eta_dot_sym = _col("eta_dot", 6)
-    nu_r_sym = _col("nu_r", 6)
-    d_sym = _col("d_eta", 6)
+    eta_dot_sym, d_sym = _col("eta_dot", 6), _col("d_eta", 6)
     law_signals, H0_total = law_lets(law, reg, model.g_eta, own, kappa_g, eta, eta_dot_sym, ref.eta_des,
                                      ref.eta_des_dot, ref.eta_des_ddot, tau_eta_sym, bind)
-    to_rel = dict(zip(nu, nu_r_sym, strict=True))
-    hydro = plant_b.C_A.xreplace(to_rel) * nu_r_sym + plant_b.D.xreplace(to_rel) * nu_r_sym
     lets = (
-        Let(sp.Matrix([sig.t]), value=sp.Matrix([t_run])),
+        Let(sp.Matrix([sig.t]), value=sp.Matrix([t_int + t_offset])),
         Let(eta_dot_sym, value=J * nu),
-        Let(nu_r_sym, value=nu - cur.nu_c),
-        Let(d_sym, value=d.d_eta),
+        *_plant_lets(plant_b, nu, cur, d_sym, d),
         *law_signals,
         Let(tau_sym, value=J.T * tau_eta_sym),                           # tau = J^T tau_eta
     ) + (() if allocation is None else allocation.lets)
     # The force on the plant: the command itself, or what the actuators make of it.
     tau_plant = tau_sym if actuators is None else actuators.tau
-    lets += (Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu - hydro - plant_b.g
-                                            + plant_b.M_A * cur.nu_c_dot)),)
+    lets += (Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu - _hydro(plant_b, nu)
+                                            - plant_b.g + plant_b.M_A * cur.nu_c_dot)),)
     running = _sym("running")
     ode_lets = lets + (Let(sp.Matrix([running]), value=sp.Matrix([_running(guard, eta, nu, sig.e, tau_sym)])),)
     ode = running * sp.Matrix.vstack(
         eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
         sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
         x_f_dot, x_f_ddot, ref.x_f_dddot, *(() if actuators is None else (actuators.force_dot,)))
-
-    M_eta_true, M_eta_dot_true, eta_dd = _true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
+    M_eta_true, M_eta_dot_true, eta_dd = true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
     # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
-    outputs = _output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
+    outputs = output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
     if actuators is not None:
-        outputs += _allocation_ports(allocation, command, sat)
-    diagnostics = _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
-
-    lyapunov, lyapunov_lets = _lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
+        outputs += allocation_ports(allocation, command, sat)
+    diagnostics = diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
+    lyapunov, lyapunov_lets = lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
                                               Delta, alpha, beta)
     parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
                    lyapunov_lets)
@@ -429,98 +306,6 @@ def _truth(p_true: LayoutBuilder, n_adapted: int):
     alpha = p_true.add("alpha", sp.Matrix([_sym("alpha")]), "kg...", "max(alpha1, alpha2) over the run")[0]
     beta = p_true.add("beta", sp.Matrix([_sym("beta")]), "N", "max ||Delta|| over the run")[0]
     return theta_true, M_plant, alpha, beta
-
-
-def _output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators) -> tuple:
-    """The outputs a run records: forces, errors, reference, disturbance, current, the law's weights."""
-    sig = law.sig
-    w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
-    w_alpha = law.dead_zone_alpha if law.dead_zone_alpha is not None else sp.S.One
-    return (
-        Port("tau", tau_plant, TAU_UNITS, "body-frame force on the plant (achieved by the actuators)"),
-        Port("tau_cmd", tau_sym, TAU_UNITS, "body-frame force the law commands, J^T tau_eta"),
-        Port("tau_eta", tau_eta_sym, TAU_UNITS + " (earth frame)", "paper eq. 6"),
-        Port("e", sig.e, ETA_UNITS, "eta_des - eta, yaw wrapped into (-pi, pi]"),
-        Port("e_dot", sig.e_dot, RATES, "eta_des_dot - eta_dot"),
-        Port("S", law.S, RATES, "e_dot + e"),
-        Port("S_r", law.S_r, ACCELERATIONS, "eta_des_ddot + e_dot"),
-        Port("eta_des", ref.eta_des, ETA_UNITS, "desired trajectory"),
-        Port("eta_des_dot", ref.eta_des_dot, RATES, "its rate"),
-        Port("eta_des_ddot", ref.eta_des_ddot, ACCELERATIONS, "its acceleration"),
-        Port("d", d_sym, TAU_UNITS, "earth-frame disturbance acting"),
-        Port("v_c", cur.v_c, "m/s", "current, NED"),
-        Port("w_alpha", sp.Matrix([bind(w_alpha)]), "-", "dead-zone weight on alpha_hat_dot (1: none)"),
-        Port("w_beta", sp.Matrix([bind(w_beta)]), "-", "dead-zone weight on beta_hat_dot (1: none)"),
-        Port("c", sp.Matrix([bind(law.c)]), "W", "c(t)"),
-    ) + (() if actuators is None else (
-        Port("thrust", actuators.force, "N (N m for moment axes)", "actuator forces acting"),
-        Port("B", actuators.B, "m and -", "allocation matrix, tau = B f"),
-    ))
-
-
-def _allocation_ports(allocation, command: sp.Matrix, sat: sp.Expr) -> tuple:
-    """The outputs of the allocation: the commands, which actuators are at a limit, attainability."""
-    return (
-        Port("command", command, "N (N m for moment axes)", "actuator commands (allocated, or held)"),
-        Port("saturated", allocation.saturated, "-", "1 for an actuator whose command is at a limit"),
-        Port("attainable", sp.Matrix([1 - sat]), "-", "1 where the actuators meet the commanded force"),
-        Port("allocation_residual", sp.Matrix([allocation.residual]), "- (scaled)",
-             "optimality residual of the in-loop allocation (0 at its solution)"),
-    )
-
-
-def _diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta) -> tuple:
-    """The diagnostic outputs: accelerations, the true M_eta and its rate, Delta (eq. 21), zeta."""
-    return (
-        Port("eta_dd", eta_dd, ACCELERATIONS, "earth-frame acceleration"),
-        Port("nu_dot", nu_dot_sym, ACCELERATIONS, "body acceleration"),
-        Port("M_eta", M_eta_true, "mixed", "true M_eta = J^-T M J^-1"),
-        Port("M_eta_dot", M_eta_dot_true, "mixed", "its rate along the motion"),
-        Port("Delta", Delta, TAU_UNITS, "lumped uncertainty H_Delta - d (eq. 21); d = -Delta in eq. 5"),
-        Port("zeta", sig.zeta, "per unit of Theta_p", "regressor"),
-    )
-
-
-def _true_inertia(plant_b: BodyModel, plant, M_plant: sp.Matrix, eta_dot: sp.Matrix, nu_dot: sp.Matrix):
-    """The plant's M_eta = J^-T M J^-1 in the earth frame, its rate along the motion, and eta_dd."""
-    J_inv, eta, nu = plant_b.J_inv, plant_b.eta, plant_b.nu
-    M_eta_true = J_inv.T * M_plant * J_inv
-    J_inv_dot = sp.zeros(6, 6)
-    for k in (3, 4, 5):
-        J_inv_dot += J_inv.diff(eta[k]) * eta_dot[k]
-    M_eta_dot_true = J_inv_dot.T * M_plant * J_inv + J_inv.T * M_plant * J_inv_dot
-    return M_eta_true, M_eta_dot_true, plant_b.J * nu_dot + plant.J_dot * nu
-
-
-def _lyapunov_ports(law: ControllerLaw, lets: tuple, bind, theta_true: sp.Matrix, eta_dd: sp.Matrix,
-                    M_eta_true: sp.Matrix, M_eta_dot_true: sp.Matrix, Delta: sp.Matrix, alpha: sp.Symbol,
-                    beta: sp.Symbol) -> tuple[tuple, tuple]:
-    """V, the claimed bound and its terms, over the run's truths (the ports of ``{bundle}_lyapunov``)."""
-    sig = law.sig
-    # Lyapunov function and claimed bound: the claim's plant symbols are the run's truths.
-    M_Delta_sym = matrix_symbols("M_Delta", 6, 6)
-    M_Delta_dot_sym = matrix_symbols("M_Delta_dot", 6, 6)
-    Delta_sym = _col("Delta", 6)
-    y_sym = _col("Gamma_inv_theta_tilde", sig.p)
-    psym = PlantSymbols(M_Delta=M_Delta_sym, M_Delta_dot=M_Delta_dot_sym, Theta=theta_true, d=-Delta_sym,
-                        Delta=Delta_sym, eta_dd=eta_dd, alpha1=alpha, alpha2=alpha, alpha=alpha, beta=beta)
-    lyapunov_lets = lets + (
-        Let(M_Delta_sym.reshape(36, 1), value=(M_eta_true - sig.M0).reshape(36, 1)),
-        Let(M_Delta_dot_sym.reshape(36, 1), value=M_eta_dot_true.reshape(36, 1)),
-        Let(Delta_sym, value=Delta),
-        Let(y_sym, solve=(sig.Gamma, theta_true - sig.Theta_hat)),
-    )
-    claim = claimed_bound(law, psym, with_user_terms=False)
-    V = lyapunov_function(law, psym, Gamma_inv_Theta_tilde=y_sym)
-    lyapunov = (
-        Port("V", sp.Matrix([bind(V)]), "J", "V (eq. 11), or U = V + beta_tilde^2/(2 gamma_b) (eq. 24)"),
-        Port("bound", sp.Matrix([bind(claim.bound)]), "W", "the claimed bound on its rate: " + claim.text),
-        Port("dissipation", sp.Matrix([bind(claim.dissipation)]), "W", "its dissipation term (>= 0)"),
-        Port("supply", sp.Matrix([bind(claim.supply)]), "W", "its supply term"),
-        Port("extra", sp.Matrix([bind(claim.extra)]), "W", "its dead-zone terms"),
-    )
-    lyapunov_lets = tuple(let.with_operands(lambda m: m.applyfunc(bind)) for let in lyapunov_lets)
-    return lyapunov, lyapunov_lets
 
 
 def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) -> Bundle:

@@ -28,16 +28,15 @@ from auvrac.core.bundle_names import c_name
 from auvrac.core.laws import law_info
 from auvrac.core.vehicle import Vehicle
 
-from .closed_loop import controller_law, law_lets, law_parameters
+from .closed_loop_ports import ACCELERATIONS, RATES
 from .functions import Bundle, FunctionSpec, Port
+from .law_signals import controller_law, law_lets, law_parameters
 from .layout_builder import LayoutBuilder
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import reference
 
 __all__ = ["law_bundle", "export_prefix"]
 
-RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
-ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
 
 
 def export_prefix(vehicle_name: str, law: str) -> str:
@@ -55,6 +54,29 @@ def export_prefix(vehicle_name: str, law: str) -> str:
 
 def _col(name: str, k: int) -> sp.Matrix:
     return sp.Matrix([sp.Symbol(f"{name}[{i}]", real=True) for i in range(k)])
+
+
+def _filter_function(prefix: str) -> tuple[LayoutBuilder, FunctionSpec]:
+    """The third-order reference filter alone (Fossen 2021 eq. 12.12), and its parameter layout."""
+    p_ref = LayoutBuilder("p_ref")
+    omega = p_ref.add("omega", _col("ref.omega", 6), "rad/s", "reference filter bandwidth per axis")
+    zeta = p_ref.add("zeta", _col("ref.zeta", 6), "-", "reference filter damping ratio per axis")
+    x_f, x_f_dot, x_f_ddot = _col("x_f", 6), _col("x_f_dot", 6), _col("x_f_ddot", 6)
+    setpoint = _col("setpoint", 6)
+    none = sp.zeros(6, 0)
+    ref = reference(sp.Symbol("t", real=True), x_f, x_f_dot, x_f_ddot, setpoint, omega, zeta, none, none, none)
+    filter_state = sp.Matrix.vstack(x_f, x_f_dot, x_f_ddot)
+    ref_fn = FunctionSpec(
+        f"{prefix}_filter_eval",
+        (Port("x", filter_state, "m, rad and their first two rates", "filter state [x_f; x_f_dot; x_f_ddot]"),
+         Port("setpoint", setpoint, ETA_UNITS, "set-point"),
+         Port("p_ref", p_ref.column(), "see layouts.p_ref", "filter parameters")),
+        (Port("x_dot", sp.Matrix.vstack(x_f_dot, x_f_ddot, ref.x_f_dddot), "per s", "the filter state's rate"),
+         Port("eta_des", ref.eta_des, ETA_UNITS, "desired trajectory"),
+         Port("eta_des_dot", ref.eta_des_dot, RATES, "its rate"),
+         Port("eta_des_ddot", ref.eta_des_ddot, ACCELERATIONS, "its acceleration")),
+        "third-order reference filter (Fossen 2021 eq. 12.12)")
+    return p_ref, ref_fn
 
 
 def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bundle:
@@ -110,24 +132,7 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     )
     law_fn = FunctionSpec(f"{prefix}_law_eval", inputs, outputs, f"{info.description}: the control law", lets=lets)
 
-    p_ref = LayoutBuilder("p_ref")
-    omega = p_ref.add("omega", _col("ref.omega", 6), "rad/s", "reference filter bandwidth per axis")
-    zeta = p_ref.add("zeta", _col("ref.zeta", 6), "-", "reference filter damping ratio per axis")
-    x_f, x_f_dot, x_f_ddot = _col("x_f", 6), _col("x_f_dot", 6), _col("x_f_ddot", 6)
-    setpoint = _col("setpoint", 6)
-    none = sp.zeros(6, 0)
-    ref = reference(sp.Symbol("t", real=True), x_f, x_f_dot, x_f_ddot, setpoint, omega, zeta, none, none, none)
-    filter_state = sp.Matrix.vstack(x_f, x_f_dot, x_f_ddot)
-    ref_fn = FunctionSpec(
-        f"{prefix}_filter_eval",
-        (Port("x", filter_state, "m, rad and their first two rates", "filter state [x_f; x_f_dot; x_f_ddot]"),
-         Port("setpoint", setpoint, ETA_UNITS, "set-point"),
-         Port("p_ref", p_ref.column(), "see layouts.p_ref", "filter parameters")),
-        (Port("x_dot", sp.Matrix.vstack(x_f_dot, x_f_ddot, ref.x_f_dddot), "per s", "the filter state's rate"),
-         Port("eta_des", ref.eta_des, ETA_UNITS, "desired trajectory"),
-         Port("eta_des_dot", ref.eta_des_dot, RATES, "its rate"),
-         Port("eta_des_ddot", ref.eta_des_ddot, ACCELERATIONS, "its acceleration")),
-        "third-order reference filter (Fossen 2021 eq. 12.12)")
+    p_ref, ref_fn = _filter_function(prefix)
     metadata = {"prefix": prefix, "law": {"name": law_name, "description": info.description,
                                           "uses_beta": law.uses_beta, "adapted": [q.name for q in reg.adapted],
                                           "gains": list(info.gains), "saturation_aware": law.saturation_aware,

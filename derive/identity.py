@@ -101,18 +101,12 @@ def exact_numbers(expr: sp.Expr) -> sp.Expr:
     return expr.xreplace({f: sp.Rational(float(f)) if f.is_finite else f for f in floats}) if floats else expr
 
 
-def norm_atoms(expr: sp.Expr) -> NormAtoms:
-    """Replace the square roots and other non-rational atoms of ``expr`` by symbols.
-
-    Parameters
-    ----------
-    expr : Expr
-    """
-    expr = powers_as_exp(exact_numbers(expr))
+def _root_atoms(expr: sp.Expr) -> tuple[dict, dict, dict]:
+    """(roots, scaled, replace): each sqrt(q) and |x| of ``expr`` as a symbol a (a^2 = q), or a constant
+    multiple of an earlier one."""
     roots: dict = {}
     scaled: dict = {}
-    free: dict = {}
-    replace = {}
+    replace: dict = {}
     pows = sorted((p for p in expr.atoms(sp.Pow) if p.exp.is_Rational and p.exp.q == 2),
                   key=lambda p: sp.count_ops(p))
     for p in pows:
@@ -120,12 +114,7 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
         root = sp.sqrt(base)
         if root in replace:
             continue
-        found = None
-        for a, q in roots.items():
-            r = _ratio(base, q)
-            if r is not None:
-                found = (a, sp.sqrt(r))
-                break
+        found = next(((a, sp.sqrt(r)) for a, q in roots.items() if (r := _ratio(base, q)) is not None), None)
         symbol = sp.Dummy("a", nonnegative=True)
         if found is None:
             roots[symbol] = base
@@ -135,25 +124,27 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
             replace[root] = found[1] * found[0]
     for p in pows:
         if p not in replace:
-            k = p.exp.p  # base^(k/2) = sqrt(base)^k
-            replace[p] = replace[sp.sqrt(p.base)] ** k
+            replace[p] = replace[sp.sqrt(p.base)] ** p.exp.p  # base^(k/2) = sqrt(base)^k
     # |x| = sqrt(x^2) for real x (SymPy's form of a norm at n = 1): the same atom as sqrt(expand(x^2)),
     # or a constant multiple of it, whichever way the law wrote it.
     for a in sorted(expr.atoms(sp.Abs), key=lambda e: sp.count_ops(e)):
         if a in replace:
             continue
         square = a.args[0] ** 2
-        for root, q in roots.items():
-            r = _ratio(square, q)
-            if r is not None:
-                replace[a] = sp.sqrt(r) * root
-                break
-        else:
+        match = next((sp.sqrt(r) * root for root, q in roots.items() if (r := _ratio(square, q)) is not None), None)
+        if match is None:
             symbol = sp.Dummy("a", nonnegative=True)
             roots[symbol] = square
-            replace[a] = symbol
-    out = expr.xreplace(replace)
-    # exp(k x) for rational k: powers of one atom exp(x), so that exp(-x) exp(x) = 1 survives.
+            match = symbol
+        replace[a] = match
+    return roots, scaled, replace
+
+
+def _free_atoms(out: sp.Expr, free: dict) -> sp.Expr:
+    """``out`` with its exponentials and other non-rational atoms as free symbols (recorded in ``free``).
+
+    exp(k x) for rational k are powers of one atom exp(x), so that exp(-x) exp(x) = 1 survives.
+    """
     exponentials: list[tuple[sp.Expr, sp.Symbol]] = []
     exp_replace = {}
     for f in sorted(out.atoms(sp.exp), key=lambda e: sp.count_ops(e)):
@@ -175,6 +166,20 @@ def norm_atoms(expr: sp.Expr) -> NormAtoms:
             symbol = sp.Dummy("b")
             free[symbol] = atom
             out = out.xreplace({atom: symbol})
+    return out
+
+
+def norm_atoms(expr: sp.Expr) -> NormAtoms:
+    """Replace the square roots and other non-rational atoms of ``expr`` by symbols.
+
+    Parameters
+    ----------
+    expr : Expr
+    """
+    expr = powers_as_exp(exact_numbers(expr))
+    roots, scaled, replace = _root_atoms(expr)
+    free: dict = {}
+    out = _free_atoms(expr.xreplace(replace), free)
     return NormAtoms(out, roots, scaled, free)
 
 

@@ -43,6 +43,35 @@ def state_ports(body: BodyModel, p_name: str = "p") -> tuple[Port, Port, Port]:
                  f"see parameters.{p_name}", f"parameters of the {body.part} model"))
 
 
+def _matrix_specs(v: str, plant_body, plant, model, reg, eta: Port, nu: Port, p: Port, p_model: Port) -> tuple:
+    """The model's matrices and vectors as functions: J, M, paper eq. 2-3 in the earth frame, H0, zeta."""
+
+    def spec(name, inputs, outputs, description, **kw):
+        return FunctionSpec(f"{v}_{name}", tuple(inputs), tuple(outputs), description, **kw)
+
+    return (
+        spec("J", [eta], [Port("J", plant_body.J, "mixed", "eta_dot = J nu")], "J(eta), eq. 1"),
+        spec("J_inv", [eta], [Port("J_inv", plant_body.J_inv, "mixed", "closed-form inverse")],
+             "J(eta)^-1"),
+        spec("M", [p], [Port("M", plant_body.M, "kg, kg m, kg m^2", "M_RB + M_A")], "inertia matrix"),
+        spec("M_eta", [eta, p], [Port("M_eta", plant.M_eta, "mixed", "J^-T M J^-1")], "paper eq. 2"),
+        spec("C_eta", [eta, nu, p], [Port("C_eta", plant.C_eta, "mixed",
+                                          "J^-T (C - M J^-1 J_dot) J^-1")], "paper eq. 2"),
+        spec("D_eta", [eta, nu, p], [Port("D_eta", plant.D_eta, "mixed", "J^-T D J^-1")], "paper eq. 2"),
+        spec("g_eta", [eta, p], [Port("g_eta", plant.g_eta, "N, N, N, N, N m, N m", "J^-T g")],
+             "paper eq. 2"),
+        spec("H", [eta, nu, p], [Port("H", plant.H, "N, N, N, N, N m, N m",
+                                      "C_eta eta_dot + D_eta eta_dot")], "paper eq. 3, plant"),
+        spec("M_eta_model", [eta, p_model], [Port("M_eta", model.M_eta, "mixed",
+                                                  "nominal model's J^-T M J^-1")], "for M0"),
+        spec("H0", [eta, nu, p_model], [Port("H0", reg.H0, "N, N, N, N, N m, N m",
+                                             "known part of H")], "paper eq. 3"),
+        spec("zeta", [eta, nu, p_model], [Port("zeta", reg.zeta, "per unit of Theta_p",
+                                               "regressor, columns in order of Theta_p")],
+             "paper eq. 3"),
+    )
+
+
 def model_bundle(vehicle: Vehicle) -> Bundle:
     """Every model function of ``vehicle``, named ``{vehicle}_{quantity}``.
 
@@ -100,25 +129,7 @@ def model_bundle(vehicle: Vehicle) -> Bundle:
               Port("alg", empty, "", ""), Port("quad", empty, "", ""), Port("zero", empty, "", "")],
              "open-loop plant in CasADi's DAE signature, for CVODES", lets=(nu_dot_dae,),
              jacobian=True, dae=True),
-        spec("J", [eta], [Port("J", plant_body.J, "mixed", "eta_dot = J nu")], "J(eta), eq. 1"),
-        spec("J_inv", [eta], [Port("J_inv", plant_body.J_inv, "mixed", "closed-form inverse")],
-             "J(eta)^-1"),
-        spec("M", [p], [Port("M", plant_body.M, "kg, kg m, kg m^2", "M_RB + M_A")], "inertia matrix"),
-        spec("M_eta", [eta, p], [Port("M_eta", plant.M_eta, "mixed", "J^-T M J^-1")], "paper eq. 2"),
-        spec("C_eta", [eta, nu, p], [Port("C_eta", plant.C_eta, "mixed",
-                                          "J^-T (C - M J^-1 J_dot) J^-1")], "paper eq. 2"),
-        spec("D_eta", [eta, nu, p], [Port("D_eta", plant.D_eta, "mixed", "J^-T D J^-1")], "paper eq. 2"),
-        spec("g_eta", [eta, p], [Port("g_eta", plant.g_eta, "N, N, N, N, N m, N m", "J^-T g")],
-             "paper eq. 2"),
-        spec("H", [eta, nu, p], [Port("H", plant.H, "N, N, N, N, N m, N m",
-                                      "C_eta eta_dot + D_eta eta_dot")], "paper eq. 3, plant"),
-        spec("M_eta_model", [eta, p_model], [Port("M_eta", model.M_eta, "mixed",
-                                                  "nominal model's J^-T M J^-1")], "for M0"),
-        spec("H0", [eta, nu, p_model], [Port("H0", reg.H0, "N, N, N, N, N m, N m",
-                                             "known part of H")], "paper eq. 3"),
-        spec("zeta", [eta, nu, p_model], [Port("zeta", reg.zeta, "per unit of Theta_p",
-                                               "regressor, columns in order of Theta_p")],
-             "paper eq. 3"),
+        *_matrix_specs(v, plant_body, plant, model, reg, eta, nu, p, p_model),
     )
     return Bundle(
         name=model_bundle_name(vehicle.name), functions=functions,

@@ -176,7 +176,7 @@ class Z3Problem:
         self.memo[e] = out
         return out
 
-    def _build(self, e):  # noqa: C901 - one branch per SymPy construct
+    def _build(self, e):
         if e.is_Rational:
             return z3.RealVal(f"{e.p}/{e.q}")
         if e.is_Float:
@@ -184,10 +184,8 @@ class Z3Problem:
             return z3.RealVal(f"{fr.numerator}/{fr.denominator}")
         if e.is_Symbol:
             return self.var(e)
-        if e is sp.true:
-            return z3.BoolVal(True)
-        if e is sp.false:
-            return z3.BoolVal(False)
+        if e is sp.true or e is sp.false:
+            return z3.BoolVal(e is sp.true)
         if e.is_Add:
             return z3.Sum([self.expr(a) for a in e.args])
         if e.is_Mul:
@@ -196,66 +194,75 @@ class Z3Problem:
                 out = out * self.expr(a)
             return out
         if e.is_Pow:
-            base, exp = e.args
-            if exp.is_Integer:
-                n = int(exp)
-                b = self.expr(base)
-                if n == 0:
-                    return z3.RealVal(1)
-                power = b
-                for _ in range(abs(n) - 1):
-                    power = power * b
-                if n < 0:
-                    self.constraints.append(b != 0)
-                    return 1 / power
-                return power
-            if exp == sp.S.Half:
-                b = self.expr(base)
-                a = self._atom(e, lo=0)
-                self.constraints.append(a * a == b)
-                return a
-            if exp == -sp.S.Half:
-                b = self.expr(base)
-                a = self._atom(e, positive=True)
-                self.constraints.append(a * a * b == 1)
-                return a
-            return self._atom(e)
+            return self._pow(e)
         if isinstance(e, sp.exp):
             return self._atom(e, positive=True)
         if isinstance(e, (sp.sin, sp.cos)):
             return self._atom(e, lo=-1, hi=1)
-        if isinstance(e, sp.Abs):
-            a = self.expr(e.args[0])
-            return z3.If(a >= 0, a, -a)
-        if isinstance(e, sp.Piecewise):
-            out = None
-            for value, cond in reversed(e.args):
-                v = self.expr(value)
-                out = v if out is None else z3.If(self.expr(cond), v, out)
-            return out
-        if isinstance(e, (sp.Max, sp.Min)):
-            out = self.expr(e.args[0])
-            for a in e.args[1:]:
-                b = self.expr(a)
-                out = z3.If(out >= b, out, b) if isinstance(e, sp.Max) else z3.If(out <= b, out, b)
-            return out
-        if isinstance(e, sp.StrictGreaterThan):
-            return self.expr(e.lhs) > self.expr(e.rhs)
-        if isinstance(e, sp.GreaterThan):
-            return self.expr(e.lhs) >= self.expr(e.rhs)
-        if isinstance(e, sp.StrictLessThan):
-            return self.expr(e.lhs) < self.expr(e.rhs)
-        if isinstance(e, sp.LessThan):
-            return self.expr(e.lhs) <= self.expr(e.rhs)
-        if isinstance(e, sp.Eq):
-            return self.expr(e.lhs) == self.expr(e.rhs)
-        if isinstance(e, sp.And):
-            return z3.And([self.expr(a) for a in e.args])
-        if isinstance(e, sp.Or):
-            return z3.Or([self.expr(a) for a in e.args])
+        for kind, build in self._BUILDERS:
+            if isinstance(e, kind):
+                return build(self, e)
+        return self._atom(e)
+
+    def _pow(self, e):
+        base, exp = e.args
+        if exp.is_Integer:
+            n = int(exp)
+            b = self.expr(base)
+            if n == 0:
+                return z3.RealVal(1)
+            power = b
+            for _ in range(abs(n) - 1):
+                power = power * b
+            if n < 0:
+                self.constraints.append(b != 0)
+                return 1 / power
+            return power
+        if exp == sp.S.Half:
+            b = self.expr(base)
+            a = self._atom(e, lo=0)
+            self.constraints.append(a * a == b)
+            return a
+        if exp == -sp.S.Half:
+            b = self.expr(base)
+            a = self._atom(e, positive=True)
+            self.constraints.append(a * a * b == 1)
+            return a
+        return self._atom(e)
+
+    def _abs(self, e):
+        a = self.expr(e.args[0])
+        return z3.If(a >= 0, a, -a)
+
+    def _piecewise(self, e):
+        out = None
+        for value, cond in reversed(e.args):
+            v = self.expr(value)
+            out = v if out is None else z3.If(self.expr(cond), v, out)
+        return out
+
+    def _extremum(self, e):
+        out = self.expr(e.args[0])
+        for a in e.args[1:]:
+            b = self.expr(a)
+            out = z3.If(out >= b, out, b) if isinstance(e, sp.Max) else z3.If(out <= b, out, b)
+        return out
+
+    def _relation(self, e):
+        lhs, rhs = self.expr(e.lhs), self.expr(e.rhs)
+        return {sp.StrictGreaterThan: lambda: lhs > rhs, sp.GreaterThan: lambda: lhs >= rhs,
+                sp.StrictLessThan: lambda: lhs < rhs, sp.LessThan: lambda: lhs <= rhs,
+                sp.Eq: lambda: lhs == rhs}[type(e)]()
+
+    def _logic(self, e):
         if isinstance(e, sp.Not):
             return z3.Not(self.expr(e.args[0]))
-        return self._atom(e)
+        return (z3.And if isinstance(e, sp.And) else z3.Or)([self.expr(a) for a in e.args])
+
+    #: SymPy constructs translated by a method of their own (checked in order).
+    _BUILDERS = ((sp.Abs, _abs), (sp.Piecewise, _piecewise), ((sp.Max, sp.Min), _extremum),
+                 ((sp.StrictGreaterThan, sp.GreaterThan, sp.StrictLessThan, sp.LessThan, sp.Eq), _relation),
+                 ((sp.And, sp.Or, sp.Not), _logic))
 
     def add_definiteness(self) -> None:
         """For each declared positive (semi-)definite matrix whose off-diagonal entries occur: its

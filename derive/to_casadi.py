@@ -35,6 +35,8 @@ _RELATIONS = {
     sp.StrictGreaterThan: lambda a, b: a > b, sp.GreaterThan: lambda a, b: a >= b,
     sp.StrictLessThan: lambda a, b: a < b, sp.LessThan: lambda a, b: a <= b,
 }
+#: n-ary SymPy functions folded pairwise.
+_FOLDS = {sp.Max: ca.fmax, sp.Min: ca.fmin, sp.And: ca.logic_and, sp.Or: ca.logic_or}
 
 
 def _safe_sqrt(s: ca.SX) -> ca.SX:
@@ -89,85 +91,83 @@ class SympyToCasadi:
         return out
 
     def _build(self, e: sp.Basic) -> ca.SX:
-        if e.is_Number:
-            if e in (sp.nan, sp.zoo, sp.oo, -sp.oo):
-                raise UnsupportedExpressionError(f"non-finite number {e} in an expression")
-            return ca.SX(float(e))
-        if e is sp.pi:
-            return ca.SX(float(sp.pi))
-        if e.is_Symbol:
-            raise UnsupportedExpressionError(f"free symbol {e} has no CasADi counterpart; "
-                                             "it must be a function input")
+        if e.is_Number or e is sp.pi or e.is_Symbol:
+            return self._atom(e)
         if e.is_Add:
             total = self._convert(e.args[0])
             for a in e.args[1:]:
                 total = total + self._convert(a)
             return total
         if e.is_Mul:
-            numeric = [a for a in e.args if a.is_Number]
-            factors = [a for a in e.args if not a.is_Number]
-            product = self._convert(factors[0])
-            for a in factors[1:]:
-                product = product * self._convert(a)
-            for a in numeric:  # SymPy keeps at most one numeric factor in front
-                product = ca.SX(float(a)) * product
-            return product
+            return self._mul(e)
         if e.is_Pow:
-            base, exponent = e.args
-            b = self._convert(base)
-            if exponent.is_Integer:
-                n = int(exponent)
-                if n == 2:
-                    return b * b
-                if n == -1:
-                    return 1 / b
-                if n < 0:
-                    return 1 / (b ** (-n))
-                return b**n
-            if exponent == sp.S.Half:
-                if base.is_nonnegative:
-                    return _safe_sqrt(b)
-                return ca.sqrt(b)
-            if exponent == -sp.S.Half:
-                return 1 / ca.sqrt(b)
-            return b ** self._convert(exponent)
+            return self._pow(e)
         func = type(e)
         if func in _UNARY:
             return _UNARY[func](self._convert(e.args[0]))
-        if func in (sp.Max, sp.Min):
-            pick = ca.fmax if func is sp.Max else ca.fmin
-            acc = self._convert(e.args[0])
-            for a in e.args[1:]:
-                acc = pick(acc, self._convert(a))
-            return acc
         if func is sp.atan2:
             return ca.atan2(self._convert(e.args[0]), self._convert(e.args[1]))
         if func in _RELATIONS:
             return _RELATIONS[func](self._convert(e.args[0]), self._convert(e.args[1]))
-        if func is sp.And:
+        if func in _FOLDS:
             acc = self._convert(e.args[0])
             for a in e.args[1:]:
-                acc = ca.logic_and(acc, self._convert(a))
+                acc = _FOLDS[func](acc, self._convert(a))
             return acc
-        if func is sp.Or:
-            acc = self._convert(e.args[0])
-            for a in e.args[1:]:
-                acc = ca.logic_or(acc, self._convert(a))
-            return acc
-        if e is sp.true:
-            return ca.SX(1.0)
-        if e is sp.false:
-            return ca.SX(0.0)
+        if e is sp.true or e is sp.false:
+            return ca.SX(1.0 if e is sp.true else 0.0)
         if func is sp.Piecewise:
-            # Piecewise((v1, c1), (v2, c2), ..., (vn, True)) as nested if_else.
-            pieces = list(e.args)
-            value, cond = pieces[-1]
-            if cond is not sp.true:
-                raise UnsupportedExpressionError(f"Piecewise without an 'otherwise' branch: {e}")
-            acc = self._convert(value)
-            for value, cond in reversed(pieces[:-1]):
-                acc = ca.if_else(self._convert(cond), self._convert(value), acc)
-            return acc
+            return self._piecewise(e)
         raise UnsupportedExpressionError(
             f"no CasADi mapping for SymPy {func.__name__} (in {str(e)[:80]}); add one to "
             "auvrac/derive/to_casadi.py")
+
+    @staticmethod
+    def _atom(e: sp.Basic) -> ca.SX:
+        if e is sp.pi:
+            return ca.SX(float(sp.pi))
+        if e.is_Symbol:
+            raise UnsupportedExpressionError(f"free symbol {e} has no CasADi counterpart; "
+                                             "it must be a function input")
+        if e in (sp.nan, sp.zoo, sp.oo, -sp.oo):
+            raise UnsupportedExpressionError(f"non-finite number {e} in an expression")
+        return ca.SX(float(e))
+
+    def _mul(self, e: sp.Mul) -> ca.SX:
+        numeric = [a for a in e.args if a.is_Number]
+        factors = [a for a in e.args if not a.is_Number]
+        product = self._convert(factors[0])
+        for a in factors[1:]:
+            product = product * self._convert(a)
+        for a in numeric:  # SymPy keeps at most one numeric factor in front
+            product = ca.SX(float(a)) * product
+        return product
+
+    def _pow(self, e: sp.Pow) -> ca.SX:
+        base, exponent = e.args
+        b = self._convert(base)
+        if exponent.is_Integer:
+            n = int(exponent)
+            if n == 2:
+                return b * b
+            if n == -1:
+                return 1 / b
+            if n < 0:
+                return 1 / (b ** (-n))
+            return b**n
+        if exponent == sp.S.Half:
+            return _safe_sqrt(b) if base.is_nonnegative else ca.sqrt(b)
+        if exponent == -sp.S.Half:
+            return 1 / ca.sqrt(b)
+        return b ** self._convert(exponent)
+
+    def _piecewise(self, e: sp.Piecewise) -> ca.SX:
+        """Piecewise((v1, c1), (v2, c2), ..., (vn, True)) as nested if_else."""
+        pieces = list(e.args)
+        value, cond = pieces[-1]
+        if cond is not sp.true:
+            raise UnsupportedExpressionError(f"Piecewise without an 'otherwise' branch: {e}")
+        acc = self._convert(value)
+        for value, cond in reversed(pieces[:-1]):
+            acc = ca.if_else(self._convert(cond), self._convert(value), acc)
+        return acc

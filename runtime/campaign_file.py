@@ -187,29 +187,13 @@ def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int) ->
     return np.exp(rng.uniform(np.log(low), np.log(high), n_random))
 
 
-def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
-    """Validate a parsed campaign document (see :func:`load_campaign`).
+#: Most runs a campaign may ask for (grid points times random draws); more is refused before any work.
+MAX_RUNS = 100_000
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
 
-    Parameters
-    ----------
-    doc : dict
-        Parsed TOML.
-    path : str
-        File name for messages (and the folder relative paths start from).
-    """
-    top = TableReader(doc, path, "", ScenarioError)
-    name = top.string("name", "campaign name (also the stem of its result file)")
-    description = top.string("description", "what the campaign asks")
-    base_name = top.string("base", "base scenario: shipped name or path")
-    if base_name.endswith(".toml") and not Path(base_name).is_absolute() and path != "<string>":
-        base_name = str(Path(path).parent / base_name)
-    base = load_scenario(base_name)
-    runs = int(top.number("runs", "samples of the random factors", required=False, positive=True) or 1)
-    seed = int(top.number("seed", "seed of the samples", required=False) or 0)
-    raw = doc.get("factors")
-    if not isinstance(raw, list) or not raw:
-        raise ScenarioError(path, "factors", "is missing or empty: a campaign varies at least one key",
-                            "add [[factors]] tables with key and design")
+
+def _read_factors(raw: list, path: str, runs: int, seed: int) -> tuple[list, dict, dict, dict]:
+    """(factors, grid values, random values, joint designs) of the ``[[factors]]`` tables."""
     factors, grid_values, random_values, joint = [], {}, {}, {}
     for k, table in enumerate(raw):
         f = TableReader(table, path, f"factors[{k}]", ScenarioError)
@@ -230,8 +214,11 @@ def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
             random_values[key] = _design_values(f, design, runs, seed * 1000 + k)
         f.finish()
         factors.append(Factor(key, design, dict(table)))
-    top.read_elsewhere("factors")                   # read above, table by table
-    top.finish()
+    return factors, grid_values, random_values, joint
+
+
+def _joint_designs(joint: dict, runs: int, seed: int, random_values: dict) -> None:
+    """Latin hypercube and Sobol factors, drawn together per design, into ``random_values``."""
     for design in ("lhs", "sobol"):
         keys = [key for key, (d, _, _) in joint.items() if d == design]
         if keys:
@@ -243,7 +230,15 @@ def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
             for j, key in enumerate(keys):
                 _, low, high = joint[key]
                 random_values[key] = low + (high - low) * unit[:, j]
+
+
+def _run_table(grid_values: dict, random_values: dict, runs: int, path: str) -> dict[str, np.ndarray]:
+    """Every run's factor values: the grid's product, each point with every random draw."""
     grid_keys = list(grid_values)
+    size = int(np.prod([len(v) for v in grid_values.values()], dtype=float)) * (runs if random_values else 1)
+    if size > MAX_RUNS:
+        raise ScenarioError(path, "factors", f"asks for {size:,} runs, more than the {MAX_RUNS:,} a campaign may "
+                            "have", "split it into several campaigns, or use fewer grid points or runs")
     grid = list(itertools.product(*(grid_values[k] for k in grid_keys))) or [()]
     n_rand = runs if random_values else 1
     values = {k: np.empty(len(grid) * n_rand) for k in [*grid_keys, *random_values]}
@@ -252,16 +247,62 @@ def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
             values[key][i] = grid[g][j]
         for key, draws in random_values.items():
             values[key][i] = draws[r]
-    campaign = Campaign(name, description, path, base, tuple(factors), runs, seed, values, doc)
+    return values
+
+
+def _check_extremes(base, factors: list, values: dict, path: str) -> None:
+    """The declared bounds and the extremes drawn must be valid values in the base scenario."""
     bounds = {f.key: [f.spec[b] for b in ("low", "high") if isinstance(f.spec.get(b), int | float)]
               for f in factors}
-    for key, v in values.items():                   # the declared bounds and the extremes drawn must be valid
+    for key, v in values.items():
         for extreme in sorted({float(v.min()), float(v.max()), *map(float, bounds.get(key, []))}):
             try:
                 apply_overrides(base, {key: float(extreme)})
             except ScenarioError as exc:
                 raise ScenarioError(path, f"factors ({key})", f"value {extreme:g} is not valid in the base "
                                     f"scenario: {exc.problem}", exc.fix) from None
+
+
+def parse_campaign(doc: dict, path: str = "<string>") -> Campaign:
+    """Validate a parsed campaign document (see :func:`load_campaign`).
+
+    Every name, count and value is checked before any run: the campaign's name is a file name
+    (its folder and result file), at most :data:`MAX_RUNS` runs.
+
+    Parameters
+    ----------
+    doc : dict
+        Parsed TOML.
+    path : str
+        File name for messages (and the folder relative paths start from).
+    """
+    top = TableReader(doc, path, "", ScenarioError)
+    name = top.string("name", "campaign name (also the stem of its result file)")
+    if not _NAME.match(name):
+        raise top.fail("name", f"{name[:60]!r}{'...' if len(name) > 60 else ''} cannot name the campaign's folder "
+                       "and file", "use at most 100 letters, digits, '.', '-' or '_', starting with a letter or digit")
+    description = top.string("description", "what the campaign asks")
+    base_name = top.string("base", "base scenario: shipped name or path")
+    if base_name.endswith(".toml") and not Path(base_name).is_absolute() and path != "<string>":
+        base_name = str(Path(path).parent / base_name)
+    base = load_scenario(base_name)
+    runs_raw = top.number("runs", "samples of the random factors", required=False, positive=True) or 1
+    if runs_raw != int(runs_raw) or runs_raw > MAX_RUNS:
+        raise top.fail("runs", f"must be a whole number from 1 to {MAX_RUNS:,}, got {runs_raw:g}",
+                       f"give at most {MAX_RUNS:,} runs")
+    runs = int(runs_raw)
+    seed = int(top.number("seed", "seed of the samples", required=False) or 0)
+    raw = doc.get("factors")
+    if not isinstance(raw, list) or not raw:
+        raise ScenarioError(path, "factors", "is missing or empty: a campaign varies at least one key",
+                            "add [[factors]] tables with key and design")
+    factors, grid_values, random_values, joint = _read_factors(raw, path, runs, seed)
+    top.read_elsewhere("factors")                   # read above, table by table
+    top.finish()
+    _joint_designs(joint, runs, seed, random_values)
+    values = _run_table(grid_values, random_values, runs, path)
+    campaign = Campaign(name, description, path, base, tuple(factors), runs, seed, values, doc)
+    _check_extremes(base, factors, values, path)
     return campaign
 
 

@@ -78,7 +78,7 @@ def guard_limits(scenario: Scenario, vehicle: Vehicle) -> dict[str, float]:
     """
     weight = max(vehicle.weight, vehicle.mass * vehicle.gravity)
     radius = max(1.0, 10.0 * float(np.sqrt(np.max(np.linalg.eigvalsh(vehicle.inertia_tensor())) / vehicle.mass)))
-    return {"pitch": scenario.run.pitch_limit, "attitude_error": float(np.pi), "force": 1e3 * weight,
+    return {"pitch": scenario.simulation.pitch_limit, "attitude_error": float(np.pi), "force": 1e3 * weight,
             "moment": 1e3 * weight * radius, "speed": 1e3, "rate": 1e3}
 
 

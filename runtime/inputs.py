@@ -105,7 +105,7 @@ def segments(scenario: Scenario, grid: np.ndarray) -> list[Segment]:
         output times, s
     """
     dist, ref = scenario.disturbance, scenario.reference
-    dt = scenario.run.output_step
+    dt = scenario.simulation.output_step
     breaks = {float(t) for t in ref.times}
     if dist.has_periodic():
         breaks |= {dist.onset, dist.onset + dist.ramp}

@@ -93,7 +93,7 @@ _STAT_KEYS = {"nsteps": "nsteps", "nfevals": "nfevals", "n_call_jacF": "njevals"
 
 
 def _integrator(loop: ClosedLoop, n_intervals: int, method: str) -> list:
-    run = loop.scenario.run
+    run = loop.scenario.simulation
     steps = run.max_num_steps if method == "bdf" else min(run.max_num_steps, ADAMS_STEPS_PER_OUTPUT)
     rtol, atol = tolerances(run.rtol, run.atol, method)
     key = ("integrator", method, n_intervals, run.output_step, rtol, atol, steps)
@@ -177,7 +177,7 @@ class Integration:
 
     def __init__(self, loop: ClosedLoop, flag: InterruptFlag) -> None:
         self.loop = loop
-        run = loop.scenario.run
+        run = loop.scenario.simulation
         self.grid = time_grid(run.duration, run.output_step)
         self.U = noise_inputs(loop.scenario.disturbance, self.grid)
         self.X = np.full((loop.x0.size, self.grid.size), np.nan)
@@ -383,7 +383,7 @@ class Integration:
     def _fail(self, error: Exception) -> bool:
         lines = [s for s in str(error).splitlines() if s.strip()]
         self.stop(-1, f"CVODES failed after t = {self.grid[self.reached]:.6g} s (within the next "
-                      f"{self.loop.scenario.run.output_step} s): {lines[-1] if lines else error}")
+                      f"{self.loop.scenario.simulation.output_step} s): {lines[-1] if lines else error}")
         return False
 
     def stop(self, status: int, message: str) -> None:
@@ -410,7 +410,7 @@ def integrate(run: Integration, progress: Callable[[float, float], None] | None 
     t_end = float(run.grid[-1])
     segs = segments(scenario, run.grid)
     n = run.grid.size - 1
-    parts_per_segment = max(1, scenario.run.chunks)
+    parts_per_segment = max(1, scenario.simulation.chunks)
     starts = {id(seg): seg.k0 for seg in segs}
     if progress is not None:
         # Progress mode: integrate the first few percent, then split the rest if it would be long.

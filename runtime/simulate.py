@@ -219,11 +219,11 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "versions": {"auvrac": __version__, "casadi": ca.__version__, "numpy": np.__version__},
         "code": {b.manifest["bundle"]: {"hash": b.manifest["hash"], "compiled": b.compiled}
                  for b in (loop.model, loop.bundle)},
-        "integrator": {"solver": "cvodes", "rtol": scenario.run.rtol, "atol": scenario.run.atol,
-                       "max_num_steps": scenario.run.max_num_steps, "method": run.method,
+        "integrator": {"solver": "cvodes", "rtol": scenario.simulation.rtol, "atol": scenario.simulation.atol,
+                       "max_num_steps": scenario.simulation.max_num_steps, "method": run.method,
                        "choices": run.choices,
-                       "options": {m: {**METHODS[m], "reltol_abstol": tolerances(scenario.run.rtol,
-                                                                                  scenario.run.atol, m)}
+                       "options": {m: {**METHODS[m], "reltol_abstol": tolerances(scenario.simulation.rtol,
+                                                                                  scenario.simulation.atol, m)}
                                    for m in sorted({c["method"] for c in run.choices})}},
         "adapted": loop.adapted, "law": loop.law,
     }

@@ -253,7 +253,7 @@ def test_lag_follows_the_first_order_law(ensured):
     loop = build_closed_loop(sc)
     r = simulate(sc, closed_loop=loop)
     T = load_vehicle("nps-auv2").actuators.time_constant
-    f, cmd, dt = r["thrust"], r["command"], sc.run.output_step
+    f, cmd, dt = r["thrust"], r["command"], sc.simulation.output_step
     # over (t_k, t_k+1] the command is constant: f_{k+1} = cmd_k + (f_k - cmd_k) exp(-dt/T)
     predicted = cmd[:, :-1] + (f[:, :-1] - cmd[:, :-1]) * np.exp(-dt / T)
     np.testing.assert_allclose(f[:, 1:], predicted, atol=1e-4 * np.abs(f).max())

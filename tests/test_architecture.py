@@ -3,7 +3,8 @@
 Floors (bottom to top): ``auvrac.core`` (the contract), the stages
 ``auvrac.derive`` and ``auvrac.runtime`` side by side, ``auvrac.app`` (the one
 floor that calls both). Every import counts, also one inside a function: a
-lazy import is still a dependency.
+lazy import is still a dependency. Imports under ``if TYPE_CHECKING:`` do not:
+they name types for annotations and run never.
 """
 
 import ast
@@ -40,8 +41,13 @@ def _imports(name: str, path: Path) -> set[str]:
     """The auvrac modules ``name`` imports, anywhere in its file, resolved to module names."""
     tree = ast.parse(path.read_text())
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                   and getattr(block.test, "id", getattr(block.test, "attr", "")) == "TYPE_CHECKING"
+                   for n in ast.walk(block)}
     out = set()
     for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):

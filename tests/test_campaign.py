@@ -256,7 +256,7 @@ def test_run_metrics_measure_the_lyapunov_margin_from_two_outputs_on(ensured):
     from auvrac.runtime.scenario import load_scenario
 
     base = ensured(load_scenario("case2"))
-    r = simulate(base.replace_run(duration=base.run.output_step))          # t = [0, dt]: two outputs
+    r = simulate(base.replace_run(duration=base.simulation.output_step))          # t = [0, dt]: two outputs
     assert r.t.size == 2
     m = run_metrics(r)
     check = integrated_inequality(r)

@@ -85,7 +85,7 @@ def test_theorem2_remark5_converges_and_dead_zone_stops_beta(ensured):
     deep = np.linalg.norm(e, axis=0) <= 0.8 * scenario.controller.epsilon
     both = deep[:-1] & deep[1:]
     # Frozen up to the integration error allowed by rtol (beta_hat ~ 1e3).
-    frozen = np.abs(np.diff(beta)[both]) <= 10 * scenario.run.rtol * beta.max()
+    frozen = np.abs(np.diff(beta)[both]) <= 10 * scenario.simulation.rtol * beta.max()
     assert frozen.mean() >= 0.99
     assert np.diff(beta)[~both].max() > 0  # it does grow outside
 
@@ -100,7 +100,7 @@ def test_theorem1_converges_with_mismatched_parameters(ensured):
     assert np.abs(result["e"][:3, -1]).max() < 1e-3
     assert np.rad2deg(np.abs(result["e"][3:, -1])).max() < 1e-2
     alpha = result["alpha_hat"]
-    assert np.all(np.diff(alpha) >= -10 * scenario.run.rtol * alpha.max())  # monotone up to rtol
+    assert np.all(np.diff(alpha) >= -10 * scenario.simulation.rtol * alpha.max())  # monotone up to rtol
     assert np.all(np.isfinite(result["theta_hat"]))
 
 

@@ -73,7 +73,7 @@ def test_set_points_switch_at_their_times(runs):
     ddot = result.y[layout["filter_ddot"]]
     jerk = np.diff(ddot, axis=1) / np.diff(t)
     for k, t_switch in enumerate(scenario.reference.times[1:], start=1):
-        i = int(round(t_switch / scenario.run.output_step))
+        i = int(round(t_switch / scenario.simulation.output_step))
         step = scenario.reference.setpoints[k] - scenario.reference.setpoints[k - 1]
         axis = int(np.argmax(np.abs(step)))
         # W^3 (r - x_f) jumps by W^3 step at the switch: the largest change of the mean jerk of

@@ -43,7 +43,7 @@ def test_runs_agree_with_the_stored_references(ensured, name):
     result = simulate(scenario)
     assert result.success, result.message
     assert list(ref["state_names"]) == result.state_names
-    every = int(round(1.0 / scenario.run.output_step))
+    every = int(round(1.0 / scenario.simulation.output_step))
     x = result.y[:, ::every]
     np.testing.assert_allclose(result.t[::every], ref["t"], rtol=0, atol=1e-12)
     tight, stored = ref["x_tight"], ref["x_run"]

@@ -43,7 +43,7 @@ def test_every_angle_key_is_in_degrees():
     assert sc.reference.setpoints[2][5] == pytest.approx(-0.17453292519943295)
     assert sc.eta0[3:].tolist() == pytest.approx([0.017453292519943295, -0.03490658503988659, 0.2617993877991494])
     assert sc.controller.M0_attitude.tolist() == pytest.approx([0.0, 0.0, 0.17453292519943295])
-    assert sc.run.pitch_limit == pytest.approx(1.3962634015954636)
+    assert sc.simulation.pitch_limit == pytest.approx(1.3962634015954636)
     assert sc.disturbance.phase.tolist() == pytest.approx([0, 0, math.pi / 2, 0, 0, math.pi])
     yaw, z = sc.reference.sines
     assert (yaw.axis, yaw.amplitude, yaw.phase) == (5, pytest.approx(0.08726646259971647), pytest.approx(math.pi / 4))

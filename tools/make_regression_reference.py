@@ -53,22 +53,22 @@ def main() -> None:
     for name in names:
         scenario = baseline_run(name)
         if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
-            scenario = scenario.replace_run(duration=min(scenario.run.duration, ACTUATED_WINDOW))
+            scenario = scenario.replace_run(duration=min(scenario.simulation.duration, ACTUATED_WINDOW))
         ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
         loop = build_closed_loop(scenario)
         run = simulate(scenario, closed_loop=loop)
         tight = simulate(scenario.replace_run(rtol=TIGHT, atol=TIGHT), closed_loop=loop)
         if not (run.success and tight.success):
             raise RuntimeError(f"{name}: {run.message} / {tight.message}")
-        local = scenario.run.rtol * np.abs(tight.y).max(axis=1) + scenario.run.atol
+        local = scenario.simulation.rtol * np.abs(tight.y).max(axis=1) + scenario.simulation.atol
         apart = (np.abs(run.y - tight.y) / local[:, None]).max(axis=0)      # per output
         keep = len(run.t)
         if scenario.actuated and np.any(apart > REPRODUCIBLE):
             keep = int(np.argmax(apart > REPRODUCIBLE))          # the whole seconds before they part are stored
-        every = int(round(1.0 / scenario.run.output_step))
+        every = int(round(1.0 / scenario.simulation.output_step))
         np.savez_compressed(OUT / f"{name}.npz", t=run.t[:keep:every], x_run=run.y[:, :keep:every],
-                            x_tight=tight.y[:, :keep:every], rtol=scenario.run.rtol, atol=scenario.run.atol,
-                            tight=TIGHT, state_names=np.array(run.state_names), commit=commit)
+                            x_tight=tight.y[:, :keep:every], rtol=scenario.simulation.rtol,
+                            atol=scenario.simulation.atol, tight=TIGHT, state_names=np.array(run.state_names), commit=commit)
         err = apart[:keep:every]
         print(f"{name}: {run.stats['nsteps']} steps; stored to t = {run.t[:keep:every][-1]:g} s; "
               f"|run - tight| <= {err.max():.1f} (rtol |x|max + atol)")

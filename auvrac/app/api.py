@@ -81,7 +81,7 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     --------
     >>> from auvrac import load_scenario
     >>> s = load_scenario("case2")
-    >>> s.controller.law, s.run.duration
+    >>> s.controller.law, s.simulation.duration
     ('remark5', 100.0)
     """
     from auvrac.runtime.scenario import load_scenario as _load

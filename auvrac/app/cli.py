@@ -183,7 +183,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = _software_in_the_loop(args, scenario, vehicle)
     else:
         ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated)
-        _stderr(f"simulating {scenario.name}: {scenario.run.duration:g} s of simulated time")
+        _stderr(f"simulating {scenario.name}: {scenario.simulation.duration:g} s of simulated time")
         progress = _Progress(f"simulating {scenario.name}")
         try:
             result = simulate(scenario, cache=args.cache, progress=progress)

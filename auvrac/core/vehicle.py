@@ -12,10 +12,8 @@ dimensional values only. Nothing missing is filled with a default.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import importlib.resources
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +21,18 @@ import numpy as np
 from auvrac.core.file_identity import KeptWhileUnchanged
 from auvrac.core.strict_toml import TableReader, load_toml
 
+from .actuator_blocks import read_actuators, read_thrusters
 from .errors import VehicleFileError
 from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
+from .vehicle_types import (
+    Actuators,
+    ControllerModel,
+    CrossFlow,
+    Thrusters,
+    Vehicle,
+    check_magnitude,
+    with_ideal_actuators,
+)
 
 __all__ = [
     "with_ideal_actuators",
@@ -42,240 +50,9 @@ __all__ = [
 BALANCE_TOLERANCE = 0.01
 #: Relative |m g - W| / W above which the file is rejected.
 WEIGHT_TOLERANCE = 0.01
-#: Largest magnitude of any value of a vehicle in SI units (after the primed conversion). The
-#: largest ships (3e8 kg, 400 m) have masses, inertias and hydrodynamic derivatives below
-#: ~1e13; beyond this a value is a typo or a units mistake, and products of two overflow
-#: double precision's exactness long before they overflow its range.
-MAX_MAGNITUDE = 1e15
 #: What a vehicle name may be: it names C functions ({name}_model_...) that CasADi accepts
 #: only as identifiers starting with a letter, without double underscores.
 NAME_PATTERN = re.compile(r"[A-Za-z](?:[A-Za-z0-9]|[-_](?=[A-Za-z0-9]))*")
-
-
-@dataclass(frozen=True)
-class CrossFlow:
-    """Strip-theory cross-flow drag of a hull of constant section.
-
-    Attributes
-    ----------
-    Cd_y, Cd_z : float
-        Cross-flow drag coefficients in sway and heave (dimensionless).
-    x_tail, x_nose : float
-        Hull extent along the body x axis, m.
-    height, width : float
-        Section height (sway drag) and width (heave drag), m.
-    points : int
-        Gauss-Legendre points of the strip integral.
-    """
-
-    Cd_y: float
-    Cd_z: float
-    x_tail: float
-    x_nose: float
-    height: float
-    width: float
-    points: int
-
-
-@dataclass(frozen=True)
-class ControllerModel:
-    """The controller's nominal model and adapted parameter set Theta_p.
-
-    Attributes
-    ----------
-    coefficients : tuple of str
-        Added-mass and velocity derivatives in the nominal model (a subset of
-        the plant's); everything else the plant has is unmodelled (H_Delta).
-    adapted : tuple of str
-        Coefficients the controller estimates on line (Theta_p), in order.
-    cross_flow : bool
-        Whether the nominal model contains the cross-flow drag block.
-    """
-
-    coefficients: tuple[str, ...]
-    adapted: tuple[str, ...]
-    cross_flow: bool
-
-
-@dataclass(frozen=True)
-class Thrusters:
-    """Thruster layout: positions and unit directions in body axes.
-
-    Attributes
-    ----------
-    names : tuple of str
-    positions : ndarray, shape (n, 3)
-        Thruster positions r_i, m.
-    directions : ndarray, shape (n, 3)
-        Unit thrust directions e_i.
-    """
-
-    names: tuple[str, ...]
-    positions: np.ndarray
-    directions: np.ndarray
-
-    def allocation(self) -> np.ndarray:
-        """Allocation matrix B (6 x n) with columns [e_i; r_i x e_i]."""
-        moments = np.cross(self.positions, self.directions)
-        return np.vstack([self.directions.T, moments.T])
-
-
-@dataclass(frozen=True)
-class Actuators:
-    """Actuator limits and dynamics (the ``[actuators]`` block).
-
-    Attributes
-    ----------
-    kind : str
-        ``"thrusters"`` (the ``[thrusters]`` layout, allocation B = [e_i; r_i x e_i])
-        or ``"axes"`` (one virtual actuator per axis of tau, B = I).
-    names : tuple of str
-    forward, reverse : ndarray (m,)
-        Largest forward force and largest reverse force magnitude of each
-        actuator, N (N m for the moment axes): its force is in [-reverse, forward].
-    time_constant : float or None
-        First-order lag of every actuator, s (None: the force follows the command).
-    deadband : ndarray (m,)
-        Commands of magnitude below it give no force, N (0: none).
-    source : str
-        Where the numbers come from.
-    """
-
-    kind: str
-    names: tuple[str, ...]
-    forward: np.ndarray
-    reverse: np.ndarray
-    time_constant: float | None
-    deadband: np.ndarray
-    source: str
-
-    @property
-    def count(self) -> int:
-        """Number of actuators m."""
-        return len(self.names)
-
-
-@dataclass(frozen=True)
-class Vehicle:
-    """A validated vehicle, all values dimensional (SI).
-
-    Attributes
-    ----------
-    name, description, source : str
-    path : str
-        File it was read from.
-    rho : float
-        Water density, kg/m^3.
-    gravity : float
-        Acceleration of gravity, m/s^2.
-    mass : float
-        Rigid-body mass m, kg.
-    weight, buoyancy : float
-        W and B, N.
-    r_g, r_b : tuple of float
-        Centres of gravity and buoyancy in body axes, m.
-    inertia : dict
-        ``I_x, I_y, I_z, I_xy, I_xz, I_yz`` in kg m^2, Fossen's sign
-        convention ``I_b = [[I_x, -I_xy, -I_xz], [-I_xy, I_y, -I_yz], ...]``.
-    added_mass : dict
-        Canonical added-mass name (row <= column) -> value, SI.
-    damping : dict
-        Velocity-derivative name -> value, SI.
-    cross_flow : CrossFlow or None
-    controller : ControllerModel
-    thrusters : Thrusters or None
-    unchecked : tuple of str
-        Keys whose values could not be checked against the original source.
-    actuators : Actuators or None
-        Limits and dynamics of the actuators (scenarios with ``[plant] actuators = true``).
-    """
-
-    name: str
-    description: str
-    source: str
-    path: str
-    rho: float
-    gravity: float
-    mass: float
-    weight: float
-    buoyancy: float
-    r_g: tuple[float, float, float]
-    r_b: tuple[float, float, float]
-    inertia: dict[str, float]
-    added_mass: dict[str, float]
-    damping: dict[str, float]
-    cross_flow: CrossFlow | None
-    controller: ControllerModel
-    thrusters: Thrusters | None
-    unchecked: tuple[str, ...] = field(default=())
-    actuators: Actuators | None = None
-
-    def actuator_matrix(self) -> np.ndarray:
-        """B of the ``[actuators]`` (6 x m): the thrusters' [e_i; r_i x e_i], or I for per-axis actuators.
-
-        Raises
-        ------
-        VehicleFileError
-            If the vehicle has no ``[actuators]`` block.
-        """
-        if self.actuators is None:
-            raise VehicleFileError(self.path, "actuators", "the vehicle file has no [actuators] block",
-                                   "add one (docs/formats.md, \"[actuators]\")")
-        return self.thrusters.allocation() if self.actuators.kind == "thrusters" else np.eye(6)
-
-    def inertia_tensor(self) -> np.ndarray:
-        """I_b about the body origin, kg m^2 (Fossen 2021 eq. 3.34 convention)."""
-        i = self.inertia
-        return np.array([[i["I_x"], -i["I_xy"], -i["I_xz"]],
-                         [-i["I_xy"], i["I_y"], -i["I_yz"]],
-                         [-i["I_xz"], -i["I_yz"], i["I_z"]]])
-
-    def added_mass_matrix(self) -> np.ndarray:
-        """M_A = -[X_udot ...] as a symmetric 6x6 array (Fossen 2021 eq. 6.x)."""
-        m_a = np.zeros((6, 6))
-        for name, value in self.added_mass.items():
-            d = parse_added_mass(name)
-            m_a[d.row, d.col] = m_a[d.col, d.row] = -value
-        return m_a
-
-    def rigid_body_mass_matrix(self) -> np.ndarray:
-        """M_RB = [m I, -m S(r_g); m S(r_g), I_b] (Fossen 2021 eq. 3.44)."""
-        m = self.mass
-        x, y, z = self.r_g
-        s_rg = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-        return np.block([[m * np.eye(3), -m * s_rg], [m * s_rg, self.inertia_tensor()]])
-
-    def structure(self) -> dict:
-        """What defines the generated code's shape, as JSON-able data.
-
-        Two vehicle files with equal structures differ only in numbers, which
-        are run-time inputs: editing a value needs no regeneration, while
-        adding or removing a coefficient, changing the adapted set or the
-        cross-flow quadrature does (docs/formats.md).
-        """
-        return {
-            "vehicle": self.name,
-            "plant": {"added_mass": sorted(self.added_mass), "damping": sorted(self.damping),
-                      "cross_flow_points": self.cross_flow.points if self.cross_flow else 0},
-            "controller": {"coefficients": list(self.controller.coefficients),
-                           "adapted": list(self.controller.adapted),
-                           "cross_flow": self.controller.cross_flow},
-        }
-
-    def nominal_values(self) -> dict[str, float]:
-        """Every numeric value by name, SI, as the parameter vector uses them."""
-        values = {"m": self.mass, "W": self.weight, "B": self.buoyancy,
-                  "x_g": self.r_g[0], "y_g": self.r_g[1], "z_g": self.r_g[2],
-                  "x_b": self.r_b[0], "y_b": self.r_b[1], "z_b": self.r_b[2]}
-        values.update(self.inertia)
-        values.update(self.added_mass)
-        values.update(self.damping)
-        if self.cross_flow is not None:
-            cf = self.cross_flow
-            values.update({"rho": self.rho, "Cd_y": cf.Cd_y, "Cd_z": cf.Cd_z,
-                           "x_tail": cf.x_tail, "x_nose": cf.x_nose,
-                           "height": cf.height, "width": cf.width})
-        return values
 
 
 def shipped_vehicles() -> list[str]:
@@ -314,21 +91,6 @@ def vehicle_path(name_or_path: str | Path) -> Path:
         raise VehicleFileError(str(name_or_path), "", "is neither a file nor a shipped vehicle",
                                f"use one of {', '.join(shipped_vehicles())} or a path to a .toml file")
     return Path(str(shipped))
-
-
-def with_ideal_actuators(vehicle: Vehicle) -> Vehicle:
-    """``vehicle`` with one ideal actuator per axis (limits of 1e12 N, N m; no lag, no deadband), if it has no
-    ``[actuators]`` block: the force is the command (software in the loop of such a vehicle).
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-    """
-    if vehicle.actuators is not None:
-        return vehicle
-    ideal = Actuators("axes", ("X", "Y", "Z", "K", "M", "N"), np.full(6, 1e12), np.full(6, 1e12), None,
-                      np.zeros(6), "ideal actuators (no [actuators] block): the force is the command")
-    return dataclasses.replace(vehicle, actuators=ideal)
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
@@ -456,9 +218,9 @@ def parse_vehicle(document: dict, path: str = "<string>") -> Vehicle:
     controller = _read_controller(top.table_of("controller", "nominal model and adapted set"),
                                   added_mass, damping, cross_flow)
     thr_table = top.table_of("thrusters", "thruster positions and directions", required=False)
-    thrusters = None if thr_table is None else _read_thrusters(thr_table)
+    thrusters = None if thr_table is None else read_thrusters(thr_table)
     act_table = top.table_of("actuators", "actuator limits and dynamics", required=False)
-    actuators = None if act_table is None else _read_actuators(act_table, thrusters)
+    actuators = None if act_table is None else read_actuators(act_table, thrusters)
     top.finish()
     if unchecked_table is not None:
         _check_unchecked(unchecked_table, unchecked, set(added_mass) | set(damping))
@@ -477,7 +239,7 @@ def _read_rigid_body(body: TableReader, path: str, gravity: float) -> dict:
     weight = body.number("weight", "weight W, N", positive=True)
     buoyancy = body.number("buoyancy", "buoyancy B, N", positive=True)
     for key, value in (("mass", mass), ("weight", weight), ("buoyancy", buoyancy)):
-        _check_magnitude(path, f"rigid_body.{key}", value)
+        check_magnitude(path, f"rigid_body.{key}", value)
     r_g = body.vector("r_g", 3, "centre of gravity in body axes, m")
     r_b = body.vector("r_b", 3, "centre of buoyancy in body axes, m")
     allow_unbalanced = body.boolean("allow_unbalanced", "accept |W - B| > 1 % of W", required=False)
@@ -541,14 +303,7 @@ def _check_magnitudes(vehicle: Vehicle, path: str) -> None:
     values += [(f"hydrodynamics.added_mass.{k}", v) for k, v in vehicle.added_mass.items()]
     values += [(f"hydrodynamics.damping.{k}", v) for k, v in vehicle.damping.items()]
     for key, value in values:
-        _check_magnitude(path, key, value)
-
-
-def _check_magnitude(path: str, key: str, value: float) -> None:
-    if abs(value) > MAX_MAGNITUDE:
-        raise VehicleFileError(path, key, f"is {value:.6g} in SI units, beyond {MAX_MAGNITUDE:.0e}: no vessel "
-                               "has such a value (a 400 m ship's largest are about 1e13)",
-                               "check the value, its exponent and its units")
+        check_magnitude(path, key, value)
 
 
 def _read_added_mass(table: TableReader, units: str, rho: float, length: float | None) -> dict[str, float]:
@@ -649,86 +404,6 @@ def _canonical(name: str) -> str:
         return parse_added_mass(name).canonical
     except ValueError:
         return name
-
-
-def _read_thrusters(table: TableReader) -> Thrusters:
-    names = table.strings("names", "thruster names")
-    positions = np.array(table.matrix("positions", 3, "thruster positions r_i in body axes, m"))
-    directions = np.array(table.matrix("directions", 3, "thrust directions e_i in body axes"))
-    if not (len(names) == len(positions) == len(directions)):
-        raise table.fail("positions", f"{len(names)} names, {len(positions)} positions and "
-                         f"{len(directions)} directions", "give one position and direction per name")
-    norms = np.linalg.norm(directions, axis=1)
-    bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-3)
-    if bad.size:
-        raise table.fail("directions", f"row {bad[0]} ({names[bad[0]]}) has length {norms[bad[0]]:.4f}",
-                         "give unit vectors")
-    table.finish()
-    thrusters = Thrusters(names, positions, directions)
-    rank = np.linalg.matrix_rank(thrusters.allocation(), tol=1e-6)
-    if rank < 6:
-        raise table.fail("directions", f"the allocation matrix has rank {rank} < 6",
-                         "the paper's controller needs a fully actuated vehicle; check the layout")
-    return thrusters
-
-
-AXIS_NAMES = ("X", "Y", "Z", "K", "M", "N")
-
-
-def _per_actuator(table: TableReader, key: str, m: int, what: str, required: bool = True,
-                  nonnegative_only: bool = False) -> np.ndarray | None:
-    """One number for every actuator, or one per actuator (m of them), each > 0 (or >= 0)."""
-    raw = table.table.get(key)
-    if raw is None:
-        if required:
-            table.number(key, what)            # raises the missing-key error
-        return None
-    if isinstance(raw, list):
-        values = np.array(table.vector(key, m, what), dtype=float)
-    else:
-        values = np.full(m, table.number(key, what))
-    bad = np.flatnonzero(values < 0 if nonnegative_only else values <= 0)
-    if bad.size:
-        raise table.fail(key, f"entry {bad[0]} is {values[bad[0]]:g}; {what} must be "
-                         + (">= 0" if nonnegative_only else "> 0"), "give magnitudes (positive numbers)")
-    return values
-
-
-def _read_actuators(table: TableReader, thrusters: Thrusters | None) -> Actuators:
-    source = table.string("source", "where the limits come from")
-    if thrusters is not None:
-        if "axis_limits" in table.table:
-            raise table.fail("axis_limits", "is for vehicles without a [thrusters] layout",
-                             "give forward and reverse thrust limits per thruster instead")
-        m, names, kind = len(thrusters.names), thrusters.names, "thrusters"
-        forward = _per_actuator(table, "forward", m, "largest forward thrust, N")
-        reverse = _per_actuator(table, "reverse", m, "largest reverse thrust (magnitude), N")
-        stronger = table.boolean("reverse_above_forward", "accept reverse limits above the forward ones",
-                                 required=False)
-        worse = np.flatnonzero(reverse > forward)
-        if worse.size and not stronger:
-            k = int(worse[0])
-            raise table.fail("reverse", f"{names[k]}'s reverse limit {reverse[k]:g} N is above its forward limit "
-                             f"{forward[k]:g} N (a propeller is usually weaker in reverse)",
-                             "check both; if it really is stronger in reverse, add `reverse_above_forward = true`")
-    else:
-        if "forward" in table.table or "reverse" in table.table:
-            raise table.fail("forward", "needs a [thrusters] layout", "give axis_limits = [X, Y, Z, K, M, N] "
-                             "(N, N m) for a vehicle without one, or add [thrusters]")
-        m, names, kind = 6, AXIS_NAMES, "axes"
-        limits = _per_actuator(table, "axis_limits", 6, "largest force or moment per axis, N and N m")
-        forward = reverse = limits
-    time_constant = table.number("time_constant", "first-order lag of the actuators, s", required=False,
-                                 positive=True)
-    deadband = _per_actuator(table, "deadband", m, "deadband, N", required=False, nonnegative_only=True)
-    deadband = np.zeros(m) if deadband is None else deadband
-    if np.any(deadband >= np.minimum(forward, reverse)):
-        raise table.fail("deadband", "reaches an actuator's limit", "give a deadband below the limits")
-    table.finish()
-    for key, values in (("forward", forward), ("reverse", reverse), ("deadband", deadband)):
-        for k, v in enumerate(values):
-            _check_magnitude(table.path, f"actuators.{key}[{k}]", v)
-    return Actuators(kind, tuple(names), forward, reverse, time_constant, deadband, source)
 
 
 def _check_definite(vehicle: Vehicle, path: str) -> None:

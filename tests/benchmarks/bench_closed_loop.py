@@ -92,7 +92,7 @@ def baseline(c: dict, method: str) -> dict:
     noise = c["run"].U if scenario.disturbance.noise_intensity.any() else None
     ref = ReferenceClosedLoop(scenario.path, noise=noise)
     t = time.perf_counter()
-    x = ref.simulate(result.t, rtol=scenario.run.rtol, atol=scenario.run.atol, method=method)
+    x = ref.simulate(result.t, rtol=scenario.simulation.rtol, atol=scenario.simulation.atol, method=method)
     seconds = time.perf_counter() - t
     x0 = ref.x0()
     calls = 2000
@@ -109,7 +109,7 @@ def baseline(c: dict, method: str) -> dict:
 
 def report(name: str, c: dict, b: dict | None, numpy_method: str) -> None:
     r, run = c["result"], c["run"]
-    print(f"== {name}: {r.t[-1]:g} s, rtol {c['scenario'].run.rtol:g}; method "
+    print(f"== {name}: {r.t[-1]:g} s, rtol {c['scenario'].simulation.rtol:g}; method "
           + ", ".join(f"{ch['method']} from t = {ch['t']:g} s ({ch['reason']})" for ch in run.choices))
     print(f"   whole simulate():  median {c['whole'][0] * 1e3:7.1f} ms, min {c['whole'][1] * 1e3:7.1f} ms")
     print(f"   integration alone: median {c['integration'][0] * 1e3:7.1f} ms, min {c['integration'][1] * 1e3:7.1f} ms;"

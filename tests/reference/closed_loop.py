@@ -63,6 +63,13 @@ def _with_value(vehicle, name, value):
     return out
 
 
+def _short_way(d):
+    """A pose difference with its yaw wrapped into (-pi, pi]: the heading error is the smallest signed angle."""
+    out = np.array(d, float)
+    out[5] = np.arctan2(np.sin(out[5]), np.cos(out[5]))
+    return out
+
+
 class ReferenceClosedLoop:
     """RHS and outputs of a scenario's closed loop, from the files alone.
 
@@ -108,11 +115,15 @@ class ReferenceClosedLoop:
         massless.damping = [(r, m, 0.0, w) for r, m, _, w in zero.damping if w in self.adapted]
         self.model_unit = [FossenNumpy(_with_value(massless, a, 1.0), cross_flow=False) for a in self.adapted]
         self.model_nominal = FossenNumpy(model, cross_flow=False)
-        c = doc["controller"]
+        self._read_controller(doc["controller"])
+        self._read_environment(doc, noise)
+
+    def _read_controller(self, c):
+        """The law's gains and initial estimates, as the scenario gives them."""
         self.law = c["law"]
         K = np.asarray(c["K"], float)
         self.K = np.diag(K) if K.ndim == 1 else K
-        p = len(self.adapted)
+        p = self.p = len(self.adapted)
         G = np.asarray(c["Gamma"], float)
         self.Gamma = np.diag(np.broadcast_to(G, (p,)).astype(float))
         self.gamma_alpha = c["gamma_alpha"]
@@ -127,7 +138,9 @@ class ReferenceClosedLoop:
         self.M0 = (self.M0 + self.M0.T) / 2
         self.theta0 = self.theta_nominal if c.get("theta_hat0", "nominal") == "nominal" else np.array(c["theta_hat0"])
         self.alpha0, self.beta0 = c.get("alpha_hat0", 0.0), c.get("beta_hat0", 0.0)
-        # Disturbance and current, smooth functions of time.
+
+    def _read_environment(self, doc, noise):
+        """Disturbance and current (smooth functions of time), the white noise, the reference, the start."""
         d = doc.get("disturbance", {})
         sn = d.get("sinusoid", {})
         self.bias = np.asarray(sn.get("bias", np.zeros(6)), float)
@@ -149,7 +162,6 @@ class ReferenceClosedLoop:
         ini = doc.get("initial", {})
         self.eta0 = np.r_[ini.get("position", [0, 0, 0]), np.deg2rad(ini.get("attitude_deg", [0, 0, 0]))]
         self.nu0 = np.asarray(ini.get("nu", np.zeros(6)), float)
-        self.p = p
 
     # ----------------------------------------------------------------- pieces
     def x0(self):
@@ -193,7 +205,7 @@ class ReferenceClosedLoop:
         ed, ed_dot, ed_ddot = x[14 + p:20 + p], x[20 + p:26 + p], x[26 + p:32 + p]
         Jm = J(eta)
         H0, zeta = self.regressor(eta, nu)
-        e, e_dot = ed - eta, ed_dot - Jm @ nu
+        e, e_dot = _short_way(ed - eta), ed_dot - Jm @ nu
         S_, S_r = e_dot + e, ed_ddot + e_dot
         c = self.delta * np.exp(-self.sigma * t)
         nS, nSr = np.linalg.norm(S_), np.linalg.norm(S_r)
@@ -233,7 +245,8 @@ class ReferenceClosedLoop:
         r = self.setpoint(t)
         I6 = np.eye(6)
         # Third-order reference filter, Fossen 2021 eq. 12.12.
-        ed_dddot = self.W**3 @ (r - ed) - (2 * self.Z + I6) @ self.W @ ed_ddot - (2 * self.Z + I6) @ self.W**2 @ ed_dot
+        ed_dddot = (self.W**3 @ _short_way(r - ed) - (2 * self.Z + I6) @ self.W @ ed_ddot
+                    - (2 * self.Z + I6) @ self.W**2 @ ed_dot)
         return np.concatenate([J(eta) @ nu, self.nu_dot(t, eta, nu, tau), th_dot, [a_dot, b_dot],
                                ed_dot, ed_ddot, ed_dddot])
 

@@ -121,7 +121,7 @@ def _values(sc, loop, code, v: Vehicle, rate: float, update: str) -> dict:
     p = np.concatenate([np.ravel(loop.p[p_layout.slice(b)]) for b in blocks])
     p_ref = np.concatenate([loop.p[p_layout.slice("ref.omega")], loop.p[p_layout.slice("ref.zeta")]])
     x_layout = loop.bundle.layout("x")
-    setpoint = segments(sc, time_grid(sc.run.duration, sc.run.output_step))[0].setpoint
+    setpoint = segments(sc, time_grid(sc.simulation.duration, sc.simulation.output_step))[0].setpoint
     return {"p": p, "p_ref": p_ref, "theta_hat0": x_layout.get(loop.x0, "theta_hat"),
             "alpha_hat0": float(x_layout.get(loop.x0, "alpha_hat")),
             "beta_hat0": float(x_layout.get(loop.x0, "beta_hat")), "eta0": sc.eta0, "setpoint": setpoint,
@@ -318,11 +318,11 @@ def check_sampled(folder: str | os.PathLike, scenario: str | os.PathLike | None 
     rate = float(man["rate_hz"])
     ref = simulate(sc, cache=cache)
     sil = simulate_sil(sc, ctl, rate, cache=cache)
-    common = np.arange(0, min(ref.t[-1], sil.t[-1]) + 1e-9, max(sc.run.output_step, 1.0 / rate))
-    a = np.round(common / sc.run.output_step).astype(int)
+    common = np.arange(0, min(ref.t[-1], sil.t[-1]) + 1e-9, max(sc.simulation.output_step, 1.0 / rate))
+    a = np.round(common / sc.simulation.output_step).astype(int)
     b = np.round(common * rate).astype(int)
     diff = np.abs(ref["eta"][:, a] - sil["eta"][:, b]).max(axis=1)
-    settle = min(20.0, 0.2 * sc.run.duration)
+    settle = min(20.0, 0.2 * sc.simulation.duration)
     after = lambda r: np.abs(r["e"][:, r.t >= settle]).max(axis=1)  # noqa: E731
     return {"rate_hz": rate, "status": sil.status, "message": sil.message, "largest_difference": diff,
             "error_after_settling": {"continuous": after(ref), "sil": after(sil)}, "continuous": ref, "sil": sil}

@@ -91,6 +91,15 @@ def header(p: str, n: int, n_p: int, n_act: int, law: dict, act: dict, declarati
     #define {P}_AB2 1            /* params.update: Adams-Bashforth 2 (second order, no extra evaluation) */
 
     {declarations}
+    """) + _prototypes(p) + _unindent("""\
+    #endif
+    """)
+
+
+def _prototypes(p: str) -> str:
+    """The header's function prototypes, each with what it does."""
+    P = p.upper()
+    return _unindent(f"""\
     /* The numbers of the scenario the package was exported from (gains, nominal model,
      * limits off, the recommended update scheme). Edit the fields after this call. */
     void {p}_params_default({p}_params* params);
@@ -115,7 +124,6 @@ def header(p: str, n: int, n_p: int, n_act: int, law: dict, act: dict, declarati
     /* The reference at the current time into out, then one RK4 step of dt. */
     int {p}_reference_step({p}_reference_filter* filter, {p}_real dt, {p}_reference* out);
 
-    #endif
     """)
 
 
@@ -133,7 +141,7 @@ def source(p: str, law_fn: dict, sizes: dict, pack: str) -> str:
     pack : str
         The C of ``pack`` (:func:`~auvrac.app.export.c_structs.pack_source`).
     """
-    return _prologue(p, sizes) + pack + "\n" + _step(p, law_fn, sizes) + _reference(p, sizes)
+    return _prologue(p, sizes) + pack + "\n" + _helpers(p) + "\n" + _step(p, law_fn, sizes) + _reference(p, sizes)
 
 
 def _prologue(p: str, sizes: dict) -> str:
@@ -167,7 +175,8 @@ def _prologue(p: str, sizes: dict) -> str:
     """)
 
 
-def _step(p: str, law_fn: dict, sizes: dict) -> str:
+def _helpers(p: str) -> str:
+    """``init``, the update of the estimates (Euler or AB2), the limits and the allocation."""
     P = p.upper()
     return textwrap.dedent(f"""\
     int {p}_init({p}_state* state, const {p}_params* params) {{
@@ -202,7 +211,13 @@ def _step(p: str, law_fn: dict, sizes: dict) -> str:
         }}
         return hit;
     }}
+    """)
 
+
+def _step(p: str, law_fn: dict, sizes: dict) -> str:
+    """``step``: the checks, the law, the limits and allocation, the estimates' update."""
+    P = p.upper()
+    return textwrap.dedent(f"""\
     int {p}_step(const {p}_measurement* m, const {p}_reference* r, {p}_state* state,
                  const {p}_params* params, {p}_real dt, {p}_output* output) {{
         {p}_real tau[6], tau_eta[6], theta_dot[{P}_N_THETA], alpha_dot, beta_dot, v[{P}_N_P];

@@ -95,31 +95,10 @@ def _metrics(r: Result, settle: float) -> dict:
     }
 
 
-def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dict:
-    """Per-case metrics and the comparison with the paper's claims.
-
-    Parameters
-    ----------
-    results : dict of str to Result
-        runs by case name
-    scenarios : dict of str to Scenario
-        their scenarios
-    """
-    # the paper's cases set the settling time the summary states (each run's metrics use its own)
-    t_end = min((float(r.t[-1]) for name, r in results.items() if name in CASES or not set(CASES) & set(results)),
-                default=2 * SETTLE_TIME)                # no runs (the campaigns alone): the study's own
-    summary: dict = {"cases": {}, "settle_time_s": settle_time(t_end)}
-    for name, r in results.items():
-        m = _metrics(r, SETTLE_TIME)
-        sc = scenarios[name]
-        if np.any(sc.disturbance.noise_intensity > 0):
-            M_diag = np.array([np.diag(Mk) for Mk in r["M_eta"]]).mean(axis=0)
-            m["noise_rms_prediction"] = dict(zip(AXES, (noise_rms_prediction(sc, M_diag)
-                                                        * np.r_[np.ones(3), np.full(3, 180 / np.pi)]).tolist(),
-                                                 strict=True))
-        summary["cases"][name] = m
+def _case1_claims(summary: dict, scenarios: dict) -> list[str]:
+    """The paper's claims on Case I against what was measured (rho, regulation, added mass)."""
     c1, c03 = summary["cases"].get("case1-rho1"), summary["cases"].get("case1-rho0.3")
-    claims = []
+    claims: list[str] = []
     if c1 and c03:
         ratio = {a: c03["rms_error_after_settling"][a] / c1["rms_error_after_settling"][a] for a in AXES}
         summary["rho_rms_ratio"] = ratio
@@ -146,6 +125,12 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
             "(zero to round-off). "
             "A regulation task excites the regressor only during the transient: without persistent "
             "excitation adaptive laws make the error small, not the estimates right.")
+    return claims
+
+
+def _case2_claims(summary: dict, scenarios: dict) -> list[str]:
+    """The paper's claims on Case II against what was measured (regulation, convergence)."""
+    claims: list[str] = []
     c2 = summary["cases"].get("case2")
     if c2:
         after = c2["max_abs_error_after_settling"]
@@ -160,6 +145,33 @@ def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dic
         claims.append(
             f"Paper: the parameters converge in Case II (Figs. 5, 6). Measured: {len(conv)} of Z_wdot, K_pdot, "
             f"N_rdot within {CONVERGED:.0%}; excitation ratio {c2['excitation']['ratio']:.2e}.")
+    return claims
+
+
+def summarize(results: dict[str, Result], scenarios: dict[str, Scenario]) -> dict:
+    """Per-case metrics and the comparison with the paper's claims.
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        runs by case name
+    scenarios : dict of str to Scenario
+        their scenarios
+    """
+    # the paper's cases set the settling time the summary states (each run's metrics use its own)
+    t_end = min((float(r.t[-1]) for name, r in results.items() if name in CASES or not set(CASES) & set(results)),
+                default=2 * SETTLE_TIME)                # no runs (the campaigns alone): the study's own
+    summary: dict = {"cases": {}, "settle_time_s": settle_time(t_end)}
+    for name, r in results.items():
+        m = _metrics(r, SETTLE_TIME)
+        sc = scenarios[name]
+        if np.any(sc.disturbance.noise_intensity > 0):
+            M_diag = np.array([np.diag(Mk) for Mk in r["M_eta"]]).mean(axis=0)
+            m["noise_rms_prediction"] = dict(zip(AXES, (noise_rms_prediction(sc, M_diag)
+                                                        * np.r_[np.ones(3), np.full(3, 180 / np.pi)]).tolist(),
+                                                 strict=True))
+        summary["cases"][name] = m
+    claims = _case1_claims(summary, scenarios) + _case2_claims(summary, scenarios)
     summary["comparison_with_paper"] = claims
     pe = {name: summary["cases"][name] for name in PE_CASES if name in results}
     if pe:

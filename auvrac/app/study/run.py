@@ -135,7 +135,7 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
         try:
             scenarios = {k: v.replace_run(duration=duration) for k, v in scenarios.items()}
         except ScenarioError as exc:
-            steps = sorted({v.run.output_step for v in scenarios.values()})
+            steps = sorted({v.simulation.output_step for v in scenarios.values()})
             raise BadInputError(f"a duration of {duration:g} s does not fit every run of the study: {exc.problem}",
                                 f"give a duration of at least {steps[-1]:g} s that is a multiple of "
                                 f"{', '.join(f'{s:g}' for s in steps)} s") from None
@@ -247,7 +247,7 @@ def _baseline_montecarlo(scenarios: dict, cache, log, workers: int | None = None
     out: dict = {"runs": min(BASELINE_MONTECARLO_RUNS, campaign.size), "laws": {}}
     # the campaign's base is case2 as read from its file (apply_overrides refuses one changed in code);
     # the draw first, then the study's run settings (a shortened study) and the law
-    draws = [dataclasses.replace(apply_overrides(campaign.base, campaign.overrides(k)), run=case2.run)
+    draws = [dataclasses.replace(apply_overrides(campaign.base, campaign.overrides(k)), simulation=case2.simulation)
              for k in range(out["runs"])]
     runs = simulate_many({(law, k): drawn if law == case2.controller.law else baseline_scenario(drawn, law)
                           for law in laws for k, drawn in enumerate(draws)}, cache, workers, run_errors)
