@@ -9,14 +9,18 @@ that the along-run check of the integrated inequality tests what was proved.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import sympy as sp
 
 from .claims import PlantSymbols, claimed_bound, lyapunov_function
-from .controllers import ControllerLaw
+from .controllers import ControllerLaw, Signals
+from .environment import Current
 from .functions import Let, Port
 from .layout_builder import matrix_symbols
-from .model import BodyModel
+from .model import BodyModel, EarthModel
 from .model_functions import ETA_UNITS, TAU_UNITS
+from .reference import Reference
 
 __all__ = ["RATES", "ACCELERATIONS", "col", "sym", "output_ports", "allocation_ports", "diagnostic_ports",
            "true_inertia", "lyapunov_ports"]
@@ -26,15 +30,42 @@ ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
 
 
 def col(name: str, k: int, **assumptions) -> sp.Matrix:
+    """A column of k real symbols ``name[i]`` (with extra assumptions).
+
+    Parameters
+    ----------
+    name : str
+    k : int
+    """
     return sp.Matrix([sp.Symbol(f"{name}[{i}]", real=True, **assumptions) for i in range(k)])
 
 
 def sym(name: str, **assumptions) -> sp.Symbol:
+    """A real symbol called ``name`` (a parameter block's entry).
+
+    Parameters
+    ----------
+    name : str
+    """
     return sp.Symbol(name, real=True, **assumptions)
 
 
-def output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators) -> tuple:
-    """The outputs a run records: forces, errors, reference, disturbance, current, the law's weights."""
+def output_ports(law: ControllerLaw, ref: Reference, cur: Current, bind: Callable, tau_plant: sp.Matrix,
+                 tau_sym: sp.Matrix, tau_eta_sym: sp.Matrix, d_sym: sp.Matrix, actuators: object | None) -> tuple:
+    """The outputs a run records: forces, errors, reference, disturbance, current, the law's weights.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    ref : Reference
+    cur : Current
+    bind : Callable
+    tau_plant : sp.Matrix
+    tau_sym : sp.Matrix
+    tau_eta_sym : sp.Matrix
+    d_sym : sp.Matrix
+    actuators : object | None
+    """
     sig = law.sig
     w_beta = law.dead_zone_beta if law.dead_zone_beta is not None else sp.S.One
     w_alpha = law.dead_zone_alpha if law.dead_zone_alpha is not None else sp.S.One
@@ -60,8 +91,15 @@ def output_ports(law: ControllerLaw, ref, cur, bind, tau_plant, tau_sym, tau_eta
     ))
 
 
-def allocation_ports(allocation, command: sp.Matrix, sat: sp.Expr) -> tuple:
-    """The outputs of the allocation: the commands, which actuators are at a limit, attainability."""
+def allocation_ports(allocation: object, command: sp.Matrix, sat: sp.Expr) -> tuple:
+    """The outputs of the allocation: the commands, which actuators are at a limit, attainability.
+
+    Parameters
+    ----------
+    allocation : object
+    command : sp.Matrix
+    sat : sp.Expr
+    """
     return (
         Port("command", command, "N (N m for moment axes)", "actuator commands (allocated, or held)"),
         Port("saturated", allocation.saturated, "-", "1 for an actuator whose command is at a limit"),
@@ -71,8 +109,19 @@ def allocation_ports(allocation, command: sp.Matrix, sat: sp.Expr) -> tuple:
     )
 
 
-def diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta) -> tuple:
-    """The diagnostic outputs: accelerations, the true M_eta and its rate, Delta (eq. 21), zeta."""
+def diagnostic_ports(sig: Signals, eta_dd: sp.Matrix, nu_dot_sym: sp.Matrix, M_eta_true: sp.Matrix,
+                     M_eta_dot_true: sp.Matrix, Delta: sp.Matrix) -> tuple:
+    """The diagnostic outputs: accelerations, the true M_eta and its rate, Delta (eq. 21), zeta.
+
+    Parameters
+    ----------
+    sig : Signals
+    eta_dd : sp.Matrix
+    nu_dot_sym : sp.Matrix
+    M_eta_true : sp.Matrix
+    M_eta_dot_true : sp.Matrix
+    Delta : sp.Matrix
+    """
     return (
         Port("eta_dd", eta_dd, ACCELERATIONS, "earth-frame acceleration"),
         Port("nu_dot", nu_dot_sym, ACCELERATIONS, "body acceleration"),
@@ -83,8 +132,18 @@ def diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
     )
 
 
-def true_inertia(plant_b: BodyModel, plant, M_plant: sp.Matrix, eta_dot: sp.Matrix, nu_dot: sp.Matrix):
-    """The plant's M_eta = J^-T M J^-1 in the earth frame, its rate along the motion, and eta_dd."""
+def true_inertia(plant_b: BodyModel, plant: EarthModel, M_plant: sp.Matrix, eta_dot: sp.Matrix,
+                 nu_dot: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """The plant's M_eta = J^-T M J^-1 in the earth frame, its rate along the motion, and eta_dd.
+
+    Parameters
+    ----------
+    plant_b : BodyModel
+    plant : EarthModel
+    M_plant : sp.Matrix
+    eta_dot : sp.Matrix
+    nu_dot : sp.Matrix
+    """
     J_inv, eta, nu = plant_b.J_inv, plant_b.eta, plant_b.nu
     M_eta_true = J_inv.T * M_plant * J_inv
     J_inv_dot = sp.zeros(6, 6)
@@ -94,10 +153,24 @@ def true_inertia(plant_b: BodyModel, plant, M_plant: sp.Matrix, eta_dot: sp.Matr
     return M_eta_true, M_eta_dot_true, plant_b.J * nu_dot + plant.J_dot * nu
 
 
-def lyapunov_ports(law: ControllerLaw, lets: tuple, bind, theta_true: sp.Matrix, eta_dd: sp.Matrix,
+def lyapunov_ports(law: ControllerLaw, lets: tuple, bind: Callable, theta_true: sp.Matrix, eta_dd: sp.Matrix,
                     M_eta_true: sp.Matrix, M_eta_dot_true: sp.Matrix, Delta: sp.Matrix, alpha: sp.Symbol,
                     beta: sp.Symbol) -> tuple[tuple, tuple]:
-    """V, the claimed bound and its terms, over the run's truths (the ports of ``{bundle}_lyapunov``)."""
+    """V, the claimed bound and its terms, over the run's truths (the ports of ``{bundle}_lyapunov``).
+
+    Parameters
+    ----------
+    law : ControllerLaw
+    lets : tuple
+    bind : Callable
+    theta_true : sp.Matrix
+    eta_dd : sp.Matrix
+    M_eta_true : sp.Matrix
+    M_eta_dot_true : sp.Matrix
+    Delta : sp.Matrix
+    alpha : sp.Symbol
+    beta : sp.Symbol
+    """
     sig = law.sig
     # Lyapunov function and claimed bound: the claim's plant symbols are the run's truths.
     M_Delta_sym = matrix_symbols("M_Delta", 6, 6)

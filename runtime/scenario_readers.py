@@ -74,6 +74,12 @@ def _theta0(c: TableReader) -> str | tuple[float, ...]:
 
 
 def read_controller(c: TableReader) -> ControllerSettings:
+    """The ``[controller]`` table: the law, K, Gamma, the scalar gains, the initial estimates.
+
+    Parameters
+    ----------
+    c : TableReader
+    """
     law = c.string("law", "control law", choices=tuple(LAWS))
     required = set(law_info(law).gains)
     gains = {g.key: c.number(g.key, g.description, positive=True, required=g.key in required)
@@ -113,6 +119,12 @@ def _weights(c: TableReader, key: str, n: int, what: str, required: bool) -> tup
 
 
 def read_uncertainty(u: TableReader | None) -> Uncertainty:
+    """The ``[uncertainty]`` table: per-coefficient scale factors and the inertia perturbation.
+
+    Parameters
+    ----------
+    u : TableReader or None
+    """
     if u is None:
         return Uncertainty({}, 0.0, 0)
     scale = {}
@@ -131,6 +143,12 @@ def read_uncertainty(u: TableReader | None) -> Uncertainty:
 
 
 def read_disturbance(d: TableReader | None) -> Disturbance:
+    """The ``[disturbance]`` tables: white noise, the biased sinusoid, the current.
+
+    Parameters
+    ----------
+    d : TableReader or None
+    """
     zero6 = np.zeros(6)
     if d is None:
         return Disturbance(zero6, 0, 0.0, zero6, zero6, 0.0, 0.0, np.zeros(3))
@@ -188,6 +206,13 @@ def _read_sines(r: TableReader, path: str) -> tuple[Sine, ...]:
 
 
 def read_reference(r: TableReader, path: str) -> Reference:
+    """The ``[reference]`` table: the filter, the set-points, the multi-sine.
+
+    Parameters
+    ----------
+    r : TableReader
+    path : str
+    """
     omega_r = _six(r, "omega", "filter bandwidth per axis, rad/s")
     zeta_r = _six(r, "zeta", "filter damping ratio per axis")
     if (omega_r <= 0).any() or (zeta_r <= 0).any():
@@ -212,6 +237,12 @@ def read_reference(r: TableReader, path: str) -> Reference:
 
 
 def read_initial(i: TableReader | None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``[initial]`` table: eta0 (m, rad) and nu0 (m/s, rad/s).
+
+    Parameters
+    ----------
+    i : TableReader or None
+    """
     if i is None:
         return np.zeros(6), np.zeros(6)
     eta0 = np.r_[i.vector("position", 3, "m", required=False) or (0, 0, 0),
@@ -222,6 +253,12 @@ def read_initial(i: TableReader | None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_run(s: TableReader) -> RunSettings:
+    """The ``[simulation]`` table: duration, output step, tolerances, step limit, pitch limit.
+
+    Parameters
+    ----------
+    s : TableReader
+    """
     run = RunSettings(
         duration=s.number("duration", "s", positive=True),
         output_step=s.number("output_step", "s", positive=True),

@@ -287,7 +287,19 @@ class Scenario:
 
 
 def check_run(run: RunSettings, path: str, dist: Disturbance, ref: Reference) -> None:
-    """Range checks of the run settings and of switching times against the output grid."""
+    """Range checks of the run settings and of switching times against the output grid.
+
+    Parameters
+    ----------
+    run : RunSettings
+    path : str
+        The scenario file, for the messages.
+    dist : Disturbance
+        Its onsets must lie on the output grid.
+    ref : Reference
+        Its set-point switches must lie on the output grid.
+    """
+
     def fail(key: str, problem: str, fix: str) -> ScenarioError:
         return ScenarioError(path, f"simulation.{key}", problem, fix)
 

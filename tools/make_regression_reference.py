@@ -68,7 +68,8 @@ def main() -> None:
         every = int(round(1.0 / scenario.simulation.output_step))
         np.savez_compressed(OUT / f"{name}.npz", t=run.t[:keep:every], x_run=run.y[:, :keep:every],
                             x_tight=tight.y[:, :keep:every], rtol=scenario.simulation.rtol,
-                            atol=scenario.simulation.atol, tight=TIGHT, state_names=np.array(run.state_names), commit=commit)
+                            atol=scenario.simulation.atol, tight=TIGHT, state_names=np.array(run.state_names),
+                            commit=commit)
         err = apart[:keep:every]
         print(f"{name}: {run.stats['nsteps']} steps; stored to t = {run.t[:keep:every][-1]:g} s; "
               f"|run - tight| <= {err.max():.1f} (rtol |x|max + atol)")
