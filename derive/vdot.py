@@ -9,7 +9,7 @@ Two derivations, which must agree (the verifier checks it at small sizes):
   eta_dd with coefficient row -lambda^T M_eta, and the plant gives
   M_eta eta_dd = F;
 - :func:`vdot_matrix_form`: the same derivative written with matrices, for
-  constant symmetric K, M0, Gamma (which the verifier checks the law's are):
+  constant symmetric K, M0, Gamma (which the verifier checks the law's are)::
 
       V_dot = e^T (K + K^T) e_dot + S^T (M_eta (eta_des_ddot + e_dot) - F) + 1/2 S^T M_Delta_dot S
               - alpha_tilde alpha_hat_dot / gamma_a - Theta_tilde^T sym(Gamma^-1) Theta_hat_dot

@@ -1,4 +1,4 @@
-"""The compute-bound Dask settings: their environment form is what Dask reads back, and the README shows it."""
+"""The compute-bound Dask settings: their environment form is what Dask reads back, and docs/campaigns.md shows it."""
 
 import doctest
 import json
@@ -11,7 +11,7 @@ from pathlib import Path
 from auvrac.runtime import dask_settings
 from auvrac.runtime.dask_settings import COMPUTE_BOUND, environment
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[1] / "docs" / "campaigns.md"
 
 
 def test_examples_run():

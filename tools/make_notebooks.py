@@ -6,6 +6,7 @@ so that a change to one is reviewed as a diff of Python strings.
 
 from __future__ import annotations
 
+import hashlib
 import sys
 from pathlib import Path
 
@@ -24,6 +25,8 @@ def main() -> None:
         for kind, text in cells:
             cell = nbformat.v4.new_markdown_cell(text.strip()) if kind == "md" else nbformat.v4.new_code_cell(
                 text.strip())
+            # the id is the cell's position and text, so that regenerating an unchanged notebook changes nothing
+            cell["id"] = hashlib.sha256(f"{name}/{len(nb.cells)}/{text}".encode()).hexdigest()[:8]
             nb.cells.append(cell)
         nbformat.write(nb, ROOT / f"{name}.ipynb")
         print("wrote", ROOT / f"{name}.ipynb")

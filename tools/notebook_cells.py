@@ -74,7 +74,7 @@ each printed erratum of the paper fails with its reason; a law of one's own is
 verified the same way.
 """),
     ("code", """
-from auvrac import verify
+from auvrac import verify, verify_as_printed
 
 
 def show(cert):
@@ -92,7 +92,7 @@ tau_s's sign: ||S||^2/rho) and, where it shows numerically, a counterexample
 re-checked inside the assumptions; for Gamma < 0, a point where V < 0.
 """),
     ("code", """
-for cert in verify("theorem1", as_printed=True, points=2000)[1:]:
+for cert in verify_as_printed("theorem1", points=2000)[1:]:
     failed = cert.failed_steps()
     print(f"{cert.errata[0]}: REJECTED by {', '.join(s.step for s in failed)}")
     print("   ", failed[0].detail[:240])

@@ -4,7 +4,7 @@ Glue around :mod:`auvrac.derive.verifier` (the proof obligations): a user's
 file loaded as theirs, registered laws verified in background processes with
 their certificates cached by a hash of everything that defines the verdict.
 The integrated inequalities along simulated runs are the study's
-(:mod:`auvrac.app.study.along_runs`), printed by the command line.
+(:mod:`auvrac.app.study.inequalities`), printed by the command line.
 """
 
 from __future__ import annotations

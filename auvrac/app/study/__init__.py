@@ -10,11 +10,11 @@ baselines (Fig. 9), persistent excitation (Fig. 11), the frequency response
 - :mod:`~auvrac.app.study.cases`: which scenarios, baselines and campaigns; the parts;
 - :mod:`~auvrac.app.study.measures`: what is measured of a run;
 - :mod:`~auvrac.app.study.summary`: the Markdown summary;
-- :mod:`~auvrac.app.study.along_runs`: the integrated inequalities along the runs;
+- :mod:`~auvrac.app.study.inequalities`: the integrated inequalities along the runs;
 - :mod:`~auvrac.app.study.run`: the reproduction itself.
 """
 
-from .along_runs import along_runs
+from .inequalities import along_runs
 from .cases import (
     BASELINES,
     CASES,

@@ -27,7 +27,7 @@ from auvrac.runtime.integration import REACHED_END
 from auvrac.runtime.result import Result
 from auvrac.runtime.scenario import load_scenario
 
-from .along_runs import along_runs
+from .inequalities import along_runs
 from .cases import (
     AXES,
     BASELINE_CASES,
