@@ -14,7 +14,6 @@ baselines (Fig. 9), persistent excitation (Fig. 11), the frequency response
 - :mod:`~auvrac.app.study.run`: the reproduction itself.
 """
 
-from .inequalities import along_runs
 from .cases import (
     BASELINES,
     CASES,
@@ -29,6 +28,7 @@ from .cases import (
     baseline_scenario,
     study_parts,
 )
+from .inequalities import along_runs
 from .measures import baseline_verdicts, noise_rms_prediction, summarize
 from .run import Reproduction, reproduce
 

@@ -27,7 +27,6 @@ from auvrac.runtime.integration import REACHED_END
 from auvrac.runtime.result import Result
 from auvrac.runtime.scenario import load_scenario
 
-from .inequalities import along_runs
 from .cases import (
     AXES,
     BASELINE_CASES,
@@ -42,6 +41,7 @@ from .cases import (
     baseline_scenario,
     study_parts,
 )
+from .inequalities import along_runs
 from .measures import run_errors, run_metrics, summarize
 from .summary import summary_markdown, verifier_table
 
