@@ -276,8 +276,11 @@ def check_every_size(declared: Callable, slack: bool, seed: int = 0, sizes: tupl
     try:
         if workers > 1:
             import multiprocessing
+            import os
 
-            with multiprocessing.get_context("fork").Pool(workers) as pool:
+            from auvrac.core.processes import die_with_parent
+
+            with multiprocessing.get_context("fork").Pool(workers, die_with_parent, (os.getpid(),)) as pool:
                 results = pool.map(_check_sizes, chunks)
         else:
             results = [_check_sizes(chunks[0])]

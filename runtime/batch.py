@@ -19,6 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
 from auvrac.core.cores import worker_count
+from auvrac.core.processes import die_with_parent, kill_pool
 
 __all__ = ["simulate_many", "forked_map"]
 
@@ -59,8 +60,15 @@ def forked_map(function: Callable, items: Sequence, workers: int | None = None) 
     try:
         # fork: the workers start with this process's imports, loaded modules and _WORK; no thread
         # of this process is running here (the compilers' threads have finished)
-        with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-            return list(pool.map(_apply, range(len(items))))
+        pool = ProcessPoolExecutor(workers, mp_context=get_context("fork"), initializer=die_with_parent,
+                                   initargs=(os.getpid(),))
+        try:
+            values = list(pool.map(_apply, range(len(items))))
+        except BaseException:
+            kill_pool(pool)                   # Ctrl-C, SIGTERM: no worker runs on for nothing
+            raise
+        pool.shutdown(wait=True)
+        return values
     finally:
         _WORK = None
 

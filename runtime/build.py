@@ -23,7 +23,7 @@ import time
 import warnings
 from pathlib import Path
 
-from auvrac.core.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError
+from auvrac.core.errors import BuildError, CompilerNotFoundError, ForeignCodeError, OutputPathError, disk_full
 from auvrac.core.file_identity import KeptWhileUnchanged
 
 from .cache import bundle_lock, file_mode, library_dir
@@ -49,8 +49,36 @@ def _check_writable_folder(folder: Path) -> None:
         raise OutputPathError(f"cannot create {folder}: {exc.strerror}", "choose a writable location") from exc
 
 
+def _temporary(path: Path) -> tuple[int, str]:
+    """A temporary file beside ``path`` (same file system, so ``os.replace`` is atomic)."""
+    try:
+        return tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        full = disk_full(exc, str(path))
+        if full is not None:
+            raise full from None
+        raise OutputPathError(f"cannot write in {path.parent}: {exc.strerror}",
+                              "choose a writable location") from exc
+
+
+def _fill(fd: int, tmp: str, path: Path, data: bytes, executable: bool) -> None:
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.chmod(tmp, file_mode(executable))
+    except BaseException as exc:
+        Path(tmp).unlink(missing_ok=True)
+        full = disk_full(exc, str(path))
+        if full is not None:
+            raise full from None
+        raise
+
+
 def atomic_write_bytes(path: Path, data: bytes, executable: bool = False) -> None:
     """Write ``data`` to ``path`` atomically, with the user's umask.
+
+    A full disk raises :class:`~auvrac.core.errors.DiskFullError` and leaves ``path`` as it
+    was and no temporary behind.
 
     Parameters
     ----------
@@ -61,18 +89,39 @@ def atomic_write_bytes(path: Path, data: bytes, executable: bool = False) -> Non
     """
     path = Path(path)
     _check_writable_folder(path.parent)
+    fd, tmp = _temporary(path)
+    _fill(fd, tmp, path, data, executable)
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise OutputPathError(f"cannot write in {path.parent}: {exc.strerror}",
-                              "choose a writable location") from exc
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.chmod(tmp, file_mode(executable))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_many(files: dict[Path, bytes]) -> None:
+    """Write several files all or none: every one to a temporary first, then all renamed (in order).
+
+    Renaming needs no space, so a full disk while the temporaries are written leaves every
+    earlier file as it was (an older package whole) and no temporary behind.
+
+    Parameters
+    ----------
+    files : dict of Path to bytes
+        What to write where; renamed in this order (put a manifest last).
+    """
+    staged: list[tuple[str, Path]] = []
+    try:
+        for path, data in files.items():
+            path = Path(path)
+            _check_writable_folder(path.parent)
+            fd, tmp = _temporary(path)
+            staged.append((tmp, path))
+            _fill(fd, tmp, path, data, False)
+        for tmp, path in staged:
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp, _ in staged:
+            Path(tmp).unlink(missing_ok=True)
         raise
 
 

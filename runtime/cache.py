@@ -25,18 +25,24 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from auvrac.core.errors import OutputPathError
+from auvrac.core.names import check_path_text
+from auvrac.core.output_paths import make_folders
 
 __all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "bundle_lock", "file_mode"]
 
 
 def _usable_dir(path: Path, what: str) -> Path:
+    problem = check_path_text(str(path), what)
+    if problem:
+        raise OutputPathError(f"{str(path)[:60]}... ({what}) {problem}",
+                              "set AUVRAC_CACHE or pass --cache to a shorter path")
     if path.exists() and not path.is_dir():
         raise OutputPathError(f"{path} ({what}) is a file, not a folder",
                               "remove or rename it, or point AUVRAC_CACHE / --cache elsewhere")
     try:
-        path.mkdir(parents=True, exist_ok=True)
+        make_folders(path)
     except OSError as exc:
-        raise OutputPathError(f"cannot create {path} ({what}): {exc.strerror}",
+        raise OutputPathError(f"cannot create {str(path)[:200]} ({what}): {exc.strerror}",
                               "set AUVRAC_CACHE or pass --cache to a writable folder") from exc
     if not os.access(path, os.W_OK | os.X_OK):
         raise OutputPathError(f"{path} ({what}) is not writable",

@@ -6,26 +6,27 @@ run only changes numbers. The code is generated before the campaign starts
 (``auvrac campaign`` does it), never inside a worker: a worker of a Dask
 cluster on another machine compiles the shipped sources into its own cache.
 
-Every finished run is written at once to ``DIR/runs/NNNNNN.json``, so a killed
-campaign loses only the runs in flight, and ``resume`` skips the ones done.
-A run that raises is a row with status :data:`ERROR` and the message; a run
-whose worker died is retried once, then recorded with :data:`LOST`. On Dask,
-runs travel in chunks of up to :data:`CHUNK` (the scheduler's latency per task
-is comparable with a run of Case II) that shrink towards the end
-(:func:`guided_chunks`), each retried as a chunk. The
-dataset (``DIR/NAME.nc``) has a ``run`` dimension with the factor values as
-coordinates (named by their keys in the ``key`` attribute).
+The output folder has one writer (:mod:`auvrac.core.output_lock`) and records
+what its rows belong to (:mod:`~auvrac.runtime.campaign_identity`). Every finished
+run is written at once to ``DIR/runs/NNNNNN.json`` with that identity, so a killed
+campaign loses only the runs in flight, and ``resume`` runs only what is missing,
+damaged, of another campaign, or lost with a worker. A run that raises is a row with
+status :data:`ERROR` and the message; a run whose worker died is retried once, then
+recorded with :data:`LOST`. Local workers die with the campaign
+(:mod:`~auvrac.runtime.campaign_pool`); on Dask every wait is bounded
+(:mod:`~auvrac.runtime.campaign_cluster`). The dataset (``DIR/NAME.nc``) has a ``run``
+dimension with the factor values as coordinates (named by their keys in the ``key``
+attribute); it is written only if the disk has room for it, and never half.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,18 +35,18 @@ import numpy as np
 if TYPE_CHECKING:
     import xarray as xr
 
+from auvrac.core.errors import DiskFullError, disk_full
+
 from .campaign_file import Campaign, apply_overrides, check_unchanged
+from .campaign_identity import campaign_identity, check_folder, write_manifest
 from .campaign_metrics import AXES, PER_AXIS, PER_PARAMETER, SCALARS, failed_metrics, run_metrics
 
-__all__ = ["run_campaign", "run_one", "ERROR", "LOST", "load_runs", "to_dataset"]
+__all__ = ["run_campaign", "run_one", "ERROR", "LOST", "load_runs", "to_dataset", "valid_row"]
 
 #: Status of a run that raised (its message is the exception's).
 ERROR = -10
 #: Status of a run whose worker died twice.
 LOST = -11
-
-#: Runs per Dask task at most (fewer when there are few runs per worker).
-CHUNK = 8
 
 _LOOPS: dict = {}
 
@@ -115,38 +116,9 @@ def load_runs(runs_dir: str | os.PathLike) -> dict[int, dict]:
         try:
             row = json.loads(path.read_text())
             rows[int(row["index"])] = row
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, TypeError):     # a kill's, a disk's or a hand's damage
             continue
     return rows
-
-
-def _tasks(campaign: Campaign, cache, settle_time, lyapunov, keep_every, n_parameters: int) -> list[dict]:
-    return [{"index": i, "base": campaign.base, "overrides": campaign.overrides(i), "cache": cache,
-             "settle_time": settle_time, "lyapunov": lyapunov, "n_parameters": n_parameters,
-             "keep_every": keep_every} for i in range(campaign.size)]
-
-
-def _local(tasks: list[dict], workers: int, on_row: Callable[[dict], None]) -> None:
-    """A process pool; a pool broken by a dying worker is replaced, its runs retried once."""
-    tries = {t["index"]: 0 for t in tasks}
-    pending = list(tasks)
-    while pending:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_one, t): t for t in pending}
-            pending = []
-            while futures:
-                done, _ = wait(futures, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    task = futures.pop(fut)
-                    try:
-                        on_row(fut.result())
-                    except BrokenProcessPool:
-                        tries[task["index"]] += 1
-                        if tries[task["index"]] > 1:
-                            on_row({**failed_metrics(task["n_parameters"], LOST, "its worker process died twice"),
-                                    "index": task["index"]})
-                        else:
-                            pending.append(task)
 
 
 def run_chunk(tasks: list[dict]) -> list[dict]:
@@ -161,67 +133,57 @@ def run_chunk(tasks: list[dict]) -> list[dict]:
     return [run_one(t) for t in tasks]
 
 
-def guided_chunks(tasks: list, workers: int, largest: int = CHUNK) -> list[list]:
-    """Chunks that shrink as the campaign proceeds (guided self-scheduling).
+def _lost_row(task: dict, message: str) -> dict:
+    return {**failed_metrics(task["n_parameters"], LOST, message), "index": task["index"]}
 
-    Each chunk takes 1/(2 workers) of the runs still unassigned, at most
-    ``largest`` and at least one, so the first chunks amortise the scheduler's
-    latency and the last are single runs: no worker idles while another
-    finishes a long chunk at the tail.
+
+def valid_row(row: object, identity: str, n_parameters: int) -> bool:
+    """Whether ``row`` is a complete row of the campaign of ``identity`` (a LOST row is not: it runs again).
 
     Parameters
     ----------
-    tasks : list
-    workers : int
-        Workers of the cluster (>= 1).
-    largest : int
-        Runs per chunk at most.
+    row : object
+        As read from ``runs/NNNNNN.json``.
+    identity : str
+        The campaign's identity (:func:`~auvrac.runtime.campaign_identity.campaign_identity`).
+    n_parameters : int
+        Adapted parameters (the length of the per-parameter metrics).
     """
-    out, i = [], 0
-    while i < len(tasks):
-        size = max(1, min(largest, (len(tasks) - i) // (2 * max(workers, 1))))
-        out.append(tasks[i:i + size])
-        i += size
-    return out
+    if not isinstance(row, dict) or row.get("identity") != identity or row.get("status") == LOST:
+        return False
+    try:
+        return (all(k in row for k in (*SCALARS, "message", "index")) and isinstance(row["message"], str)
+                and all(len(row[k]) == len(AXES) for k in PER_AXIS)
+                and all(len(row[k]) == n_parameters for k in PER_PARAMETER))
+    except TypeError:
+        return False
 
 
-def _dask(tasks: list[dict], client, on_row: Callable[[dict], None]) -> None:
-    from distributed import as_completed
+def _code_identity(loop) -> dict:
+    from auvrac import __version__
 
-    workers = max(1, len(client.scheduler_info().get("workers", {})))
-    chunks = guided_chunks(tasks, workers)
-    futures = client.map(run_chunk, chunks, pure=False, retries=1,
-                         key=[f"auvrac-runs-{c[0]['index']}-{c[-1]['index']}-{id(c)}" for c in chunks])
-    index = {f.key: c for f, c in zip(futures, chunks, strict=True)}
-    for fut in as_completed(futures):
-        chunk = index[fut.key]
-        try:
-            rows = fut.result()
-        except Exception as exc:                 # the worker died twice (Dask's retry spent)
-            rows = [{**failed_metrics(t["n_parameters"], LOST, f"lost on the cluster: {exc}"), "index": t["index"]}
-                    for t in chunk]
-        for row in rows:
-            on_row(row)
-        fut.release()
+    return {"closed_loop": loop.bundle.manifest["hash"], "model": loop.model.manifest["hash"], "auvrac": __version__}
 
 
 def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None = None, client: object | None = None,
                  resume: bool = False, cache: str | os.PathLike | None = None, settle_time: float = 20.0,
                  lyapunov: bool = True, keep_every: int = 0,
-                 progress: Callable[[int, int, int], None] | None = None) -> xr.Dataset:
+                 progress: Callable[[int, int, int], None] | None = None,
+                 log: Callable[[str], None] | None = None, worker_timeout: float = 60.0) -> xr.Dataset:
     """Run every run of ``campaign`` not yet done; return the campaign's dataset.
 
     Parameters
     ----------
     campaign : Campaign
     out : path
-        Folder: ``runs/`` (one JSON per finished run) and ``NAME.nc``.
+        Folder: ``campaign.json`` (the identity), ``runs/`` (one JSON per finished run), ``NAME.nc``.
     workers : int, optional
-        Local worker processes (default: the cores). Ignored with ``client``.
+        Local worker processes (default: the cores; at most the runs to do). Ignored with ``client``.
     client : dask.distributed.Client, optional
         Run on this cluster instead.
     resume : bool
-        Skip the runs already in ``out/runs`` (otherwise they must not exist).
+        Keep the runs already in ``out/runs`` that belong to this campaign (otherwise the folder
+        must hold no campaign).
     cache : path, optional
     settle_time : float
         s, for the "after settling" metrics.
@@ -231,43 +193,76 @@ def run_campaign(campaign: Campaign, out: str | os.PathLike, workers: int | None
         Keep trajectories (e, tau) decimated by this factor (0: none).
     progress : callable, optional
         ``progress(done, failed, total)`` after every run.
+    log : callable, optional
+        Told how many earlier rows are run again, and why.
+    worker_timeout : float
+        s a Dask cluster may be without workers before the campaign stops (exit 2).
 
     Returns
     -------
     xarray.Dataset
     """
-    out = Path(out)
-    runs_dir = out / "runs"
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    done = load_runs(runs_dir)
-    if done and not resume:
-        from auvrac.core.errors import OutputPathError
+    from auvrac.core.output_lock import hold_folder
 
-        raise OutputPathError(f"{runs_dir} already holds {len(done)} runs", "pass --resume to continue the "
-                              "campaign, or choose another --out")
+    from .campaign_pool import check_workers
+
+    n_workers = check_workers(workers) if client is None else 0
+    with hold_folder(out, f"campaign {campaign.name}"):
+        return _run_held(campaign, Path(out), n_workers, client, resume, cache,
+                         {"settle_time": settle_time, "lyapunov": lyapunov, "keep_every": keep_every},
+                         progress, log or (lambda message: None), worker_timeout)
+
+
+def _kept_rows(runs_dir: Path, identity: dict, resume: bool, out: Path, n_parameters: int, size: int,
+               log) -> dict:
+    """The rows of ``runs_dir`` this campaign keeps (after the folder is checked to be its own)."""
+    existing = load_runs(runs_dir)
+    files = sum(1 for _ in runs_dir.glob("*.json"))
+    check_folder(out, identity, resume, files > 0)
+    kept = {i: r for i, r in existing.items() if valid_row(r, identity["identity"], n_parameters) and i == r["index"]
+            and 0 <= i < size}
+    lost = sum(1 for r in existing.values() if isinstance(r, dict) and r.get("status") == LOST)
+    if files > len(kept):
+        log(f"running {files - len(kept)} earlier runs again ({lost} lost with their worker, "
+            f"{files - len(kept) - lost} damaged or not of this campaign)")
+    return kept
+
+
+def _run_held(campaign, out, n_workers, client, resume, cache, options, progress, log, worker_timeout):
+    from .build import remove_stale_temporaries
+    from .campaign_pool import guided_chunks, run_locally
     from .closed_loop import build_closed_loop
 
     check_unchanged(campaign.base)               # before any run: every run is built from its document
-    adapted = build_closed_loop(campaign.base, cache).adapted
-    tasks = [t for t in _tasks(campaign, cache, settle_time, lyapunov, keep_every, len(adapted))
-             if t["index"] not in done]
-    failed = sum(1 for r in done.values() if r["status"] != 0)
-    count = [len(done), failed]
+    loop = build_closed_loop(campaign.base, cache)
+    identity = campaign_identity(campaign, options, _code_identity(loop))
+    runs_dir = out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(runs_dir, older_than=0.0)     # the folder is ours: no other writer is alive
+    done = _kept_rows(runs_dir, identity, resume, out, len(loop.adapted), campaign.size, log)
+    write_manifest(out, identity, campaign.name, campaign.size)
+    tasks = [{"index": i, "base": campaign.base, "overrides": campaign.overrides(i), "cache": cache,
+              "n_parameters": len(loop.adapted), **options} for i in range(campaign.size) if i not in done]
+    count = [len(done), sum(1 for r in done.values() if r["status"] != 0)]
 
     def on_row(row: dict) -> None:
+        row = {**_jsonable(row), "identity": identity["identity"]}
         _write_row(runs_dir, row)
-        done[row["index"]] = _jsonable(row)
+        done[row["index"]] = row
         count[0] += 1
         count[1] += row["status"] != 0
         if progress is not None:
             progress(count[0], count[1], campaign.size)
 
-    if tasks:
-        if client is not None:
-            _dask(tasks, client, on_row)
-        else:
-            _local(tasks, max(1, workers or os.cpu_count() or 1), on_row)
-    ds = to_dataset(campaign, done, adapted)      # the rows read at the start and those written since
+    if tasks and client is not None:
+        from .campaign_cluster import run_on_cluster, scheduler_identity
+
+        workers = len(scheduler_identity(client.scheduler.address, 10.0).get("workers", {}))
+        run_on_cluster(guided_chunks(tasks, max(1, workers)), client, run_chunk, on_row, _lost_row, worker_timeout)
+    elif tasks:
+        run_locally(tasks, n_workers, run_one, on_row, _lost_row)
+    ds = to_dataset(campaign, done, loop.adapted)      # the rows read at the start and those written since
+    ds.attrs["identity"] = identity["identity"]
     _write_netcdf(ds, out / f"{campaign.name}.nc")
     return ds
 
@@ -332,6 +327,26 @@ def to_dataset(campaign: Campaign, rows: dict[int, dict], parameters: list[str])
 
 
 def _write_netcdf(ds, path: Path) -> None:
+    """Write ``ds`` to ``path`` whole or not at all: refused up front if the disk (or the file-size
+    limit) has no room for it, its temporary removed whatever happens."""
+    import resource
+
+    needed = int(ds.nbytes * 1.2) + (1 << 20)              # HDF5's metadata and chunk index
+    free = shutil.disk_usage(path.parent).free
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if needed > free or (limit != resource.RLIM_INFINITY and needed > limit):
+        room = free if needed > free else limit
+        raise DiskFullError(f"no room for the campaign's result {path} (about {needed / 1e6:.1f} MB, "
+                            f"{room / 1e6:.1f} MB left); the runs are kept in {path.parent / 'runs'}",
+                            "free space (or raise the quota or the file-size limit) and rerun with --resume, "
+                            "which only writes the result")
     tmp = path.with_name(f".{path.name}.tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, path)
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        full = disk_full(exc, f"the campaign's result {path}")
+        if full is not None:
+            raise full from None
+        raise

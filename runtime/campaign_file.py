@@ -37,14 +37,14 @@ import dataclasses
 import itertools
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from auvrac.core.errors import ScenarioError
-from auvrac.core.strict_toml import TableReader
+from auvrac.core.names import resolve_file
+from auvrac.core.strict_toml import TableReader, load_toml
 from auvrac.core.vehicle import parse_vehicle, vehicle_document, vehicle_path
 
 from .scenario import Scenario, load_scenario, parse_scenario
@@ -120,10 +120,7 @@ def campaign_path(name_or_path: str | os.PathLike) -> Path:
     ----------
     name_or_path : str | os.PathLike
     """
-    text = str(name_or_path)
-    if text.endswith(".toml") or os.sep in text:
-        return Path(text)
-    return _campaign_dir() / f"{text}.toml"
+    return resolve_file(name_or_path, _campaign_dir(), shipped_campaigns(), "campaign", ScenarioError)
 
 
 def load_campaign(name_or_path: str | os.PathLike) -> Campaign:
@@ -142,14 +139,7 @@ def load_campaign(name_or_path: str | os.PathLike) -> Campaign:
     name_or_path : str | os.PathLike
     """
     path = campaign_path(name_or_path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(str(path), "", "no such campaign file", "give a path or one of: "
-                            + ", ".join(shipped_campaigns())) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), "", f"is not valid TOML: {exc}", "fix the syntax") from None
-    return parse_campaign(doc, str(path))
+    return parse_campaign(load_toml(path, ScenarioError), str(path))
 
 
 def _bounds(f: TableReader) -> tuple[float, float]:

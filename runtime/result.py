@@ -22,7 +22,7 @@ import numpy as np
 
 from auvrac.core.errors import OutputPathError
 
-from .build import atomic_write, atomic_write_bytes
+from .build import atomic_write_many
 
 __all__ = ["Result", "STATUS", "NPZ_ARRAYS", "result_paths"]
 
@@ -171,15 +171,16 @@ class Result:
             raise RuntimeError(f"result lacks arrays {missing}")
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays)
-        atomic_write_bytes(paths["npz"], buffer.getvalue())
         meta = {**self.metadata, "status": self.status, "status_text": STATUS[self.status],
                 "message": self.message, "success": self.success, "stats": self.stats,
                 "failure": self.failure, "state_names": self.state_names,
                 "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
                 "csv_units": "t in s; eta and eta_des: x, y, z in m, angles in deg (columns *_deg); "
                              "tau and d: X, Y, Z in N, K, M, N in N m; alpha_hat in N m, beta_hat in N, V in J"}
-        atomic_write(paths["json"], json.dumps(meta, indent=1, default=_json_default) + "\n")
-        atomic_write(paths["csv"], self._csv())
+        # the three files together or none (a full disk leaves no half set and no temporary)
+        atomic_write_many({paths["npz"]: buffer.getvalue(),
+                           paths["json"]: (json.dumps(meta, indent=1, default=_json_default) + "\n").encode(),
+                           paths["csv"]: self._csv().encode()})
         return paths
 
     def _csv(self) -> str:

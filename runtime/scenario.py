@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from auvrac.core.errors import ScenarioError
+from auvrac.core.names import resolve_file
 from auvrac.core.strict_toml import TableReader, load_toml
 
 from .scenario_readers import (
@@ -68,15 +69,7 @@ def scenario_path(name_or_path: str | Path) -> Path:
     ----------
     name_or_path : str | Path
     """
-    path = Path(name_or_path)
-    if not (path.suffix == ".toml" or path.exists()):
-        path = _scenario_dir() / f"{name_or_path}.toml"
-        if not path.is_file():
-            raise ScenarioError(str(name_or_path), "", "is neither a file nor a shipped scenario",
-                                f"use one of {', '.join(shipped_scenarios())} or a path to a .toml file")
-    elif not path.exists():
-        raise ScenarioError(str(path), "", "does not exist", "give an existing scenario file")
-    return path
+    return resolve_file(name_or_path, _scenario_dir(), shipped_scenarios(), "scenario", ScenarioError)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -188,7 +188,7 @@ def test_bad_campaigns_fail_before_any_run(factor, words):
 def test_unreachable_scheduler_is_bad_input(small_file, cache_dir, tmp_path, capsys):
     code = main(["campaign", str(small_file), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
                  "--connect-timeout", "1", "--cache", str(cache_dir)])
-    assert code == 2 and "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert code == 2 and "no Dask scheduler answered at tcp://127.0.0.1:9" in capsys.readouterr().err
     assert not (tmp_path / "o" / "runs").exists() or not list((tmp_path / "o" / "runs").iterdir())
 
 
@@ -202,7 +202,7 @@ def test_summary_table_and_figures(local_result, capsys):
 
 @pytest.mark.parametrize("n, workers", [(0, 2), (1, 2), (7, 1), (60, 2), (200, 2), (201, 8)])
 def test_guided_chunks_cover_every_run_once_and_end_in_single_runs(n, workers):
-    from auvrac.runtime.campaign import CHUNK, guided_chunks
+    from auvrac.runtime.campaign_pool import CHUNK, guided_chunks
 
     chunks = guided_chunks(list(range(n)), workers)
     assert [t for c in chunks for t in c] == list(range(n))            # each run once, in order

@@ -42,7 +42,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
                  out: str | os.PathLike | None = None, workers: int | None = None,
                  scheduler: str | None = None, resume: bool = False, cache: str | os.PathLike | None = None,
                  keep_every: int = 0, lyapunov: bool = True, log: Callable[[str], None] | None = None,
-                 progress: bool = False, connect_timeout: float = 10.0) -> xr.Dataset:
+                 progress: bool = False, connect_timeout: float = 10.0, worker_timeout: float = 60.0) -> xr.Dataset:
     """Run a campaign: a shipped name, a ``.toml`` path or a loaded Campaign.
 
     Parameters
@@ -57,7 +57,11 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:port``); a client is opened on it.
     connect_timeout : float
-        s to wait for ``scheduler`` before giving up (a clear error, before any run).
+        s to wait for ``scheduler`` to answer, and again for its first worker (a clear error, before
+        any run).
+    worker_timeout : float
+        s the cluster may be without workers during the campaign before it stops (exit 2; the
+        finished runs are kept for ``resume``).
     resume : bool
         Skip the runs already in ``out``.
     cache : path, optional
@@ -85,6 +89,10 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     from auvrac.runtime.campaign import run_campaign as _run
     from auvrac.runtime.campaign_file import Campaign, load_campaign
 
+    if scheduler is not None:
+        from auvrac.runtime.campaign_cluster import check_address
+
+        check_address(scheduler)                 # before anything is loaded or generated
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
     ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,
                actuated=c.base.actuated)
@@ -92,19 +100,16 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     owned = None
     if client is None and scheduler is not None:
         try:
-            from distributed import Client
+            import distributed  # noqa: F401
         except ImportError:
             raise BadInputError("--scheduler needs Dask distributed", "pip install 'auvrac[campaign]'") from None
-        try:
-            owned = client = Client(scheduler, timeout=connect_timeout)
-        except (OSError, TimeoutError) as exc:
-            raise BadInputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
-                                "start one with `dask scheduler` (and workers with `dask worker ADDRESS`), "
-                                "or check the address") from None
+        from auvrac.runtime.campaign_cluster import open_client
+
+        owned = client = open_client(scheduler, connect_timeout)
     bar = _Bar(c.size, c.name) if progress else None
     try:
         ds = _run(c, out, workers=workers, client=client, resume=resume, cache=cache, lyapunov=lyapunov,
-                  keep_every=keep_every, progress=bar)
+                  keep_every=keep_every, progress=bar, log=log, worker_timeout=worker_timeout)
     finally:
         if bar is not None:
             bar.close()

@@ -16,17 +16,22 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import sys
+import threading
 import traceback
 import warnings
 from collections.abc import Sequence
 
-from auvrac.core.errors import AuvracError, BadInputError, StaleCodeError
+from auvrac.core.errors import AuvracError, BadInputError, StaleCodeError, disk_full
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
-           "EXIT_INTERNAL"]
+           "EXIT_INTERNAL", "EXIT_PIPE", "EXIT_TERMINATED", "Terminated"]
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_INTERNAL = 0, 1, 2, 130, 70
+#: A closed pipe (128 + SIGPIPE) and SIGTERM (128 + 15), as a shell reports them.
+EXIT_PIPE, EXIT_TERMINATED = 141, 143
 
 
 def _positive_int(text: str) -> int:
@@ -91,7 +96,10 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     for law in args.controller:
         law_info(law)
     if args.out:
-        check_output_folder(args.out, "folder for the sources")
+        from auvrac.runtime.cache import package_generated_dir
+
+        # the one folder inside the package that may be written: the shipped code's own, refreshed
+        check_output_folder(args.out, "folder for the sources", allowed=package_generated_dir())
     vehicles = [load_vehicle(name) for name in names]
     # --all: every shipped bundle, the committed closed loops included
     shipped = shipped_closed_loops() if args.all else []
@@ -255,7 +263,12 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from auvrac.core.output_paths import check_output_file
 
     if args.json:
+        from pathlib import Path
+
+        from auvrac.core.output_paths import check_not_overwriting
+
         check_output_file(args.json, "certificate file")
+        check_not_overwriting([Path(args.json)], args.overwrite, "the certificate file", "another --json")
     if args.runs:
         return _verify_runs(args.cache)
     if args.file:
@@ -317,8 +330,16 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         files = sorted(Path(args.summary).glob("*.nc"))
         if not files:
             raise BadInputError(f"{args.summary} holds no campaign result (*.nc)", "give the --out of a campaign")
-        with xr.open_dataset(files[0], engine="h5netcdf") as ds:
-            ds = ds.load()
+        try:
+            with xr.open_dataset(files[0], engine="h5netcdf") as ds:
+                ds = ds.load()
+        except (OSError, ValueError) as exc:
+            raise BadInputError(f"{files[0]} cannot be read as a campaign result ({type(exc).__name__}: "
+                                f"{str(exc)[:200]})", "rerun the campaign with --resume to write it again") from None
+        missing = [v for v in ("status", "message") if v not in ds] + ([] if "campaign" in ds.attrs else ["campaign"])
+        if missing:
+            raise BadInputError(f"{files[0]} is not an auvrac campaign's result (no {', '.join(missing)})",
+                                "give the --out folder of an auvrac campaign")
         print(summary_table(ds), end="")
         for f in summary_figures(ds, Path(args.summary) / "figures"):
             print(f"  figure: {f}")
@@ -331,11 +352,11 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     ds = run_campaign(args.campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
                             resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
                             lyapunov=not args.no_lyapunov, log=_stderr, progress=True,
-                            connect_timeout=args.connect_timeout)
+                            connect_timeout=args.connect_timeout, worker_timeout=args.worker_timeout)
     failed = int((ds["status"].values != 0).sum())
     print(f"{ds.attrs['campaign']}: {ds.sizes['run']} runs, {failed} failed or stopped early; "
           f"wrote {ds.attrs['written_to']}")
-    return EXIT_OK
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -418,6 +439,7 @@ def _add_verify(sub, law_names: list) -> None:
     ver.add_argument("--as-printed", action="store_true",
                      help="also check each printed erratum of the paper (each must be rejected)")
     ver.add_argument("--json", help="write the certificates as JSON")
+    ver.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
     ver.add_argument("--file", help="verify a controller declared in a Python file (declare(sig) -> law)")
     ver.add_argument("--runs", action="store_true",
                      help="check the integrated inequalities along the shipped runs and alpha for nps-auv2")
@@ -453,10 +475,13 @@ def _add_campaign(sub) -> None:
     """The ``campaign`` subcommand's arguments."""
     cam = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo on local cores or a Dask cluster")
     cam.add_argument("campaign", nargs="?", help="campaign file (.toml) or shipped name")
-    cam.add_argument("--workers", type=_positive_int, help="local worker processes (default: the cores)")
+    cam.add_argument("--workers", type=_positive_int, help="local worker processes (default: the cores; at most "
+                     "256, and never more than the runs to do)")
     cam.add_argument("--scheduler", help="a Dask scheduler's address, tcp://host:port (from `dask scheduler`)")
     cam.add_argument("--connect-timeout", type=_positive_float, default=10.0, metavar="S",
-                     help="seconds to wait for the scheduler (default 10)")
+                     help="seconds to wait for the scheduler to answer, and for its first worker (default 10)")
+    cam.add_argument("--worker-timeout", type=_positive_float, default=60.0, metavar="S",
+                     help="seconds the cluster may be without workers before the campaign stops (default 60)")
     cam.add_argument("--out", help="output folder (default campaigns/NAME)")
     cam.add_argument("--resume", action="store_true", help="skip the runs already done in --out")
     cam.add_argument("--keep-trajectories", type=_positive_int, metavar="K",
@@ -465,6 +490,61 @@ def _add_campaign(sub) -> None:
     cam.add_argument("--cache", help="cache folder for compiled libraries")
     cam.add_argument("--summary", metavar="DIR", help="print the table and draw the figures of a finished campaign")
     cam.set_defaults(run=_cmd_campaign)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that what Ctrl-C keeps is kept (exit 143)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: send what is left of stdout to /dev/null, so the exit is silent."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def _command_line(argv: Sequence[str] | None) -> str:
+    """The command line for a bug report, long arguments shortened."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    return " ".join(w if len(w) <= 200 else f"{w[:80]}...({len(w)} characters)" for w in words)
+
+
+def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    """``args.run(args)`` with every way it can end turned into an exit status and one message."""
+    def show_warning(message, category, filename, lineno, file=None, line=None):  # one line, no source echo
+        print(f"auvrac {args.command}: warning: {message}", file=sys.stderr)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = show_warning
+            return args.run(args)
+    except AuvracError as exc:
+        print(f"auvrac {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except Terminated:
+        print(f"auvrac {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print(f"auvrac {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:                           # `auvrac ... | head`: the reader has what it wanted
+        _quiet_stdout()
+        return EXIT_PIPE
+    except Exception as exc:
+        full = disk_full(exc, "the output")
+        if full is not None:
+            print(f"auvrac {args.command}: error: {full}", file=sys.stderr)
+            return full.exit_code
+        traceback.print_exc()                         # a bug: show it in full and ask for a report
+        print(f"auvrac {args.command}: internal error (a bug in auvrac). Please report it with the command "
+              f"line `auvrac {_command_line(argv)}` and the traceback above.", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -478,30 +558,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 success, 1 a check/verification/run failed, 2 bad input, 130 interrupted,
-        70 an internal error.
+        0 success, 1 a check/verification/run failed, 2 bad input or a bad environment (a full
+        disk, an unreachable cluster), 130 interrupted, 141 a closed pipe, 143 terminated
+        (SIGTERM), 70 an internal error.
     """
     args = build_parser().parse_args(argv)
-
-    def show_warning(message, category, filename, lineno, file=None, line=None):  # one line, no source echo
-        print(f"auvrac {args.command}: warning: {message}", file=sys.stderr)
-
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
-        with warnings.catch_warnings():
-            warnings.showwarning = show_warning
-            return args.run(args)
-    except AuvracError as exc:
-        print(f"auvrac {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        print(f"auvrac {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Exception:  # a bug: show it in full and ask for a report
-        traceback.print_exc()
-        print(f"auvrac {args.command}: internal error (a bug in auvrac). Please report it with the command "
-              f"line `auvrac {' '.join(sys.argv[1:] if argv is None else argv)}` and the traceback above.",
-              file=sys.stderr)
-        return EXIT_INTERNAL
+        return _run(args, argv)
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

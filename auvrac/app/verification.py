@@ -144,7 +144,9 @@ class PendingCertificates:
     def cancel(self) -> None:
         """Stop the background processes (nothing is stored for unfinished jobs)."""
         if self.pool is not None:
-            self.pool.shutdown(wait=True, cancel_futures=True)
+            from auvrac.core.processes import kill_pool
+
+            kill_pool(self.pool)
             self.pool = None
 
 
@@ -203,7 +205,10 @@ def start_certificates(jobs: list[tuple[str, tuple[str, ...]]], points: int, see
     folder = cache_dir(cache) / "certificates"
     folder.mkdir(parents=True, exist_ok=True)
     workers = worker_count(workers, len(jobs))
-    pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+    from auvrac.core.processes import die_with_parent
+
+    pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
+                                                  initializer=die_with_parent, initargs=(os.getpid(),))
     futures = [pool.submit(certificate_job, (name, tuple(errata), points, seed, str(folder)))
                for name, errata in jobs]
     return PendingCertificates(futures, pool)

@@ -20,15 +20,21 @@ ForeignCodeError        RuntimeError    generated files edited or damaged
 CompilerNotFoundError   RuntimeError    no C compiler
 BuildError              RuntimeError    the C compiler failed
 OutputPathError         RuntimeError    an output location that cannot be used
+DiskFullError           RuntimeError    no space or quota left (ENOSPC, EDQUOT, EFBIG)
+OutputLockedError       RuntimeError    an output folder another process is writing
+ClusterError            RuntimeError    a Dask scheduler unreachable, without workers, or lost
 RunFailedError          RuntimeError    a run that ended without a result
 ======================  ==============  =====================================
+
+Every error pickles with its fields (a Dask worker's error reaches the client whole).
 """
 
 from __future__ import annotations
 
 __all__ = ["AuvracError", "BadInputError", "VehicleFileError", "ScenarioError", "CampaignError",
            "UserCodeError", "ModelStructureError", "StaleCodeError", "ForeignCodeError",
-           "CompilerNotFoundError", "BuildError", "OutputPathError", "RunFailedError", "EXIT_CODES"]
+           "CompilerNotFoundError", "BuildError", "OutputPathError", "DiskFullError", "OutputLockedError",
+           "ClusterError", "RunFailedError", "EXIT_CODES", "DISK_FULL_ERRNOS", "disk_full"]
 
 
 class AuvracError(Exception):
@@ -67,6 +73,17 @@ class AuvracError(Exception):
     def path(self) -> str:
         """The file (alias of :attr:`file`)."""
         return self.file
+
+    def __reduce__(self):
+        """Pickle by the fields, whatever the subclass's constructor takes."""
+        return _rebuild, (type(self), self.problem, self.fix, self.file, self.key)
+
+
+def _rebuild(cls: type, problem: str, fix: str, file: str, key: str) -> AuvracError:
+    """An error of class ``cls`` with these fields (what :meth:`AuvracError.__reduce__` pickles)."""
+    error = cls.__new__(cls)
+    AuvracError.__init__(error, problem, fix, file=file, key=key)
+    return error
 
 
 class BadInputError(AuvracError, ValueError):
@@ -136,6 +153,43 @@ class BuildError(AuvracError, RuntimeError):
 
 class OutputPathError(AuvracError, RuntimeError):
     """An output location is not usable (a file where a folder is needed, read-only, taken)."""
+
+
+class DiskFullError(OutputPathError):
+    """The disk or the quota is full (or a file-size limit reached): a bad environment, exit status 2."""
+
+
+class OutputLockedError(OutputPathError):
+    """Another process is writing into the same output folder; names it."""
+
+
+class ClusterError(AuvracError, RuntimeError):
+    """A Dask scheduler cannot be reached, has no workers, or was lost during a campaign."""
+
+
+#: The errno values of a full disk, a full quota and a file-size limit.
+DISK_FULL_ERRNOS = (28, 122, 27)        # ENOSPC, EDQUOT (Linux), EFBIG
+
+
+def disk_full(exc: BaseException, what: str) -> DiskFullError | None:
+    """``exc`` as a :class:`DiskFullError` if it is one of :data:`DISK_FULL_ERRNOS`, else None.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What a write raised.
+    what : str
+        What was being written, for the message.
+    """
+    import errno
+
+    codes = {errno.ENOSPC, errno.EFBIG, getattr(errno, "EDQUOT", 122)}
+    if isinstance(exc, OSError) and exc.errno in codes:
+        where = f" ({exc.filename})" if exc.filename else ""
+        return DiskFullError(f"no space left writing {what}{where}: {exc.strerror}",
+                             "free space (or raise the quota or the file-size limit), or write elsewhere; "
+                             "nothing incomplete was left behind")
+    return None
 
 
 class RunFailedError(AuvracError, RuntimeError):

@@ -13,8 +13,84 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import OutputPathError
+from .names import check_path_text
 
-__all__ = ["check_output_folder", "check_output_file", "check_not_overwriting"]
+__all__ = ["check_output_folder", "check_output_file", "check_not_overwriting", "make_folders", "package_folders",
+           "check_outside_package"]
+
+#: The import packages whose folders no output may be written into.
+_PACKAGES = ("auvrac", "auvrac.derive", "auvrac.runtime", "auvrac.generated")
+
+
+def package_folders() -> list[Path]:
+    """The installed folders of auvrac's import packages (in a development install, the checkout's)."""
+    import importlib.util
+
+    folders = []
+    for name in _PACKAGES:
+        spec = importlib.util.find_spec(name)
+        folders += [Path(p).resolve() for p in (spec.submodule_search_locations or [])] if spec else []
+    return folders
+
+
+def check_outside_package(path: str | os.PathLike, what: str, allowed: Path | None = None) -> None:
+    """Refuse an output location inside the installed package (its shipped files would be replaced).
+
+    Parameters
+    ----------
+    path : path
+        The output folder or file.
+    what : str
+        What it is for, for the message.
+    allowed : Path, optional
+        The one folder inside the package that may be written (``generate --out``'s refresh of
+        the shipped code, :mod:`auvrac.generated`).
+
+    Raises
+    ------
+    OutputPathError
+    """
+    target = Path(path).resolve()
+    if allowed is not None and target == allowed.resolve():
+        return
+    for folder in package_folders():
+        if target == folder or target.is_relative_to(folder):
+            raise OutputPathError(f"{path} ({what}) is inside the installed auvrac package ({folder}), whose "
+                                  "shipped files it would replace", "write it outside the package, e.g. --out ./out")
+
+
+def _check_text(path: Path, what: str) -> None:
+    problem = check_path_text(str(path), what)
+    if problem:
+        shown = str(path) if len(str(path)) <= 80 else f"{str(path)[:60]}...({len(str(path))} characters)"
+        raise OutputPathError(f"{shown} ({what}) {problem}", "give a shorter path")
+
+
+def make_folders(path: Path) -> list[Path]:
+    """Create ``path`` and its missing parents, without recursion (a path may have 2000 parts).
+
+    Parameters
+    ----------
+    path : Path
+        The folder.
+
+    Returns
+    -------
+    list of Path
+        The folders created, deepest first.
+    """
+    created = []
+    probe = path
+    while not probe.exists() and probe != probe.parent:
+        created.append(probe)
+        probe = probe.parent
+    for folder in reversed(created):
+        try:
+            folder.mkdir()
+        except FileExistsError:
+            if not folder.is_dir():
+                raise
+    return created
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -24,20 +100,25 @@ def _nearest_existing(path: Path) -> Path:
     return probe
 
 
-def check_output_folder(path: str | os.PathLike, what: str = "output folder") -> Path:
-    """Check that ``path`` is, or can become, a writable folder (nothing is left behind).
+def check_output_folder(path: str | os.PathLike, what: str = "output folder", allowed: Path | None = None) -> Path:
+    """Check that ``path`` is, or can become, a writable folder outside the package (nothing is left behind).
 
     Parameters
     ----------
     path : path
     what : str
         What the folder is for, for the message.
+    allowed : Path, optional
+        The one folder inside the installed package that may be written
+        (:func:`check_outside_package`).
 
     Raises
     ------
     OutputPathError
     """
     folder = Path(path)
+    _check_text(folder, what)
+    check_outside_package(folder, what, allowed)
     if folder.exists() and not folder.is_dir():
         raise OutputPathError(f"{folder} ({what}) is a file, not a folder",
                               "give a folder, or remove or rename the file")
@@ -59,13 +140,8 @@ def _probe(folder: Path, what: str) -> None:
     only writing does.
     """
     created = []
-    probe = folder
-    while not probe.exists():
-        created.append(probe)
-        probe = probe.parent
     try:
-        for path in reversed(created):
-            path.mkdir()
+        created = make_folders(folder)
         fd, name = tempfile.mkstemp(dir=folder, prefix=".auvrac-probe-")
         os.close(fd)
         os.unlink(name)
@@ -94,6 +170,7 @@ def check_output_file(path: str | os.PathLike, what: str = "output file") -> Pat
     OutputPathError
     """
     file = Path(path)
+    _check_text(file, what)
     if file.is_dir():
         raise OutputPathError(f"{file} ({what}) is a folder", f"give a file name, e.g. {file / 'out.json'}")
     check_output_folder(file.parent if str(file.parent) else Path("."), f"folder of the {what}")
@@ -102,7 +179,8 @@ def check_output_file(path: str | os.PathLike, what: str = "output file") -> Pat
     return file
 
 
-def check_not_overwriting(paths: Iterable[Path], overwrite: bool, what: str = "results") -> None:
+def check_not_overwriting(paths: Iterable[Path], overwrite: bool, what: str = "results",
+                          elsewhere: str = "--out") -> None:
     """Refuse to overwrite existing files unless asked to.
 
     Parameters
@@ -110,6 +188,9 @@ def check_not_overwriting(paths: Iterable[Path], overwrite: bool, what: str = "r
     paths : iterable of Path
     overwrite : bool
     what : str
+        What the files are, for the message.
+    elsewhere : str
+        The option that writes elsewhere, for the message.
 
     Raises
     ------
@@ -118,5 +199,6 @@ def check_not_overwriting(paths: Iterable[Path], overwrite: bool, what: str = "r
     """
     existing = [str(p) for p in paths if Path(p).exists()]
     if existing and not overwrite:
-        raise OutputPathError(f"{what} {', '.join(existing)} exist already; nothing was overwritten",
-                              "pass --overwrite to replace them, or --out to write elsewhere")
+        verb = "exists" if len(existing) == 1 else "exist"
+        raise OutputPathError(f"{what} {', '.join(existing)} {verb} already; nothing was overwritten",
+                              f"pass --overwrite to replace, or {elsewhere} to write elsewhere")

@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["TableReader", "load_toml"]
+__all__ = ["TableReader", "load_toml", "nesting_depth", "MAX_DEPTH"]
 
 
 def load_toml(path: Path, error: Callable[..., Exception]) -> dict:
@@ -49,10 +49,42 @@ def load_toml(path: Path, error: Callable[..., Exception]) -> dict:
         raise error(str(path), "", f"is not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line})",
                     "save the file as UTF-8 (TOML files must be UTF-8)") from exc
     try:
-        return tomllib.loads(text)
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(str(path), "", f"is not valid TOML ({exc})",
                     "correct the syntax at the line and column given") from exc
+    except RecursionError:
+        raise error(str(path), "", "nests arrays or tables too deeply to be read",
+                    f"no auvrac file nests deeper than {MAX_DEPTH} levels") from None
+    if nesting_depth(document) > MAX_DEPTH:
+        raise error(str(path), "", f"nests arrays or tables more than {MAX_DEPTH} levels deep",
+                    f"no auvrac file nests deeper than {MAX_DEPTH} levels: check the brackets")
+    return document
+
+
+#: Levels of nested tables and arrays a file may have (the deepest auvrac key, a thruster's position, has 5).
+MAX_DEPTH = 16
+
+
+def nesting_depth(value: Any) -> int:
+    """Levels of nested dicts and lists in ``value`` (0 for a scalar), counted without recursion.
+
+    Parameters
+    ----------
+    value : any
+        A parsed TOML document or part of one.
+    """
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        children = item.values() if isinstance(item, dict) else item if isinstance(item, list) else None
+        if children is None:
+            deepest = max(deepest, depth)
+            continue
+        deepest = max(deepest, depth + 1)
+        if depth + 1 <= MAX_DEPTH:               # deeper than that is refused anyway
+            stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 class TableReader:

@@ -23,6 +23,7 @@ from auvrac.core.strict_toml import TableReader, load_toml
 
 from .actuator_blocks import read_actuators, read_thrusters
 from .errors import VehicleFileError
+from .names import resolve_file
 from .sname import AddedMassName, DampingName, parse_added_mass, parse_damping
 from .vehicle_types import (
     Actuators,
@@ -50,6 +51,8 @@ __all__ = [
 BALANCE_TOLERANCE = 0.01
 #: Relative |m g - W| / W above which the file is rejected.
 WEIGHT_TOLERANCE = 0.01
+#: Files an ``extends`` chain may hold below the first.
+MAX_EXTENDS = 16
 #: What a vehicle name may be: it names C functions ({name}_model_...) that CasADi accepts
 #: only as identifiers starting with a letter, without double underscores.
 NAME_PATTERN = re.compile(r"[A-Za-z](?:[A-Za-z0-9]|[-_](?=[A-Za-z0-9]))*")
@@ -67,7 +70,8 @@ def vehicle_path(name_or_path: str | Path) -> Path:
     Parameters
     ----------
     name_or_path : str or Path
-        ``"nps-auv2"`` (shipped) or a path to a ``.toml`` file.
+        ``"nps-auv2"`` (shipped) or a path to a ``.toml`` file; a shipped name wins over a
+        file or folder of that name in the current folder (:mod:`auvrac.core.names`).
 
     Returns
     -------
@@ -78,19 +82,8 @@ def vehicle_path(name_or_path: str | Path) -> Path:
     VehicleFileError
         If it is neither a shipped name nor an existing file.
     """
-    candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise VehicleFileError(str(candidate), "", "does not exist",
-                                   "give an existing file or a shipped name "
-                                   f"({', '.join(shipped_vehicles())})")
-        return candidate
-    folder = importlib.resources.files("auvrac").joinpath("vehicles")
-    shipped = folder.joinpath(f"{name_or_path}.toml")
-    if not shipped.is_file():
-        raise VehicleFileError(str(name_or_path), "", "is neither a file nor a shipped vehicle",
-                               f"use one of {', '.join(shipped_vehicles())} or a path to a .toml file")
-    return Path(str(shipped))
+    folder = Path(str(importlib.resources.files("auvrac").joinpath("vehicles")))
+    return resolve_file(name_or_path, folder, shipped_vehicles(), "vehicle", VehicleFileError)
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
@@ -170,6 +163,9 @@ def _extended(document: dict, path: Path, seen: tuple[Path, ...], read: list[Pat
                                "give a shipped vehicle name or a path to a vehicle file")
     if base_ref.endswith(".toml") and not Path(base_ref).is_absolute():
         base_ref = str(path.parent / base_ref)
+    if len(seen) >= MAX_EXTENDS:
+        raise VehicleFileError(str(path), "extends", f"is the {len(seen) + 1}th file of an extends chain",
+                               f"extend at most {MAX_EXTENDS} files deep: let a file nearer the root hold the data")
     base_path = vehicle_path(base_ref)
     if base_path.resolve() in (p.resolve() for p in (*seen, path)):
         raise VehicleFileError(str(path), "extends", f"{base_ref!r} extends this file again (a cycle)",

@@ -77,21 +77,33 @@ def closed_loop_bandwidth(M0: np.ndarray, K: np.ndarray, omega_ref: np.ndarray) 
     return float(max(s_modes.max(), 1.0, np.max(omega_ref)))
 
 
-def _check_out(out: Path, prefix: str, overwrite: bool) -> None:
-    """Refuse a folder inside the installed package, and a package's files that exist, unless ``overwrite``."""
-    import auvrac
+def _package_names(out: Path) -> set[str]:
+    """The files the manifest in ``out`` says are an earlier package's (none if it has no readable one)."""
+    import json
 
-    installed = Path(auvrac.__file__).resolve().parent
-    resolved = out.resolve()
-    if resolved == installed or installed in resolved.parents:
-        raise OutputPathError(f"{out} is inside the installed auvrac package ({installed})",
-                              "export into a folder of your own")
+    try:
+        manifest = json.loads((out / "manifest.json").read_text())
+        return {*manifest["files_sha256"], "manifest.json"}
+    except (OSError, ValueError, KeyError, TypeError):
+        return set()
+
+
+def _check_out(out: Path, prefix: str, overwrite: bool) -> None:
+    """Refuse a folder inside the installed package; a package's files that exist unless ``overwrite``;
+    and, even with it, files that are not an earlier package's (a Makefile or README of the user's)."""
+    from auvrac.core.output_paths import check_outside_package
+
+    check_outside_package(out, "folder for the exported package")
     if out.is_file():
         raise OutputPathError(f"{out} is a file", "give a folder for the package")
     existing = [name for name in package_files(prefix) if (out / name).exists()]
     if existing and not overwrite:
         raise OutputPathError(f"{out} already holds {', '.join(existing)}; nothing was written",
-                              "give another --out, or --overwrite to replace those files")
+                              "give another --out, or --overwrite to replace an earlier package's files")
+    foreign = [name for name in existing if name not in _package_names(out)]
+    if foreign:
+        raise OutputPathError(f"{out} holds {', '.join(foreign)}, which no earlier package there wrote; "
+                              "nothing was written", "export into a folder of its own (--out DIR/package)")
 
 
 def sampled_gain(loop: ClosedLoop, result: Result, rate: float, floor: bool) -> SampledCheck:
@@ -221,7 +233,11 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
     code = generate(law_bundle(v, info.name, prefix))
     provenance = {"vehicle_file": str(v.path), "vehicle_file_sha256": _file_sha(v.path),
                   "bandwidth_rad_s": bandwidth, "sampled_gain": dataclasses.asdict(check)}
-    return write_package(out, prefix, code, _values(sc, loop, code, v, rate, update), provenance)
+    from auvrac.core.output_lock import hold_folder
+
+    with hold_folder(out, f"export {prefix}"):
+        _check_out(out, prefix, overwrite)        # again: the folder may have changed while the loop ran
+        return write_package(out, prefix, code, _values(sc, loop, code, v, rate, update), provenance)
 
 
 def _allocation(vehicle: Vehicle) -> dict:

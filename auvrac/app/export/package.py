@@ -27,7 +27,7 @@ from auvrac import __version__
 from auvrac.core.errors import BadInputError
 from auvrac.core.exported import read_package, text_sha256
 from auvrac.core.layout import Layout
-from auvrac.runtime.build import atomic_write
+from auvrac.runtime.build import atomic_write_many
 
 if TYPE_CHECKING:
     from auvrac.derive.generate import GeneratedCode
@@ -126,7 +126,7 @@ def _texts(prefix: str, code, values: dict, provenance: dict) -> dict[str, str]:
 
 def write_package(out: str | os.PathLike, prefix: str, code: GeneratedCode, values: dict,
                   provenance: dict) -> list[Path]:
-    """Write the package into ``out`` (created); each file atomically, the manifest last.
+    """Write the package into ``out`` (created): all files or none, the manifest renamed last.
 
     Parameters
     ----------
@@ -149,11 +149,10 @@ def write_package(out: str | os.PathLike, prefix: str, code: GeneratedCode, valu
     texts = _texts(check_prefix(prefix), code, values, provenance)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in texts.items():           # manifest.json is the last: a partial package has none
-        atomic_write(out / name, text)
-        written.append(out / name)
-    return written
+    # every file staged first, then renamed, manifest.json last: a full disk leaves an older
+    # package whole, and a new one absent
+    atomic_write_many({out / name: text.encode("utf-8") for name, text in texts.items()})
+    return [out / name for name in texts]
 
 
 def check_package(folder: str | os.PathLike) -> dict:

@@ -121,10 +121,27 @@ def reproduce(out: str | os.PathLike = "reproduction", cache: str | os.PathLike 
     -------
     Reproduction
     """
+    from auvrac.core.output_lock import hold_folder
+
     log = log or (lambda s: None)
-    parts = study_parts(parts)
     final = Path(out)
     check_output_folder(final, "reproduction folder")
+    with hold_folder(final, "reproduction", beside=True):
+        _remove_abandoned(final, log)
+        return _reproduce_held(final, cache, duration, log, verify, workers, study_parts(parts))
+
+
+def _remove_abandoned(final: Path, log: Callable[[str], None]) -> None:
+    """Remove the staging folders a killed reproduction into ``final`` left (none is in use: we hold the lock)."""
+    abandoned = [*final.parent.glob(f".{final.name}.partial-*"), *final.parent.glob(f".{final.name}.old-*")]
+    for folder in abandoned:
+        shutil.rmtree(folder, ignore_errors=True)
+    if abandoned:
+        log(f"removed {len(abandoned)} folders a stopped reproduction left beside {final}")
+
+
+def _reproduce_held(final: Path, cache, duration, log, verify: bool, workers, parts) -> Reproduction:
+    """:func:`reproduce` once the output folder's lock is held."""
     if final.exists() and any(final.iterdir()) and not (final / "summary.json").is_file():
         raise OutputPathError(f"{final} exists, is not empty and is not an earlier reproduction",
                               "choose another --out or remove the folder")
