@@ -144,7 +144,7 @@ def _watch(client, address: str, since: float, worker_timeout: float, pending: i
     return since
 
 
-def run_on_cluster(chunks: list[list[dict]], client, run_chunk: Callable, on_row: Callable[[dict], None],
+def run_on_cluster(chunks: list[list[dict]], client: object, run_chunk: Callable, on_row: Callable[[dict], None],
                    lost_row: Callable[[dict, str], dict], worker_timeout: float = 60.0) -> None:
     """Run ``chunks`` with ``run_chunk`` on the cluster of ``client``; every finished row goes to ``on_row``.
 

@@ -24,10 +24,14 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from auvrac.core.errors import OutputPathError
+
+if TYPE_CHECKING:
+    from .campaign_file import Campaign
 
 __all__ = ["campaign_identity", "check_folder", "write_manifest", "MANIFEST", "PART_NAMES"]
 
@@ -41,7 +45,7 @@ def _digest(value) -> str:
     return hashlib.sha256(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def campaign_identity(campaign, options: dict, code: dict) -> dict:
+def campaign_identity(campaign: Campaign, options: dict, code: dict) -> dict:
     """The identity of ``campaign`` run with ``options`` by ``code``: ``{"identity", "parts"}``.
 
     Parameters
