@@ -160,7 +160,11 @@ def _design_values(f: TableReader, design: str, n_random: int, rng_seed: int) ->
         return np.array(values, float)
     if design == "grid":
         low, high = f.number("low", "lowest value"), f.number("high", "highest value")
-        points = int(f.number("points", "number of grid points", positive=True))
+        points = f.number("points", "number of grid points", positive=True)
+        if points != int(points) or points > MAX_RUNS:
+            raise f.fail("points", f"must be a whole number from 1 to {MAX_RUNS:,}, got {points:g}",
+                         f"a campaign has at most {MAX_RUNS:,} runs")
+        points = int(points)
         log = bool(f.boolean("log", "log-spaced", required=False))
         if log and (low <= 0 or high <= 0):
             raise f.fail("low", "a log-spaced grid needs positive low and high", "give positive bounds")

@@ -22,50 +22,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fault_tools import cli, digest, edited, scenario  # noqa: F401
 
 from auvrac.core.vehicle import vehicle_path
-from auvrac.runtime.scenario import load_scenario, scenario_path
+from auvrac.runtime.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("compiled-loops")
 
 
-def cli(*args, cache=None, env=None, cwd=None, timeout=600, umask=None) -> subprocess.CompletedProcess:
-    """Run ``python -m auvrac ARGS``; the cache is AUVRAC_CACHE (the session's unless given)."""
-    full_env = dict(os.environ if env is None else env)
-    if cache is not None:
-        full_env["AUVRAC_CACHE"] = str(cache)
-    full_env.setdefault("PYTHONDONTWRITEBYTECODE", "1")
-    preexec = (lambda: os.umask(umask)) if umask is not None else None
-    return subprocess.run([sys.executable, "-m", "auvrac", *map(str, args)], capture_output=True, text=True,
-                          env=full_env, cwd=cwd, timeout=timeout, preexec_fn=preexec)
-
-
-def edited(source: Path, target: Path, **lines: str) -> Path:
-    """Copy a TOML file, replacing whole ``key = ...`` lines (the key's first occurrence)."""
-    text = source.read_text()
-    for key, value in lines.items():
-        key = key.replace("__", ".")
-        pattern = re.compile(rf"^{re.escape(key)} = .*$", re.MULTILINE)
-        if not pattern.search(text):
-            raise KeyError(f"{key} not in {source}")
-        text = pattern.sub(f"{key} = {value}".replace("\\", "\\\\"), text, count=1)
-    target.write_text(text)
-    return target
-
-
-def scenario(tmp_path, base="case2", file_name=None, **lines) -> Path:
-    """A shipped scenario edited line by line (vehicle by shipped name, so it may live anywhere)."""
-    name = file_name or lines.get("name", f'"{base}"').strip('"')
-    return edited(Path(scenario_path(base)), tmp_path / f"{name}.toml", **lines)
-
-
 def libraries(cache: Path) -> list[Path]:
     return sorted((cache / "lib").glob("*.so")) if (cache / "lib").is_dir() else []
-
-
-def digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 @pytest.fixture(scope="module")

@@ -166,7 +166,7 @@ def test_extends_merges_tables_and_keeps_the_rest_of_the_base(tmp_path):
     ('extends = "bluerov2-heavy"\nname = "a-rov"\n', "description", "missing"),
     ('extends = 3\nname = "a-rov"\ndescription = "x"\n', "extends", "must be a string"),
     ('extends = "variant.toml"\nname = "a-rov"\ndescription = "x"\n', "extends", "cycle"),
-    ('extends = "no-such-vehicle"\nname = "a-rov"\ndescription = "x"\n', "", "neither a file nor a shipped"),
+    ('extends = "no-such-vehicle"\nname = "a-rov"\ndescription = "x"\n', "", "neither a shipped vehicle nor a file"),
 ])
 def test_bad_extends_names_key_and_fix(tmp_path, text, key, words):
     with pytest.raises(VehicleFileError) as info:

@@ -6,8 +6,9 @@ With :mod:`auvrac.app.cli`, :mod:`auvrac.app.pipeline`, :mod:`auvrac.app.study` 
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,6 +37,24 @@ class _Bar:
 
     def close(self) -> None:
         self.bar.close()
+
+
+@contextlib.contextmanager
+def _quiet_dask() -> Iterator[None]:
+    """Dask's own log (its reconnection attempts and their tracebacks) off while our client runs:
+    a lost scheduler or worker is reported once, as a :class:`~auvrac.core.errors.ClusterError`."""
+    import logging
+
+    names = ["distributed", *(n for n in logging.root.manager.loggerDict if n.startswith("distributed."))]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def run_campaign(campaign: str | os.PathLike | object, client: object | None = None,
@@ -107,13 +126,16 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
 
         owned = client = open_client(scheduler, connect_timeout)
     bar = _Bar(c.size, c.name) if progress else None
+    quiet = _quiet_dask() if owned is not None else contextlib.nullcontext()
     try:
-        ds = _run(c, out, workers=workers, client=client, resume=resume, cache=cache, lyapunov=lyapunov,
-                  keep_every=keep_every, progress=bar, log=log, worker_timeout=worker_timeout)
+        with quiet:
+            ds = _run(c, out, workers=workers, client=client, resume=resume, cache=cache, lyapunov=lyapunov,
+                      keep_every=keep_every, progress=bar, log=log, worker_timeout=worker_timeout)
     finally:
         if bar is not None:
             bar.close()
         if owned is not None:
-            owned.close()
+            with _quiet_dask():
+                owned.close()
     ds.attrs["written_to"] = str(out / f"{c.name}.nc")
     return ds

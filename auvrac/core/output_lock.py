@@ -50,7 +50,8 @@ def hold_folder(folder: str | os.PathLike, what: str, beside: bool = False) -> I
         What is written there, for the message (``"campaign rho-sweep"``).
     beside : bool
         Keep the lock beside the folder (``.NAME.auvrac.lock`` in its parent), not in it: for
-        a folder that is replaced whole when the work is done (``auvrac reproduce``).
+        a folder that is replaced whole when the work is done (``auvrac reproduce``) or copied
+        whole elsewhere (``auvrac export``: the package goes to the vehicle as it is).
 
     Raises
     ------

@@ -57,9 +57,21 @@ def kill_pool(pool: object) -> None:
     if hasattr(pool, "terminate"):               # multiprocessing.Pool
         pool.terminate()
         return
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         try:
             process.kill()
         except (OSError, AttributeError):
+            pass
+    for process in processes:
+        process.join(5.0)
+    # A worker killed while sending a large result leaves half a message in the result pipe; the
+    # executor's thread would wait for the rest for ever (and the interpreter's exit with it). With
+    # the workers dead, closing our own copy of the pipe's writing end gives that thread an EOF.
+    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+    if writer is not None:
+        try:
+            writer.close()
+        except OSError:
             pass
     pool.shutdown(wait=False, cancel_futures=True)

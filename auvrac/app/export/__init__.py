@@ -235,7 +235,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
                   "bandwidth_rad_s": bandwidth, "sampled_gain": dataclasses.asdict(check)}
     from auvrac.core.output_lock import hold_folder
 
-    with hold_folder(out, f"export {prefix}"):
+    with hold_folder(out, f"export {prefix}", beside=True):   # the package folder holds the package only
         _check_out(out, prefix, overwrite)        # again: the folder may have changed while the loop ran
         return write_package(out, prefix, code, _values(sc, loop, code, v, rate, update), provenance)
 
