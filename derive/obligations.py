@@ -64,8 +64,9 @@ def well_formed(law: object, n: int, p: int) -> StepResult:
     if getattr(sig, "n", None) != n or getattr(sig, "p", None) != p:
         problems.append(f"it is declared for n={getattr(sig, 'n', '?')}, p={getattr(sig, 'p', '?')}, asked for "
                         f"n={n}, p={p}")
-    shapes = {"tau_eta": (getattr(law, "tau_eta", None), (n, 1)),
-              "Theta_hat_dot": (getattr(law, "Theta_hat_dot", None), (p, 1))}
+    # every matrix the declaration states, read by the verifier or not: its parts are the law as shown
+    shapes = {name: (getattr(law, name, None), (n, 1)) for name in ("tau_eta", "S", "S_r", "tau_a", "tau_s")}
+    shapes["Theta_hat_dot"] = (getattr(law, "Theta_hat_dot", None), (p, 1))
     for name, (m, shape) in shapes.items():
         if not isinstance(m, sp.MatrixBase) or m.shape != shape:
             problems.append(f"{name} has shape {getattr(m, 'shape', type(m).__name__)}, expected {shape}")
@@ -79,12 +80,13 @@ def well_formed(law: object, n: int, p: int) -> StepResult:
                 problems.append(f"{name} is {sp.sstr(value)[:60]}, not a finite real expression")
         except (sp.SympifyError, TypeError, ValueError):
             problems.append(f"{name} is a {type(value).__name__}, not an expression")
-    for name in ("tau_eta", "Theta_hat_dot"):
+    for name in shapes:
         m = getattr(law, name, None)
         if isinstance(m, sp.MatrixBase) and any(sp.sympify(e).has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I) for e in m):
             problems.append(f"{name} has an infinite, undefined or complex entry")
-    return StepResult("law well formed", not problems, "; ".join(problems) or "shapes of tau_eta and "
-                      "Theta_hat_dot match n and p; every output a finite real expression", "structure", "", size)
+    return StepResult("law well formed", not problems, "; ".join(problems) or "shapes of tau_eta (and its "
+                      "parts S, S_r, tau_a, tau_s) and Theta_hat_dot match n and p; every output a finite real "
+                      "expression", "structure", "", size)
 
 
 def implementable(law: ControllerLaw, plant: PlantSymbols, rebound: list[str]) -> tuple[StepResult, list[str]]:

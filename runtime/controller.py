@@ -183,6 +183,42 @@ class Controller:
         return {"status": int(status), "tau": np.array(out.tau[:]), "tau_eta": np.array(out.tau_eta[:]),
                 "thrust": np.array(out.thrust[:]), "saturated": bool(out.saturated)}
 
+    def reference_start(self, eta0, setpoint, omega=None, zeta=None) -> None:
+        """``PREFIX_reference_init``: the package's reference filter at rest at ``eta0``, heading for ``setpoint``.
+
+        Parameters
+        ----------
+        eta0, setpoint : array (6,)
+            Pose to start from and the set-point, m and rad.
+        omega, zeta : array (6,), optional
+            Bandwidth (rad/s) and damping ratio per axis (default: ``PREFIX_reference_params_default``,
+            the scenario's).
+        """
+        p = self.prefix
+        self.filter = self._types["reference_filter"]()
+        getattr(self._lib, f"{p}_reference_params_default")(ctypes.byref(self.filter))
+        if omega is not None:
+            self.filter.omega[:] = np.asarray(omega, float).tolist()
+        if zeta is not None:
+            self.filter.zeta[:] = np.asarray(zeta, float).tolist()
+        r6 = lambda v: (self._real * 6)(*np.asarray(v, float))  # noqa: E731
+        getattr(self._lib, f"{p}_reference_init")(ctypes.byref(self.filter), r6(eta0), r6(setpoint))
+
+    def reference_step(self, dt: float) -> dict:
+        """``PREFIX_reference_step``: the reference now, then the filter advances by ``dt`` (s, RK4).
+
+        Returns
+        -------
+        dict
+            ``status`` (0 ok), ``eta_des``, ``eta_des_dot``, ``eta_des_ddot`` (m, rad and their rates)
+            at the filter's state before the step.
+        """
+        out = self._types["reference"]()
+        status = getattr(self._lib, f"{self.prefix}_reference_step")(ctypes.byref(self.filter), self._real(dt),
+                                                                      ctypes.byref(out))
+        return {"status": int(status), "eta_des": np.array(out.eta_des[:]),
+                "eta_des_dot": np.array(out.eta_des_dot[:]), "eta_des_ddot": np.array(out.eta_des_ddot[:])}
+
     @property
     def theta_hat(self) -> np.ndarray:
         """Current estimates Theta_hat."""

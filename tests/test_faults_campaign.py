@@ -111,6 +111,7 @@ def test_resume_runs_again_foreign_damaged_and_lost_rows(finished, warm, tmp_pat
     done = cli("campaign", finished / "faulty.toml", "--out", out, "--resume", cache=warm)
     assert done.returncode == 0, done.stderr
     assert "running 3 earlier runs again (1 lost with their worker, 2 damaged or not of this campaign)" in done.stderr
+    assert "faulty: 4 runs, 0 failed or stopped early" in done.stdout          # the counts after the resume
     after = _rows(out)
     assert after[names[0]] == good
     for name in names[1:]:
@@ -159,6 +160,18 @@ def test_a_campaign_whose_runs_fail_exits_1_with_every_row_written(warm, tmp_pat
     assert "4 runs, 4 failed" in done.stdout
     with xr.open_dataset(tmp_path / "out" / "failing.nc", engine="h5netcdf") as ds:
         assert np.all(ds["status"].values != 0)
+    # resumed: the failed runs are results (the integrator's step limit), kept and counted, not run again
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "runs").glob("*.json")}
+    again = cli("campaign", path, "--out", tmp_path / "out", "--resume", cache=warm)
+    assert again.returncode == 1 and "4 runs, 4 failed" in again.stdout, again.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "runs").glob("*.json")} == stamps
+    # two rows removed: only they run, and the counts are of the whole campaign
+    for name in sorted(stamps)[:2]:
+        (tmp_path / "out" / "runs" / name).unlink()
+    again = cli("campaign", path, "--out", tmp_path / "out", "--resume", cache=warm)
+    assert again.returncode == 1 and "4 runs, 4 failed" in again.stdout, again.stderr
+    after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "runs").glob("*.json")}
+    assert after.keys() == stamps.keys() and [n for n in after if after[n] != stamps[n]] == sorted(stamps)[:2]
 
 
 # -- 10. workers die with their parent -----------------------------------------------------------------------

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvrac.core.errors import BadInputError
+from auvrac.core.output_paths import check_output_folder
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -116,6 +117,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,
                actuated=c.base.actuated)
     out = Path(out) if out is not None else Path("campaigns") / c.name
+    check_output_folder(out, "campaign folder")   # before a cluster is asked for anything
     owned = None
     if client is None and scheduler is not None:
         try:

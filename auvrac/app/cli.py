@@ -239,16 +239,10 @@ def _verify_runs(cache) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from auvrac.app.verification import verify_file, verify_laws, write_certificates
-    from auvrac.core.output_paths import check_output_file
+    from auvrac.app.verification import check_certificate_target, verify_file, verify_laws, write_certificates
 
     if args.json:
-        from pathlib import Path
-
-        from auvrac.core.output_paths import check_not_overwriting
-
-        check_output_file(args.json, "certificate file")
-        check_not_overwriting([Path(args.json)], args.overwrite, "the certificate file", "another --json")
+        check_certificate_target(args.json, args.overwrite, args.file)
     if args.runs:
         return _verify_runs(args.cache)
     if args.file:
@@ -298,41 +292,53 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK if report["status"] == 0 else EXIT_FAILED
 
 
-
-def _cmd_campaign(args: argparse.Namespace) -> int:
+def _campaign_summary(folder: str) -> int:
+    """``auvrac campaign --summary DIR``: the table and figures of a finished campaign."""
     from pathlib import Path
 
+    import xarray as xr
+
+    from auvrac.core.names import check_path_text, shown
+    from auvrac.runtime.campaign_summary import summary_figures, summary_table
+
+    problem = check_path_text(folder, "campaign")
+    if problem is not None:
+        raise BadInputError(f"{shown(folder)}: {problem}", "give the --out of a campaign")
+    try:
+        files = sorted(Path(folder).glob("*.nc"))
+    except OSError as exc:
+        raise BadInputError(f"{shown(folder)} cannot be read ({exc.strerror})",
+                            "give the --out of a campaign") from None
+    if not files:
+        raise BadInputError(f"{shown(folder)} holds no campaign result (*.nc)", "give the --out of a campaign")
+    try:
+        with xr.open_dataset(files[0], engine="h5netcdf") as ds:
+            ds = ds.load()
+    except (OSError, ValueError) as exc:
+        raise BadInputError(f"{files[0]} cannot be read as a campaign result ({type(exc).__name__}: "
+                            f"{str(exc)[:200]})", "rerun the campaign with --resume to write it again") from None
+    missing = [v for v in ("status", "message") if v not in ds] + ([] if "campaign" in ds.attrs else ["campaign"])
+    if missing:
+        raise BadInputError(f"{files[0]} is not an auvrac campaign's result (no {', '.join(missing)})",
+                            "give the --out folder of an auvrac campaign")
+    print(summary_table(ds), end="")
+    for f in summary_figures(ds, Path(folder) / "figures"):
+        print(f"  figure: {f}")
+    return EXIT_OK
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
     if args.summary:
-        import xarray as xr
-
-        from auvrac.runtime.campaign_summary import summary_figures, summary_table
-
-        files = sorted(Path(args.summary).glob("*.nc"))
-        if not files:
-            raise BadInputError(f"{args.summary} holds no campaign result (*.nc)", "give the --out of a campaign")
-        try:
-            with xr.open_dataset(files[0], engine="h5netcdf") as ds:
-                ds = ds.load()
-        except (OSError, ValueError) as exc:
-            raise BadInputError(f"{files[0]} cannot be read as a campaign result ({type(exc).__name__}: "
-                                f"{str(exc)[:200]})", "rerun the campaign with --resume to write it again") from None
-        missing = [v for v in ("status", "message") if v not in ds] + ([] if "campaign" in ds.attrs else ["campaign"])
-        if missing:
-            raise BadInputError(f"{files[0]} is not an auvrac campaign's result (no {', '.join(missing)})",
-                                "give the --out folder of an auvrac campaign")
-        print(summary_table(ds), end="")
-        for f in summary_figures(ds, Path(args.summary) / "figures"):
-            print(f"  figure: {f}")
-        return EXIT_OK
+        return _campaign_summary(args.summary)
     if not args.campaign:
         raise BadInputError("no campaign given", "give a campaign file or shipped name (case2-montecarlo, "
                             "rho-sweep), or --summary DIR")
     from auvrac.app.campaign import run_campaign
 
     ds = run_campaign(args.campaign, out=args.out, workers=args.workers, scheduler=args.scheduler,
-                            resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
-                            lyapunov=not args.no_lyapunov, log=_stderr, progress=True,
-                            connect_timeout=args.connect_timeout, worker_timeout=args.worker_timeout)
+                      resume=args.resume, cache=args.cache, keep_every=args.keep_trajectories or 0,
+                      lyapunov=not args.no_lyapunov, log=_stderr, progress=True,
+                      connect_timeout=args.connect_timeout, worker_timeout=args.worker_timeout)
     failed = int((ds["status"].values != 0).sum())
     print(f"{ds.attrs['campaign']}: {ds.sizes['run']} runs, {failed} failed or stopped early; "
           f"wrote {ds.attrs['written_to']}")

@@ -239,3 +239,42 @@ def write_certificates(path: str | os.PathLike, certificates: list[Certificate])
     from auvrac.runtime.build import atomic_write
 
     atomic_write(Path(path), json.dumps([c.to_dict() for c in certificates], indent=1) + "\n")
+
+
+def check_certificate_target(path: str | os.PathLike, overwrite: bool, law_file: str | os.PathLike | None) -> None:
+    """Refuse a ``--json`` target that is not free or an earlier certificate file, before any work.
+
+    Parameters
+    ----------
+    path : path
+        The certificate file to write.
+    overwrite : bool
+        Whether an earlier certificate file there may be replaced.
+    law_file : path, optional
+        The law file being verified (``--file``): never replaced, even with ``overwrite``.
+
+    Raises
+    ------
+    OutputPathError
+        If ``path`` is the law file, exists without ``overwrite``, or holds something
+        other than certificates.
+    """
+    from auvrac.core.errors import OutputPathError
+    from auvrac.core.output_paths import check_not_overwriting, check_output_file
+
+    target = check_output_file(path, "certificate file")
+    if law_file is not None and target.exists() and Path(law_file).exists() and target.samefile(law_file):
+        raise OutputPathError(f"{path} is the law file being verified; nothing was overwritten",
+                              "give the certificate another name, e.g. --json certificate.json")
+    check_not_overwriting([target], overwrite, "the certificate file", "another --json")
+    if not target.exists():
+        return
+    try:
+        earlier = json.loads(target.read_text())
+        ours = isinstance(earlier, list) and all(isinstance(c, dict) and {"law", "passed", "steps"} <= c.keys()
+                                                 for c in earlier)
+    except (OSError, ValueError):
+        ours = False
+    if not ours:
+        raise OutputPathError(f"{path} holds something other than auvrac certificates; nothing was overwritten",
+                              "give the certificate a file of its own (--json)")

@@ -47,6 +47,11 @@ def read_package(folder: str | os.PathLike) -> dict:
     ForeignCodeError
         If a file of the package is missing or differs from what was exported (edited, damaged).
     """
+    from auvrac.core.names import check_path_text, shown
+
+    problem = check_path_text(str(folder), "package")
+    if problem is not None:
+        raise BadInputError(f"{shown(folder)}: {problem}", "give the folder `auvrac export` wrote")
     path = Path(folder) / "manifest.json"
     try:
         manifest = json.loads(path.read_text())

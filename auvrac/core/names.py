@@ -21,7 +21,7 @@ import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-__all__ = ["resolve_file", "reads_as_path", "check_path_text", "MAX_PATH_CHARS", "MAX_COMPONENT_BYTES"]
+__all__ = ["resolve_file", "reads_as_path", "check_path_text", "shown", "MAX_PATH_CHARS", "MAX_COMPONENT_BYTES"]
 
 #: Characters of a path at most (Linux's PATH_MAX is 4096 bytes).
 MAX_PATH_CHARS = 4000
@@ -61,8 +61,9 @@ def check_path_text(text: str, what: str) -> str | None:
     return None
 
 
-def _shown(text: str) -> str:
+def shown(text: str | os.PathLike) -> str:
     """``text`` for a message: at most 80 characters."""
+    text = str(text)
     return text if len(text) <= 80 else f"{text[:60]}...({len(text)} characters)"
 
 
@@ -91,7 +92,7 @@ def resolve_file(name_or_path: str | os.PathLike, shipped_dir: Path, shipped: It
     names = ", ".join(shipped)
     problem = check_path_text(text, what)
     if problem:
-        raise error(_shown(text), "", problem, f"give a shipped {what} name ({names}) or a shorter path")
+        raise error(shown(text), "", problem, f"give a shipped {what} name ({names}) or a shorter path")
     try:
         if not reads_as_path(text):
             candidate = shipped_dir / f"{text}.toml"
@@ -99,7 +100,7 @@ def resolve_file(name_or_path: str | os.PathLike, shipped_dir: Path, shipped: It
                 return candidate
             if Path(text).is_file():
                 return Path(text)
-            raise error(_shown(text), "", f"is neither a shipped {what} nor a file",
+            raise error(shown(text), "", f"is neither a shipped {what} nor a file",
                         f"use one of {names}, or a path to a .toml file (./NAME for one in this folder)")
         path = Path(text).expanduser()
         if path.is_dir():
@@ -108,5 +109,5 @@ def resolve_file(name_or_path: str | os.PathLike, shipped_dir: Path, shipped: It
             raise error(text, "", "does not exist", f"give an existing file or a shipped {what} name ({names})")
         return path
     except OSError as exc:                           # ENAMETOOLONG, ELOOP, EACCES on a parent
-        raise error(_shown(text), "", f"cannot be looked up ({exc.strerror})",
+        raise error(shown(text), "", f"cannot be looked up ({exc.strerror})",
                     "check the path") from None

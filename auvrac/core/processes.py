@@ -4,7 +4,8 @@ Every pool auvrac starts (campaign runs, the study's runs, the verifier's laws a
 its genericity points) gives its workers :func:`die_with_parent` as initializer:
 Linux's ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` kills a worker the moment its parent
 dies, even by SIGKILL, and a watch on the parent's pid (once a second) does the same
-on any other system. Workers ignore Ctrl-C, which the parent handles: on any
+on any other system. Workers ignore Ctrl-C, which the parent handles, and die
+quietly of SIGTERM (a pool's way of stopping them): on any
 exception of its own it calls :func:`kill_pool` before re-raising, so nothing keeps
 running for a result no one will read.
 """
@@ -37,6 +38,7 @@ def die_with_parent(parent: int) -> None:
         The pid of the process that starts the pool (``os.getpid()`` there).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # a pool stops its workers with SIGTERM: quietly
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)

@@ -45,8 +45,17 @@ def load_user_module(path: str | Path, what: str = "a Python file that defines d
     UserCodeError
         If the file is missing or raises while it is imported (naming the line).
     """
+    from auvrac.core.names import check_path_text, shown
+
+    problem = check_path_text(str(path), "Python")
+    if problem is not None:
+        raise UserCodeError(problem, f"give {what}", file=shown(path))
     file = Path(path)
-    if not file.is_file():
+    try:
+        found = file.is_file()
+    except OSError as exc:
+        raise UserCodeError(f"cannot be read ({exc.strerror})", f"give {what}", file=shown(path)) from None
+    if not found:
         raise UserCodeError("no such file", f"give {what}", file=str(path))
     spec = importlib.util.spec_from_file_location(f"auvrac_user_{abs(hash(str(file.resolve())))}", file)
     if spec is None or spec.loader is None:
