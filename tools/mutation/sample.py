@@ -129,7 +129,9 @@ def run_sample(args) -> dict:
     if dirty:
         raise SystemExit(f"uncommitted changes in the library:\n{dirty}\ncommit or stash them first")
     session = init_session(cache)
-    population = [w for w in _work_items(session) if not _excluded(w.mutations[0].operator_name)]
+    wanted = tuple(f"{p.strip().rstrip('/')}/" for p in args.packages.split(","))
+    population = [w for w in _work_items(session) if not _excluded(w.mutations[0].operator_name)
+                  and str(Path(w.mutations[0].module_path)).startswith(wanted)]
     lines, durations = coverage_map(cache, args.remap)
     sample = random.Random(args.seed).sample(population, min(args.sample, len(population)))
     rows = []
@@ -256,6 +258,8 @@ def main() -> int:
     t.add_argument("--cache", default=str(ROOT / ".mutation-cache"))
     parser.add_argument("--sample", type=int, default=120, help="mutants to run (default 120)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
+    parser.add_argument("--packages", default=",".join(PACKAGES),
+                        help="sample mutants of these packages only, comma-separated (default: all three)")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="seconds of (measured) test time per mutant, fastest tests first (default 120); "
                              "a mutant no test in the budget kills counts as surviving")
