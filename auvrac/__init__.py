@@ -16,13 +16,14 @@ The facade, imported on first use (``import auvrac`` loads neither SymPy nor Cas
     vehicle = auvrac.load_vehicle("nps-auv2")               # a Vehicle
     loop = auvrac.closed_loop("case2")                     # a ClosedLoop, compiled if stale
     result = auvrac.simulate(loop)                         # a Result
+    again = auvrac.load_result("results/case2.nc")         # the Result a saved run holds
     cert = auvrac.verify("remark5")                        # a Certificate
     lin = auvrac.linearize(vehicle, [0, 0, 8, 0, 0, 0])    # a Linearization
 
 Nouns: ``Vehicle``, ``Scenario``, ``ClosedLoop``, ``Result``, ``Certificate``,
 ``Linearization`` and the errors (``AuvracError`` and its subclasses). Verbs:
 ``load_vehicle``, ``load_scenario``, ``derive_model``, ``generate``,
-``closed_loop``, ``simulate``, ``linearize``, ``verify``, ``verify_as_printed``,
+``closed_loop``, ``simulate``, ``load_result``, ``linearize``, ``verify``, ``verify_as_printed``,
 ``reproduce``, ``run_campaign``, ``export``.
 """
 
@@ -37,6 +38,7 @@ _WHERE = {
                                            "generate", "closed_loop", "simulate", "linearize", "Linearization",
                                            "verify", "verify_as_printed", "reproduce")},
     "run_campaign": "auvrac.app.campaign", "export": "auvrac.app.export",
+    "load_result": "auvrac.runtime.result_files",
     "Vehicle": "auvrac.core.vehicle", "Scenario": "auvrac.runtime.scenario", "ClosedLoop": "auvrac.runtime.closed_loop",
     "Result": "auvrac.runtime.result", "Certificate": "auvrac.derive.certificate",
     **{name: "auvrac.core.errors" for name in _ERRORS},

@@ -311,15 +311,19 @@ def to_dataset(campaign: Campaign, rows: dict[int, dict], parameters: list[str])
                 E[i, :, :n], T[i, :, :n] = tr["e"], tr["tau"]
                 if n == n_t:
                     tt = np.array(tr["t"])
-        data["e"] = xr.Variable(("run", "axis", "time"), E, {"units": "m, rad"})
-        data["tau"] = xr.Variable(("run", "axis", "time"), T, {"units": "N, N m"})
+        from .result_dataset import SIGNAL_UNITS
+
+        for name, values in (("e", E), ("tau", T)):       # the units and names of a single run's file
+            units, long_name = SIGNAL_UNITS[name]
+            data[name] = xr.Variable(("run", "axis", "time"), values, {"units": units, "long_name": long_name})
     coords = {"run": index, "axis": list(AXES)}
     if "trajectory" in first:
-        coords["time"] = tt
+        coords["time"] = xr.Variable(("time",), tt, {"units": "s", "long_name": "time since the run started"})
     coords["parameter"] = list(parameters)
     for key, values in campaign.values.items():
         coords[_coord_name(key)] = xr.Variable(("run",), values, {"key": key})
-    attrs = {"campaign": campaign.name, "description": campaign.description, "base": campaign.base.name,
+    attrs = {"Conventions": "CF-1.10", "angles": "rad",
+             "campaign": campaign.name, "description": campaign.description, "base": campaign.base.name,
              "campaign_file": json.dumps(campaign.document, default=str),
              "status_codes": "0 success; <0 integrator failure (-1), interrupted (-2), run raised (-10), "
                              "worker lost (-11); >0 stopped at a guard (see auvrac.runtime.result.STATUS)"}

@@ -45,7 +45,8 @@ def result_paths(directory: str | os.PathLike, stem: str) -> dict[str, Path]:
     stem : str
     """
     folder = Path(directory)
-    return {"npz": folder / f"{stem}.npz", "json": folder / f"{stem}.json", "csv": folder / f"{stem}.csv"}
+    return {"nc": folder / f"{stem}.nc", "npz": folder / f"{stem}.npz", "json": folder / f"{stem}.json",
+            "csv": folder / f"{stem}.csv"}
 
 
 @dataclass
@@ -136,7 +137,11 @@ class Result:
 
     def save(self, directory: str | os.PathLike, stem: str | None = None,
              overwrite: bool = False) -> dict[str, Path]:
-        """Write ``{stem}.npz``, ``{stem}.json`` and ``{stem}.csv`` atomically.
+        """Write ``{stem}.nc``, ``{stem}.npz``, ``{stem}.json`` and ``{stem}.csv`` atomically, all or none.
+
+        ``.nc`` is the result (:mod:`~auvrac.runtime.result_dataset`; :func:`auvrac.load_result`
+        reads it back exactly), ``.csv`` a flat export for spreadsheets; ``.npz`` and ``.json``
+        are the format of auvrac 0.3, kept for the readers written against it.
 
         Parameters
         ----------
@@ -150,7 +155,7 @@ class Result:
         Returns
         -------
         dict
-            ``{"npz": path, "json": path, "csv": path}``.
+            ``{"nc": path, "npz": path, "json": path, "csv": path}``.
 
         Raises
         ------
@@ -177,8 +182,14 @@ class Result:
                 "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
                 "csv_units": "t in s; eta and eta_des: x, y, z in m, angles in deg (columns *_deg); "
                              "tau and d: X, Y, Z in N, K, M, N in N m; alpha_hat in N m, beta_hat in N, V in J"}
-        # the three files together or none (a full disk leaves no half set and no temporary)
-        atomic_write_many({paths["npz"]: buffer.getvalue(),
+        from .result_dataset import to_dataset
+
+        dataset = io.BytesIO()
+        ds = to_dataset(self)
+        ds.to_netcdf(dataset, engine="h5netcdf",                      # compressed, lossless
+                     encoding={name: {"zlib": True, "complevel": 1} for name in ds.data_vars})
+        # the files together or none (a full disk leaves no half set and no temporary)
+        atomic_write_many({paths["nc"]: dataset.getvalue(), paths["npz"]: buffer.getvalue(),
                            paths["json"]: (json.dumps(meta, indent=1, default=_json_default) + "\n").encode(),
                            paths["csv"]: self._csv().encode()})
         return paths

@@ -156,16 +156,16 @@ def test_cli_simulate_writes_results(ensured, tmp_path, capsys):
     path = tmp_path / "short.toml"
     path.write_text(text)
     ensured(load_scenario(path))
-    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert main(["simulate", "--no-figures", str(path), "--out", str(tmp_path / "out")]) == 0
     out = capsys.readouterr()
     assert "reached the end time" in out.out and "simulating case2" in out.err
-    assert {p.suffix for p in (tmp_path / "out").iterdir()} == {".npz", ".json", ".csv"}
+    assert {p.suffix for p in (tmp_path / "out").iterdir()} == {".nc", ".npz", ".json", ".csv"}
 
 
 def test_cli_simulate_bad_scenario_exits_2(tmp_path, capsys):
     from auvrac.app.cli import main
 
-    assert main(["simulate", "no-such-scenario"]) == 2
+    assert main(["simulate", "--no-figures", "no-such-scenario"]) == 2
     assert "shipped scenario" in capsys.readouterr().err
 
 

@@ -86,7 +86,8 @@ def test_a_damaged_closed_loop_is_rebuilt_before_a_run(private_cache, tmp_path):
     shipped = json.loads((package_generated_dir() / "nps_auv2_remark5" / "manifest.json").read_text())["library"]
     [library] = [p for p in libraries(private_cache) if p.name == shipped]   # (the cache may hold older ones)
     DAMAGE["truncated"](library)
-    proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out", cache=private_cache)
+    proc = cli("simulate", "--no-figures", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out",
+               cache=private_cache)
     assert proc.returncode == 0, proc.stderr
     assert "not usable" in proc.stderr and "reached the end time" in proc.stdout
     assert (tmp_path / "out" / "case2.npz").exists()
@@ -107,7 +108,7 @@ def test_ctrl_c_stops_the_run_keeps_what_was_computed_and_exits_130(warm, tmp_pa
     # Case I with white noise takes ~1 s of wall time per 100 s here: 4000 s take a minute.
     path = scenario(tmp_path, "case1-rho1", name='"long"', duration="4000.0", output_step="0.1")
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "auvrac", "simulate", str(path), "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "auvrac", "simulate", "--no-figures", str(path), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "AUVRAC_CACHE": str(warm)})
     line = ""
@@ -150,7 +151,7 @@ def test_a_diverging_run_stops_at_the_first_output_past_a_limit(warm, tmp_path, 
 
     path = scenario(tmp_path, base, **lines)
     out = tmp_path / "out"
-    proc = cli("simulate", path, "--out", out)
+    proc = cli("simulate", "--no-figures", path, "--out", out)
     assert proc.returncode == 1, proc.stderr
     name = lines["name"].strip('"')
     meta = json.loads((out / f"{name}.json").read_text())
@@ -243,7 +244,8 @@ def test_without_a_compiler_the_runs_use_the_virtual_machine(tmp_path):
     empty_bin.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(empty_bin)}
     cache = tmp_path / "cache"
-    proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out", cache=cache, env=env)
+    proc = cli("simulate", "--no-figures", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out",
+               cache=cache, env=env)
     assert proc.returncode == 0, proc.stderr
     warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
     assert len(warnings) == 1, proc.stderr
@@ -261,13 +263,13 @@ def test_two_scenarios_of_the_same_name_do_not_overwrite_each_other(warm, tmp_pa
     first = scenario(tmp_path, file_name="first", duration="5.0")
     second = scenario(tmp_path, file_name="second", duration="10.0")
     out = tmp_path / "out"
-    assert cli("simulate", first, "--out", out).returncode == 0
+    assert cli("simulate", "--no-figures", first, "--out", out).returncode == 0
     kept = {p.name: digest(p) for p in out.iterdir()}
-    proc = cli("simulate", second, "--out", out)
+    proc = cli("simulate", "--no-figures", second, "--out", out)
     assert proc.returncode == 2 and "exist already" in proc.stderr and "--overwrite" in proc.stderr
     assert "simulating" not in proc.stderr                              # refused before the run
     assert {p.name: digest(p) for p in out.iterdir()} == kept
-    assert cli("simulate", second, "--out", out, "--overwrite").returncode == 0
+    assert cli("simulate", "--no-figures", second, "--out", out, "--overwrite").returncode == 0
     assert np.load(out / "case2.npz")["t"][-1] == pytest.approx(10.0)
 
 
@@ -279,7 +281,8 @@ def test_bad_manifests_in_the_cache_are_skipped(private_cache, tmp_path):
                          ("nps_auv2_model", "[1, 2]")):
         (private_cache / "sources" / folder).mkdir(parents=True)
         (private_cache / "sources" / folder / "manifest.json").write_text(text)
-    proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out", cache=private_cache)
+    proc = cli("simulate", "--no-figures", scenario(tmp_path, duration="5.0"), "--out", tmp_path / "out",
+               cache=private_cache)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
 
@@ -405,7 +408,7 @@ def test_file_encodings_and_misspelt_tables(tmp_path):
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
 def test_output_files_follow_the_umask(warm, tmp_path, umask, mode):
     out = tmp_path / "out"
-    proc = cli("simulate", scenario(tmp_path, duration="5.0"), "--out", out, umask=umask)
+    proc = cli("simulate", "--no-figures", scenario(tmp_path, duration="5.0"), "--out", out, umask=umask)
     assert proc.returncode == 0, proc.stderr
     assert {p.stat().st_mode & 0o777 for p in out.iterdir()} == {mode}
     assert out.stat().st_mode & 0o777 == mode | ((mode & 0o444) >> 2)     # r -> x for folders

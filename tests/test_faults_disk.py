@@ -55,7 +55,7 @@ def disk(request, tmp_path):
     folder = tmp_path / "disk"
     folder.mkdir()
     mounted = request.param == "filled" and subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=8m", "tmpfs", str(folder)], capture_output=True).returncode == 0
+        ["mount", "-t", "tmpfs", "-o", "size=32m", "tmpfs", str(folder)], capture_output=True).returncode == 0
     if request.param == "filled" and not mounted:
         pytest.fail("could not mount a tmpfs as root")
     try:
@@ -89,13 +89,13 @@ def test_simulate_on_a_full_disk_keeps_what_was_there_and_writes_no_half_result(
     earlier.write_text("the user's own file\n" * 50)
     before = digest(earlier)
     disk.leave(20_000)
-    done = cli("simulate", "case2", "--out", out, cache=warm, fsize=disk.fsize)
+    done = cli("simulate", "--no-figures", "case2", "--out", out, cache=warm, fsize=disk.fsize)
     _full(done)
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"] and digest(earlier) == before
     assert not disk.temporaries()
     disk.free()
-    assert cli("simulate", "case2", "--out", out, cache=warm).returncode == 0
-    assert {p.suffix for p in out.glob("case2.*")} == {".npz", ".json", ".csv"}
+    assert cli("simulate", "--no-figures", "case2", "--out", out, cache=warm).returncode == 0
+    assert {p.suffix for p in out.glob("case2.*")} == {".nc", ".npz", ".json", ".csv"}
 
 
 def test_export_on_a_full_disk_leaves_an_earlier_package_whole(disk, warm):

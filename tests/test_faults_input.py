@@ -87,12 +87,12 @@ def test_folders_in_the_current_folder_do_not_shadow_shipped_names(tmp_path, cac
     for name in ("case2", "nps-auv2", "case2-montecarlo"):
         (tmp_path / name).mkdir()
     (tmp_path / "case2.toml").write_text("not = [toml")          # a file of that name too: ./case2.toml says it
-    done = cli("simulate", "case2", "--out", "r", cwd=tmp_path, cache=cache_dir)
+    done = cli("simulate", "--no-figures", "case2", "--out", "r", cwd=tmp_path, cache=cache_dir)
     assert done.returncode == 0, done.stderr
     assert json.loads((tmp_path / "r" / "case2.json").read_text())["vehicle"]["name"] == "nps-auv2"
-    done = cli("simulate", "./case2", cwd=tmp_path, cache=cache_dir)
+    done = cli("simulate", "--no-figures", "./case2", cwd=tmp_path, cache=cache_dir)
     assert done.returncode == 2 and "is a folder" in done.stderr, done.stderr
-    done = cli("simulate", "./case2.toml", cwd=tmp_path, cache=cache_dir)
+    done = cli("simulate", "--no-figures", "./case2.toml", cwd=tmp_path, cache=cache_dir)
     assert done.returncode == 2 and "case2.toml" in done.stderr and "Traceback" not in done.stderr
 
 
@@ -291,3 +291,19 @@ def test_reproduce_killed_leaves_staging_that_the_next_run_removes(tmp_path, cac
     assert done.returncode == 0, done.stderr
     assert not list(tmp_path.glob(".rep.*")) and (tmp_path / "rep" / "summary.json").is_file()
     assert "removed 1 folders a stopped reproduction left" in done.stderr + done.stdout
+
+
+# -- names inside files -----------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ['"../escape"', '"/tmp/abs"', '"' + "s" * 300 + '"', '"a b"', '""', '"-lead"'])
+def test_names_inside_files_are_checked_at_load_before_any_run(capsys, tmp_path, name):
+    from auvrac.runtime.scenario import scenario_path
+
+    text = Path(scenario_path("case2")).read_text().replace('name = "case2"', f"name = {name}", 1)
+    (tmp_path / "s.toml").write_text(text)
+    _refused(capsys, ["simulate", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o")], "[name]")
+    campaign = (f'name = {name}\ndescription = "x"\nbase = "case2"\nruns = 2\n[[factors]]\n'
+                'key = "uncertainty.scale.Z_wdot"\ndesign = "uniform"\nlow = 0.9\nhigh = 1.1\n')
+    (tmp_path / "c.toml").write_text(campaign)
+    _refused(capsys, ["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")], "[name]")
+    assert not (tmp_path / "o").exists() and not (tmp_path.parent / "escape").exists()

@@ -103,7 +103,7 @@ def test_cli_software_in_the_loop(tmp_path, cache_dir, capsys):
     out = tmp_path / "res"
     scenario = tmp_path / "short.toml"
     scenario.write_text(Path(load_scenario("case2").path).read_text().replace("duration = 100.0", "duration = 5.0"))
-    assert main(["simulate", str(scenario), "--controller-rate", "100", "--out", str(out),
+    assert main(["simulate", "--no-figures", str(scenario), "--controller-rate", "100", "--out", str(out),
                  "--cache", str(cache_dir)]) == 0
     assert "software in the loop" in capsys.readouterr().err
     assert (out / "case2.npz").is_file()
@@ -115,15 +115,16 @@ def test_simulate_exported_refuses_stale_foreign_and_rateless_packages(tmp_path,
     out = ["--out", str(tmp_path / "res"), "--cache", str(cache_dir)]
     capsys.readouterr()
     # a BlueROV2 package against nps-auv2
-    assert main(["simulate", "case2", "--controller-rate", "100", "--exported", str(pkg), *out]) == 2
+    assert main(["simulate", "--no-figures", "case2", "--controller-rate", "100", "--exported", str(pkg), *out]) == 2
     assert "is theorem2 for bluerov2-heavy" in capsys.readouterr().err
     # --exported without a rate is an error, not silently ignored
-    assert main(["simulate", "bluerov2-theorem2", "--exported", str(pkg), *out]) == 2
+    assert main(["simulate", "--no-figures", "bluerov2-theorem2", "--exported", str(pkg), *out]) == 2
     assert "--exported needs --controller-rate" in capsys.readouterr().err
     # an edited source: refused with the command that refreshes it
     shutil.copytree(pkg, tmp_path / "edited")
     (tmp_path / "edited" / "bluerov2_heavy_theorem2.c").write_text("/* edited */\n")
-    assert main(["simulate", "bluerov2-theorem2", "--controller-rate", "100", "--exported", str(tmp_path / "edited"),
+    assert main(["simulate", "--no-figures", "bluerov2-theorem2", "--controller-rate", "100",
+                 "--exported", str(tmp_path / "edited"),
                  *out]) == 2
     err = capsys.readouterr().err
     assert "differs from what was exported" in err and "--overwrite" in err

@@ -160,6 +160,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from auvrac.runtime.simulate import simulate
 
     scenario = load_scenario(args.scenario)
+    if args.duration is not None or args.output_step is not None:
+        scenario = scenario.replace_run(**{k: v for k, v in (("duration", args.duration),
+                                                             ("output_step", args.output_step)) if v is not None})
     check_output_folder(args.out, "folder for the results")
     check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
                           f"results of scenario {scenario.name!r}")
@@ -178,6 +181,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         finally:
             progress.close()
     paths = result.save(args.out, overwrite=args.overwrite)
+    if not args.no_figures:
+        from auvrac.runtime.run_figures import run_figures
+
+        paths.update({f.stem: f for f in run_figures(result, args.out, scenario.name)})
     e = result["e"][:, -1]
     print(f"{scenario.name}: {result.message}")
     print(f"  wall time {result.stats['wall_time'] * 1e3:.1f} ms, {result.stats['nsteps']} steps, "
@@ -292,6 +299,22 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK if report["status"] == 0 else EXIT_FAILED
 
 
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from auvrac.core.output_paths import check_output_folder
+    from auvrac.runtime.result_files import load_result
+    from auvrac.runtime.run_figures import run_figures
+
+    result = load_result(args.result)
+    folder = check_output_folder(args.out or Path(args.result).parent, "folder for the figures")
+    which = None if args.what is None else [w.strip() for w in args.what.split(",") if w.strip()]
+    stem = Path(args.result).stem
+    for f in run_figures(result, folder, stem, which):
+        print(f"  figure: {f}")
+    return EXIT_OK
+
+
 def _campaign_summary(folder: str) -> int:
     """``auvrac campaign --summary DIR``: the table and figures of a finished campaign."""
     from pathlib import Path
@@ -400,8 +423,8 @@ def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         return EXIT_INTERNAL
 
 
-COMMANDS = {"check": _cmd_check, "generate": _cmd_generate, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce,
-            "verify": _cmd_verify, "export": _cmd_export, "campaign": _cmd_campaign}
+COMMANDS = {"check": _cmd_check, "generate": _cmd_generate, "simulate": _cmd_simulate, "plot": _cmd_plot,
+            "reproduce": _cmd_reproduce, "verify": _cmd_verify, "export": _cmd_export, "campaign": _cmd_campaign}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_check(sub)
     _add_generate(sub, law_names())
     _add_simulate(sub)
+    _add_plot(sub)
     _add_reproduce(sub)
     _add_verify(sub, law_names())
     _add_export(sub, law_names())
@@ -79,7 +80,11 @@ def _add_simulate(sub) -> None:
     """The ``simulate`` subcommand's arguments."""
     sim = sub.add_parser("simulate", help="simulate a scenario (regenerating what is stale)")
     sim.add_argument("scenario", help="shipped scenario name or path to a .toml file")
-    sim.add_argument("--out", default="results", help="folder for the NPZ, JSON and CSV (default results/)")
+    sim.add_argument("--out", default="results", help="folder for the result (NAME.nc; NAME.csv, the figures, and "
+                     "the NPZ and JSON of earlier versions; default results/)")
+    sim.add_argument("--duration", type=_positive_float, metavar="S", help="run this many seconds instead")
+    sim.add_argument("--output-step", type=_positive_float, metavar="S", help="output every S seconds instead")
+    sim.add_argument("--no-figures", action="store_true", help="do not draw the figure set")
     sim.add_argument("--overwrite", action="store_true", help="replace results of the same name")
     sim.add_argument("--cache", help="cache folder for compiled libraries")
     sim.add_argument("--controller-rate", type=float, metavar="HZ",
@@ -88,6 +93,16 @@ def _add_simulate(sub) -> None:
                      "(default: exported now from the scenario)")
     sim.add_argument("--precision", choices=("double", "float"), default="double",
                      help="with --controller-rate: run the package built in double (default) or float")
+
+
+def _add_plot(sub) -> None:
+    """The ``plot`` subcommand's arguments."""
+    from auvrac.runtime.run_figures import FIGURES
+
+    plot = sub.add_parser("plot", help="draw the figure set of a saved run")
+    plot.add_argument("result", help="NAME.nc written by `auvrac simulate` (or NAME.npz of earlier versions)")
+    plot.add_argument("--what", metavar="FIG[,FIG]", help=f"only these: {', '.join(FIGURES)} (default all)")
+    plot.add_argument("--out", help="folder for the PNG files (default: beside the result)")
 
 
 def _add_reproduce(sub) -> None:

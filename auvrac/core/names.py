@@ -62,7 +62,13 @@ def check_path_text(text: str, what: str) -> str | None:
 
 
 def shown(text: str | os.PathLike) -> str:
-    """``text`` for a message: at most 80 characters."""
+    """``text`` for a message: at most 80 characters.
+
+    Parameters
+    ----------
+    text : str or path
+        What the user gave (a name, a path).
+    """
     text = str(text)
     return text if len(text) <= 80 else f"{text[:60]}...({len(text)} characters)"
 

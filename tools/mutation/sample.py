@@ -120,6 +120,20 @@ def _excluded(operator: str) -> bool:
     return any(re.fullmatch(p, operator) for p in EXCLUDED_OPERATORS)
 
 
+def _select(covering: list[str], durations: dict[str, float], budget: float) -> list[str]:
+    """The covering tests to run: fastest first, up to ``budget`` s of test time (at least one)."""
+    tests, spent = [], 0.0
+    for test in covering:
+        if test in END_TO_END:
+            tests.append(test)
+            continue
+        if tests and spent + durations.get(test, 1.0) > budget:
+            break
+        tests.append(test)
+        spent += durations.get(test, 1.0)
+    return tests
+
+
 def run_sample(args) -> dict:
     """Initialise, map, sample and run; returns the report's data."""
     from cosmic_ray.mutating import mutate_and_test
@@ -150,15 +164,7 @@ def run_sample(args) -> dict:
         if not module.startswith("runtime/"):
             # the code it generates is run by tests that never execute its lines: the physics end to end
             covering = [t for t in END_TO_END if t not in covering] + covering
-        tests, spent = [], 0.0        # fastest first, up to the budget of test time (at least one)
-        for test in covering:
-            if test in END_TO_END:
-                tests.append(test)
-                continue
-            if tests and spent + durations.get(test, 1.0) > args.budget:
-                break
-            tests.append(test)
-            spent += durations.get(test, 1.0)
+        tests = _select(covering, durations, args.budget)
         start = time.perf_counter()
         if not tests:
             outcome, diff, output = "survived", "", "no test executes this line"
