@@ -11,14 +11,13 @@ cost (the whole population is several thousand mutants, and the suite takes
 minutes). For each sampled mutant:
 
 1. cosmic-ray applies it to the file on disk (and restores the file after);
-2. when the mutated file is outside runtime/ (derive/ and the shared auvrac/
-   modules feed the generated code), the committed sources are regenerated
-   first, so that the staleness tests cannot be what kills it, and restored
-   from git after;
+2. when the mutated file feeds the generated code (derive/ and auvrac/core/:
+   :data:`GENERATING`), the committed sources are regenerated first, so that
+   the staleness tests cannot be what kills it, and restored from git after;
 3. only the tests that execute the mutated lines run (a coverage map with
    per-test contexts, made once by ``pytest --cov-context=test``), fastest
    first, up to ``--budget`` seconds of their measured time, stopping at the
-   first failure; for a mutant outside runtime/, the end-to-end tests of
+   first failure; for a mutant of :data:`GENERATING`, the end-to-end tests of
    :data:`END_TO_END` too (they run its generated code without executing its
    lines).
 
@@ -52,8 +51,10 @@ EXCLUDED_OPERATORS = (r"core/ReplaceBinaryOperator_.*_(RShift|LShift|BitOr|BitAn
 
 
 #: Tests that run the regenerated closed loops against independent references: added to the
-#: selection of every mutant outside runtime/, whose generated code they run without
+#: selection of every mutant of GENERATING, whose generated code they run without
 #: executing its lines (so the coverage map cannot know them).
+#: The packages whose code feeds the generated sources (auvrac/app/ and runtime/ do not).
+GENERATING = ("derive/", "auvrac/core/")
 END_TO_END = ("tests/test_reference_loop.py", "tests/test_regression.py")
 
 
@@ -161,7 +162,7 @@ def run_sample(args) -> dict:
             # run at import only (a decorator, a constant, a class body): every test of the module
             covered = set().union(*lines.get(module, {}).values()) - {""}
         covering = sorted(covered, key=lambda t: durations.get(t, 1.0))
-        if not module.startswith("runtime/"):
+        if module.startswith(GENERATING):
             # the code it generates is run by tests that never execute its lines: the physics end to end
             covering = [t for t in END_TO_END if t not in covering] + covering
         tests = _select(covering, durations, args.budget)
@@ -171,7 +172,7 @@ def run_sample(args) -> dict:
         else:
             selection = cache / "selection.txt"
             selection.write_text("\n".join(tests) + "\n")
-            regen = not module.startswith("runtime/")
+            regen = module.startswith(GENERATING)
             command = " ".join([sys.executable, str(Path(__file__).resolve()), "_test", str(selection),
                                 "--regenerate" if regen else "", "--cache", str(cache)])
             try:
