@@ -305,5 +305,7 @@ def test_names_inside_files_are_checked_at_load_before_any_run(capsys, tmp_path,
     campaign = (f'name = {name}\ndescription = "x"\nbase = "case2"\nruns = 2\n[[factors]]\n'
                 'key = "uncertainty.scale.Z_wdot"\ndesign = "uniform"\nlow = 0.9\nhigh = 1.1\n')
     (tmp_path / "c.toml").write_text(campaign)
-    _refused(capsys, ["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")], "[name]")
+    err = _refused(capsys, ["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")], "[name]")
+    if len(name) > 62:                            # a long name is shown by its first 60 characters
+        assert "s" * 60 + "'..." in err and "s" * 61 not in err, err
     assert not (tmp_path / "o").exists() and not (tmp_path.parent / "escape").exists()
