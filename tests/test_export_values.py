@@ -103,8 +103,8 @@ def test_the_packages_estimates_move_as_the_simulated_laws(package, cache_dir):
         res = ctl.step(x[x_layout.slice("eta")], x[x_layout.slice("nu")], *(np.array(out[k]).ravel() for k in
                        ("eta_des", "eta_des_dot", "eta_des_ddot")), dt)
         assert res["status"] == 0
-        np.testing.assert_allclose(res["tau_eta"], np.array(out["tau_eta"]).ravel(), rtol=1e-12,
-                                   atol=1e-12 * np.abs(out["tau_eta"]).max())
+        tau_eta = np.array(out["tau_eta"]).ravel()
+        np.testing.assert_allclose(res["tau_eta"], tau_eta, rtol=1e-12, atol=1e-12 * np.abs(tau_eta).max())
         for name, before in (("alpha_hat", alpha), ("beta_hat", beta)):
             rate = (getattr(ctl.state, name) - before) / dt
             want = ode[x_layout.slice(name)][0]
