@@ -25,7 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from auvrac.core.errors import OutputPathError
-from auvrac.core.names import check_path_text
+from auvrac.core.names import check_path_text, shown
 from auvrac.core.output_paths import make_folders
 
 __all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "bundle_lock", "file_mode"]
@@ -34,7 +34,7 @@ __all__ = ["cache_dir", "library_dir", "sources_dir", "package_generated_dir", "
 def _usable_dir(path: Path, what: str) -> Path:
     problem = check_path_text(str(path), what)
     if problem:
-        raise OutputPathError(f"{str(path)[:60]}... ({what}) {problem}",
+        raise OutputPathError(f"{shown(path)} ({what}) {problem}",
                               "set AUVRAC_CACHE or pass --cache to a shorter path")
     if path.exists() and not path.is_dir():
         raise OutputPathError(f"{path} ({what}) is a file, not a folder",

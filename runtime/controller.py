@@ -173,7 +173,7 @@ class Controller:
             actuator forces, clipped to their limits) and ``saturated``.
         """
         T = self._types
-        r6 = lambda v: (self._real * 6)(*np.asarray(v, float))  # noqa: E731
+        r6 = self._six
         m = T["measurement"](r6(eta), r6(nu), saturated)
         r = T["reference"](r6(eta_des), r6(eta_des_dot), r6(eta_des_ddot))
         out = T["output"]()
@@ -182,6 +182,10 @@ class Controller:
                                                             ctypes.byref(out))
         return {"status": int(status), "tau": np.array(out.tau[:]), "tau_eta": np.array(out.tau_eta[:]),
                 "thrust": np.array(out.thrust[:]), "saturated": bool(out.saturated)}
+
+    def _six(self, v) -> ctypes.Array:
+        """Six reals of the package's precision."""
+        return (self._real * 6)(*np.asarray(v, float))
 
     def reference_start(self, eta0, setpoint, omega=None, zeta=None) -> None:
         """``PREFIX_reference_init``: the package's reference filter at rest at ``eta0``, heading for ``setpoint``.
@@ -201,8 +205,7 @@ class Controller:
             self.filter.omega[:] = np.asarray(omega, float).tolist()
         if zeta is not None:
             self.filter.zeta[:] = np.asarray(zeta, float).tolist()
-        r6 = lambda v: (self._real * 6)(*np.asarray(v, float))  # noqa: E731
-        getattr(self._lib, f"{p}_reference_init")(ctypes.byref(self.filter), r6(eta0), r6(setpoint))
+        getattr(self._lib, f"{p}_reference_init")(ctypes.byref(self.filter), self._six(eta0), self._six(setpoint))
 
     def reference_step(self, dt: float) -> dict:
         """``PREFIX_reference_step``: the reference now, then the filter advances by ``dt`` (s, RK4).

@@ -23,6 +23,7 @@ import numpy as np
 from auvrac.core.errors import OutputPathError
 
 from .build import atomic_write_many
+from .result_dataset import json_default, to_dataset
 
 __all__ = ["Result", "STATUS", "NPZ_ARRAYS", "result_paths"]
 
@@ -182,15 +183,13 @@ class Result:
                 "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
                 "csv_units": "t in s; eta and eta_des: x, y, z in m, angles in deg (columns *_deg); "
                              "tau and d: X, Y, Z in N, K, M, N in N m; alpha_hat in N m, beta_hat in N, V in J"}
-        from .result_dataset import to_dataset
-
         dataset = io.BytesIO()
         ds = to_dataset(self)
         ds.to_netcdf(dataset, engine="h5netcdf",                      # compressed, lossless
                      encoding={name: {"zlib": True, "complevel": 1} for name in ds.data_vars})
         # the files together or none (a full disk leaves no half set and no temporary)
         atomic_write_many({paths["nc"]: dataset.getvalue(), paths["npz"]: buffer.getvalue(),
-                           paths["json"]: (json.dumps(meta, indent=1, default=_json_default) + "\n").encode(),
+                           paths["json"]: (json.dumps(meta, indent=1, default=json_default) + "\n").encode(),
                            paths["csv"]: self._csv().encode()})
         return paths
 
@@ -212,11 +211,3 @@ class Result:
         for k in range(self.t.size):
             writer.writerow([f"{c[1][k]:.17g}" for c in columns])
         return buffer.getvalue()
-
-
-def _json_default(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"cannot serialise {type(value).__name__}")

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
     from .result import Result
 
-__all__ = ["to_dataset", "DOF", "SIGNAL_UNITS"]
+__all__ = ["to_dataset", "json_default", "DOF", "SIGNAL_UNITS"]
 
 #: The six axes of eta and tau, in order.
 DOF = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -116,12 +116,19 @@ def to_dataset(result: Result) -> xr.Dataset:
         coords["state"] = ("state", list(result.state_names))
     attrs = {"Conventions": "CF-1.10", "title": f"auvrac run of {result.metadata['scenario']['name']}",
              "angles": "rad", "status": int(result.status), "message": result.message,
-             "metadata": json.dumps(result.metadata, default=_plain), "stats": json.dumps(result.stats, default=_plain),
-             "failure": json.dumps(result.failure, default=_plain)}
+             **{key: json.dumps(getattr(result, key), default=json_default)
+                for key in ("metadata", "stats", "failure")}}
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
-def _plain(value):
+def json_default(value: object) -> object:
+    """``json.dumps``'s ``default`` for NumPy arrays and scalars (as lists and Python numbers).
+
+    Parameters
+    ----------
+    value : object
+        What ``json`` cannot serialise by itself.
+    """
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):

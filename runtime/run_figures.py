@@ -155,11 +155,12 @@ def fig_lyapunov(r: Result, title: str) -> Figure:
         Its name, for the figure's title.
     """
     fig, axes = _grid(f"{title}: Lyapunov function", rows=1, cols=2, height=3.6)
-    V, bound = r["V"], r["bound"]
+    from .lyapunov import integrated_inequality
+
+    V = r["V"]
     axes[0].semilogy(r.t, np.maximum(V, 1e-300), lw=1.2)
     axes[0].set_ylabel("V, J")
-    steps = np.diff(r.t)
-    integral = np.concatenate([[0.0], np.cumsum((bound[1:] + bound[:-1]) / 2 * steps)])
+    integral = integrated_inequality(r)["margin"] + V - V[0]      # margin = V(0) + integral - V(t)
     axes[1].plot(r.t, V - V[0], lw=1.2, label="V(t) - V(0)")
     axes[1].plot(r.t, integral, "k--", lw=1, label="integral of the claimed bound on V_dot")
     axes[1].set_ylabel("J")

@@ -36,6 +36,16 @@ def cli(*args, cache=None, env=None, cwd=None, timeout=600, umask=None, fsize=No
                           env=full_env, cwd=cwd, timeout=timeout, preexec_fn=preexec)
 
 
+def exit_status(argv: list[str]) -> int:
+    """``auvrac ARGV`` in this process: its exit status, argparse's usage errors (2) and --help (0) too."""
+    from auvrac.app.cli import main
+
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+
+
 def edited(source: Path, target: Path, **lines: str) -> Path:
     """Copy a TOML file, replacing whole ``key = ...`` lines (the key's first occurrence)."""
     text = source.read_text()

@@ -13,10 +13,10 @@ import re
 from pathlib import Path
 
 import pytest
+from fault_tools import exit_status
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from auvrac.app.cli import main
 from auvrac.core.vehicle import vehicle_path
 from auvrac.runtime.campaign_file import campaign_path
 from auvrac.runtime.scenario import scenario_path
@@ -33,17 +33,9 @@ SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=N
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
-def _answer(capsys, argv: list[str]) -> tuple[int, str]:
-    try:
-        code = main(argv)
-    except SystemExit as exc:                    # argparse's usage errors (2) and --help (0)
-        code = int(exc.code or 0)
-    captured = capsys.readouterr()
-    return code, captured.err
-
-
 def _check(capsys, argv: list[str]) -> None:
-    code, err = _answer(capsys, argv)
+    code = exit_status(argv)
+    err = capsys.readouterr().err
     assert code in (0, 1, 2), (argv, code, err[-3000:])
     assert "Traceback" not in err and "internal error" not in err, (argv, err[-3000:])
 

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from fault_tools import ROOT, cli, digest
+from fault_tools import ROOT, cli, digest, exit_status
 
 from auvrac.app.cli import main
 from auvrac.core.vehicle import vehicle_path
@@ -25,15 +25,8 @@ LONG = "x" * 100_000
 FOLDER_NAME_TOO_LONG = "/tmp/" + "d" * 300 + "/f"
 
 
-def _main(argv: list[str]) -> int:
-    try:
-        return main(argv)
-    except SystemExit as exc:                    # argparse's own usage errors
-        return int(exc.code)
-
-
 def _refused(capsys, argv: list[str], *words: str) -> str:
-    code = _main(argv)
+    code = exit_status(argv)
     err = capsys.readouterr().err
     assert code == 2, (argv[:3], err[-2000:])
     assert "Traceback" not in err and "internal error" not in err, err[-2000:]
@@ -167,7 +160,7 @@ def _copy(package: Path, tmp_path: Path) -> Path:
 def test_export_check_compares_every_file_with_its_hash(capsys, package, tmp_path, damage, words):
     pkg = _copy(package, tmp_path)
     damage(pkg)
-    assert _main(["export", "--check", str(pkg)]) == 1
+    assert exit_status(["export", "--check", str(pkg)]) == 1
     captured = capsys.readouterr()
     assert "STALE" in captured.out and words in captured.out + captured.err, captured
     err = _refused(capsys, ["simulate", "case2", "--out", str(tmp_path / "r"), "--controller-rate", "100",
@@ -193,7 +186,7 @@ def test_a_manifest_naming_a_file_outside_the_package_is_refused(capsys, package
     manifest = json.loads((pkg / "manifest.json").read_text())
     manifest["files_sha256"]["../../etc/passwd"] = "0" * 64
     (pkg / "manifest.json").write_text(json.dumps(manifest))
-    assert _main(["export", "--check", str(pkg)]) == 1
+    assert exit_status(["export", "--check", str(pkg)]) == 1
     assert "not a file of the package" in capsys.readouterr().out
 
 
@@ -232,7 +225,7 @@ LAWS = {
 def test_a_law_file_never_passes_by_what_its_code_does(capsys, tmp_path, name):
     law = tmp_path / f"{name}.py"
     law.write_text(LAWS[name])
-    code = _main(["verify", "--file", str(law), "--points", "200", "--json", str(tmp_path / "c.json")])
+    code = exit_status(["verify", "--file", str(law), "--points", "200", "--json", str(tmp_path / "c.json")])
     captured = capsys.readouterr()
     assert code in (1, 2), (code, captured.err[-2000:])
     assert "Traceback" not in captured.err and "internal error" not in captured.err, captured.err

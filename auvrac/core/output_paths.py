@@ -13,7 +13,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import OutputPathError
-from .names import check_path_text
+from .names import check_path_text, shown
 
 __all__ = ["check_output_folder", "check_output_file", "check_not_overwriting", "make_folders", "package_folders",
            "check_outside_package"]
@@ -62,8 +62,7 @@ def check_outside_package(path: str | os.PathLike, what: str, allowed: Path | No
 def _check_text(path: Path, what: str) -> None:
     problem = check_path_text(str(path), what)
     if problem:
-        shown = str(path) if len(str(path)) <= 80 else f"{str(path)[:60]}...({len(str(path))} characters)"
-        raise OutputPathError(f"{shown} ({what}) {problem}", "give a shorter path")
+        raise OutputPathError(f"{shown(path)} ({what}) {problem}", "give a shorter path")
 
 
 def make_folders(path: Path) -> list[Path]:
