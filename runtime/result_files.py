@@ -67,6 +67,9 @@ def load_result(path: str | os.PathLike) -> Result:
         If the file is missing, unreadable or not an auvrac result.
     """
     path = Path(path)
+    if not path.is_file():
+        raise BadInputError(f"{path} does not exist" if not path.exists() else f"{path} is not a file",
+                            "give a .nc file `auvrac simulate` wrote")
     if path.suffix == ".npz":
         return _load_npz(path)
     import xarray as xr

@@ -110,4 +110,7 @@ def test_no_figures_and_bad_results(tmp_path, capsys, ensured):
     assert main(["plot", str(tmp_path / "broken.nc")]) == 2
     assert "cannot be read as a result" in capsys.readouterr().err
     assert main(["simulate", "case2", "--duration", "3", "--output-step", "0.7", "--out", str(tmp_path / "x")]) == 2
-    assert "does not divide" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--duration 3 --output-step 0.7 does not fit scenario 'case2'" in err and "does not divide" in err
+    assert main(["plot", str(tmp_path / "missing.nc")]) == 2
+    assert "missing.nc does not exist" in capsys.readouterr().err

@@ -149,6 +149,20 @@ def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
                         cache=args.cache)
 
 
+def _with_run_options(scenario, duration: float | None, output_step: float | None):
+    """The scenario with ``--duration`` and ``--output-step`` (s) applied; a misfit names the options."""
+    from auvrac.core.errors import ScenarioError
+
+    changes = {k: v for k, v in (("duration", duration), ("output_step", output_step)) if v is not None}
+    if not changes:
+        return scenario
+    try:
+        return scenario.replace_run(**changes)
+    except ScenarioError as exc:
+        given = " ".join(f"--{k.replace('_', '-')} {v:g}" for k, v in changes.items())
+        raise BadInputError(f"{given} does not fit scenario {scenario.name!r}: {exc.problem}", exc.fix) from None
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -159,10 +173,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from auvrac.runtime.scenario import load_scenario
     from auvrac.runtime.simulate import simulate
 
-    scenario = load_scenario(args.scenario)
-    if args.duration is not None or args.output_step is not None:
-        scenario = scenario.replace_run(**{k: v for k, v in (("duration", args.duration),
-                                                             ("output_step", args.output_step)) if v is not None})
+    scenario = _with_run_options(load_scenario(args.scenario), args.duration, args.output_step)
     check_output_folder(args.out, "folder for the results")
     check_not_overwriting(result_paths(args.out, scenario.name).values(), args.overwrite,
                           f"results of scenario {scenario.name!r}")
