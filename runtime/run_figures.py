@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["FIGURES", "run_figures", "fig_pose", "fig_errors", "fig_forces", "fig_estimates", "fig_lyapunov",
-           "fig_path_3d"]
+           "fig_path_3d", "body_to_ned"]
 
 _UNITS = ("m", "m", "m", "deg", "deg", "deg")
 
@@ -170,7 +170,7 @@ def fig_lyapunov(r: Result, title: str) -> Figure:
     return fig
 
 
-def _R(phi: float, theta: float, psi: float) -> np.ndarray:
+def body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
     """Body to NED rotation, zyx Euler angles (Fossen 2021 eq. 2.18)."""
     cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
     return np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
@@ -200,7 +200,7 @@ def fig_path_3d(r: Result, title: str, frames: int = 12) -> Figure:
     span = max(np.ptp(np.c_[eta[:3], ref[:3]], axis=1).max(), 1.0)
     centre = (np.c_[eta[:3], ref[:3]].max(axis=1) + np.c_[eta[:3], ref[:3]].min(axis=1)) / 2
     for k in np.linspace(0, r.t.size - 1, frames).astype(int):
-        R = _R(*eta[3:, k])
+        R = body_to_ned(*eta[3:, k])
         for axis, color in zip(range(3), ("r", "g", "b"), strict=True):
             d = R[:, axis] * span / 8                  # body x (red), y (green), z (blue) in NED
             ax.quiver(eta[1, k], eta[0, k], -eta[2, k], d[1], d[0], -d[2], color=color, lw=1)

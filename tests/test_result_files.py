@@ -94,9 +94,10 @@ def test_simulate_draws_the_figure_set_and_plot_redraws_it(ensured, tmp_path, ca
         assert image[..., :3].std() > 0.05, f"{kind} is blank"          # something is drawn on it
     capsys.readouterr()
     assert main(["plot", str(tmp_path / "bluerov2-saturated.nc"), "--what", "pose,forces",
-                 "--out", str(tmp_path / "again")]) == 0
+                 "--out", str(tmp_path / "again"), "--animate"]) == 0
     assert sorted(p.name for p in (tmp_path / "again").iterdir()) == ["bluerov2-saturated-forces.png",
-                                                                       "bluerov2-saturated-pose.png"]
+                                                                       "bluerov2-saturated-pose.png",
+                                                                       "bluerov2-saturated.gif"]
     assert main(["plot", str(tmp_path / "bluerov2-saturated.nc"), "--what", "nonsense"]) == 2
     assert "no figure nonsense" in capsys.readouterr().err
 

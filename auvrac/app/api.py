@@ -283,6 +283,30 @@ class Linearization:
 
         return as_statespace(self.A, self.B, self.C, self.D)
 
+    def frequency_response(self, omega_rad_s: np.ndarray | list) -> np.ndarray:
+        """H(j omega) = C (j omega I - A)^-1 B + D, shape (k, 12, 6), complex.
+
+        Parameters
+        ----------
+        omega_rad_s : array (k,)
+            Frequencies, rad/s.
+        """
+        from auvrac.runtime.linearize import frequency_response
+
+        return frequency_response(self.A, self.B, self.C, self.D, np.asarray(omega_rad_s, float))
+
+    def step_response(self, t_s: np.ndarray | list) -> np.ndarray:
+        """y(t) after a unit step of each input alone, from the trim: shape (k, 12, 6).
+
+        Parameters
+        ----------
+        t_s : array (k,)
+            Times, s (>= 0).
+        """
+        from auvrac.runtime.linear_response import step_response
+
+        return step_response(self.A, self.B, self.C, self.D, np.asarray(t_s, float))
+
 
 def linearize(vehicle: Vehicle | str | os.PathLike, eta: np.ndarray | list, nu: np.ndarray | list | None = None,
               tau: np.ndarray | list | str | None = None, gravity_compensated: bool = False,

@@ -99,10 +99,22 @@ def _add_plot(sub) -> None:
     """The ``plot`` subcommand's arguments."""
     from auvrac.runtime.run_figures import FIGURES
 
-    plot = sub.add_parser("plot", help="draw the figure set of a saved run")
-    plot.add_argument("result", help="NAME.nc written by `auvrac simulate` (or NAME.npz of earlier versions)")
+    plot = sub.add_parser("plot", help="draw the figure set of a saved run, its animation, or a vehicle's "
+                                       "frequency and step responses")
+    plot.add_argument("result", help="NAME.nc written by `auvrac simulate` (or NAME.npz of earlier versions); "
+                                     "with --bode a vehicle (shipped name or .toml)")
     plot.add_argument("--what", metavar="FIG[,FIG]", help=f"only these: {', '.join(FIGURES)} (default all)")
-    plot.add_argument("--out", help="folder for the PNG files (default: beside the result)")
+    plot.add_argument("--out", help="folder for the files (default: beside the result; with --bode the "
+                                    "current folder)")
+    plot.add_argument("--animate", nargs="?", const="gif", choices=("gif", "mp4"),
+                      help="also write NAME.gif (or .mp4, with ffmpeg): the vehicle moving along its path")
+    plot.add_argument("--bode", action="store_true",
+                      help="the vehicle's Bode and step responses, linearised at --at and --speed")
+    plot.add_argument("--at", metavar="X,Y,Z,ROLL,PITCH,YAW", default="0,0,0,0,0,0",
+                      help="with --bode: the trim pose, m and deg (default 0,0,0,0,0,0)")
+    plot.add_argument("--speed", type=float, default=0.0,
+                      help="with --bode: the trim surge speed, m/s (default 0: hovering)")
+    plot.add_argument("--cache", help="with --bode: cache folder for compiled libraries")
 
 
 def _add_reproduce(sub) -> None:
