@@ -24,6 +24,7 @@ import warnings
 from collections.abc import Sequence
 
 from auvrac.app.cli_parser import build_parser
+from auvrac.app.cli_plot import cmd_plot
 from auvrac.core.errors import AuvracError, BadInputError, StaleCodeError, disk_full
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
@@ -282,10 +283,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from auvrac.app.export import check_export, check_sampled, export_law
 
     if args.check:
-        ok, reasons = check_export(args.check)
+        from auvrac.app.fmu import check_fmu
+
+        ok, reasons = (check_fmu if args.check.endswith(".fmu") else check_export)(args.check)
         print(f"{args.check}: " + ("matches the vehicle and law it was exported from" if ok else
                                    "STALE: " + "; ".join(reasons) + " (re-export it)"))
         return EXIT_OK if ok else EXIT_FAILED
+    if args.fmu or args.plant:
+        return _export_fmu(args)
     if not args.vehicle or not args.law or not args.out:
         raise BadInputError("export needs VEHICLE, --law and --out (or --check DIR)",
                             "e.g. auvrac export nps-auv2 --law remark5 --out nps_remark5")
@@ -310,66 +315,22 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK if report["status"] == 0 else EXIT_FAILED
 
 
-def _cmd_plot(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def _export_fmu(args: argparse.Namespace) -> int:
+    """``auvrac export VEHICLE --law LAW --fmu OUT.fmu`` or ``--plant --fmu OUT.fmu``."""
+    from auvrac.app.fmu import export_law_fmu, export_plant_fmu
 
-    from auvrac.core.output_paths import check_output_folder
-    from auvrac.runtime.result_files import load_result
-    from auvrac.runtime.run_figures import run_figures
-
-    if args.bode:
-        return _plot_bode(args)
-    result = load_result(args.result)
-    folder = check_output_folder(args.out or Path(args.result).parent, "folder for the figures")
-    which = None if args.what is None else [w.strip() for w in args.what.split(",") if w.strip()]
-    stem = Path(args.result).stem
-    for f in run_figures(result, folder, stem, which):
-        print(f"  figure: {f}")
-    if args.animate:
-        from auvrac.runtime.animation import animate
-
-        print(f"  animation: {animate(result, Path(folder) / f'{stem}.{args.animate}')}")
-    return EXIT_OK
-
-
-def _trim_pose(text: str) -> list[float]:
-    """``--at X,Y,Z,ROLL,PITCH,YAW`` (m, deg) as eta (m, rad)."""
-    import numpy as np
-
-    try:
-        values = np.array([float(v) for v in text.split(",")])
-    except ValueError:
-        values = np.zeros(0)
-    if values.shape != (6,) or not np.all(np.isfinite(values)):
-        raise BadInputError(f"--at {text!r} is not a pose", "give six numbers, m and deg: --at 0,0,5,0,0,0")
-    return [*values[:3], *np.deg2rad(values[3:])]
-
-
-def _plot_bode(args: argparse.Namespace) -> int:
-    """``auvrac plot VEHICLE --bode``: Bode and step responses of nu_i / tau_i, linearised."""
-    from pathlib import Path
-
-    import numpy as np
-
-    from auvrac.app.api import linearize
-    from auvrac.core.output_paths import check_output_folder
-    from auvrac.core.vehicle import load_vehicle
-    from auvrac.runtime.linear_response import fig_bode, fig_step, velocity_output
-    from auvrac.runtime.plots import save_figures
-
-    if not np.isfinite(args.speed):
-        raise BadInputError(f"--speed {args.speed}", "give a surge speed in m/s, e.g. --speed 1.5")
-    vehicle = load_vehicle(args.result)
-    eta = _trim_pose(args.at)
-    nu = np.r_[args.speed, np.zeros(5)]
-    lin = linearize(vehicle, eta, nu, tau="hold" if args.speed else None, cache=args.cache)
-    C, D = velocity_output(lin.A, lin.B)
-    folder = check_output_folder(args.out or Path.cwd(), "folder for the figures")
-    title = f"{vehicle.name} at {args.speed:g} m/s"
-    jobs = {folder / f"{vehicle.name}-bode.png": (fig_bode, (lin.A, lin.B, C, D, title)),
-            folder / f"{vehicle.name}-step.png": (fig_step, (lin.A, lin.B, C, D, title))}
-    for f in save_figures(jobs):
-        print(f"  figure: {f}")
+    if not args.vehicle or not args.fmu or args.plant == bool(args.law) or args.out or args.check_sampled:
+        raise BadInputError("an FMU export needs VEHICLE, --fmu OUT.fmu and one of --law LAW or --plant "
+                            "(no --out or --check-sampled)",
+                            "e.g. auvrac export nps-auv2 --law remark5-floor --scenario case2-sampled --rate 50 "
+                            "--fmu law.fmu, or auvrac export nps-auv2 --plant --fmu plant.fmu")
+    if args.plant:
+        path = export_plant_fmu(args.vehicle, args.fmu, cache=args.cache, overwrite=args.overwrite)
+    else:
+        path = export_law_fmu(args.vehicle, args.law, args.fmu, rate=args.rate, scenario=args.scenario,
+                              cache=args.cache, overwrite=args.overwrite, update=args.update, log=print)
+    print(f"wrote {path} (FMI 2.0 {'Model Exchange' if args.plant else 'Co-Simulation'}, linux64 binary and "
+          "sources)")
     return EXIT_OK
 
 
@@ -481,7 +442,7 @@ def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         return EXIT_INTERNAL
 
 
-COMMANDS = {"check": _cmd_check, "generate": _cmd_generate, "simulate": _cmd_simulate, "plot": _cmd_plot,
+COMMANDS = {"check": _cmd_check, "generate": _cmd_generate, "simulate": _cmd_simulate, "plot": cmd_plot,
             "reproduce": _cmd_reproduce, "verify": _cmd_verify, "export": _cmd_export, "campaign": _cmd_campaign}
 
 

@@ -162,8 +162,11 @@ def _add_export(sub, law_names: list) -> None:
                      help="how the package integrates the estimates (params.update; default ab2, second order)")
     exp.add_argument("--check-sampled", action="store_true", help="after exporting, run the package at its "
                      "rate against the continuous plant, with the scenario's actuators and sensors, and compare")
-    exp.add_argument("--check", metavar="DIR", help="whether an exported package is intact and still matches its "
-                     "vehicle and law")
+    exp.add_argument("--check", metavar="DIR|FMU", help="whether an exported package (or FMU) is intact and still "
+                     "matches its vehicle and law")
+    exp.add_argument("--fmu", metavar="OUT.fmu", help="write an FMI 2.0 FMU instead of the package: with --law the "
+                     "law (Co-Simulation), with --plant the vehicle (Model Exchange); needs the fmu extra")
+    exp.add_argument("--plant", action="store_true", help="with --fmu: the vehicle's plant, not a law")
 
 
 def _add_campaign(sub) -> None:
