@@ -40,6 +40,7 @@ from auvrac.core.errors import DiskFullError, disk_full
 from .campaign_file import Campaign, apply_overrides, check_unchanged
 from .campaign_identity import campaign_identity, check_folder, write_manifest
 from .campaign_metrics import AXES, PER_AXIS, PER_PARAMETER, SCALARS, failed_metrics, run_metrics
+from .campaign_result import CAMPAIGN_LAYOUT
 
 __all__ = ["run_campaign", "run_one", "ERROR", "LOST", "load_runs", "to_dataset", "valid_row"]
 
@@ -294,35 +295,35 @@ def to_dataset(campaign: Campaign, rows: dict[int, dict], parameters: list[str])
         values = np.array([rows[i][name] if rows[i][name] is not None else np.nan for i in index], float)
         data[name] = xr.Variable(("run",), values.astype(int) if name == "status" else values, {"units": unit})
     for name, unit in PER_AXIS.items():
-        data[name] = xr.Variable(("run", "axis"), np.array([rows[i][name] for i in index], float), {"units": unit})
+        data[name] = xr.Variable(("run", "dof"), np.array([rows[i][name] for i in index], float), {"units": unit})
     for name, unit in PER_PARAMETER.items():
         data[name] = xr.Variable(("run", "parameter"), np.array([rows[i][name] for i in index], float),
                                  {"units": unit})
     data["message"] = xr.Variable(("run",), np.array([rows[i]["message"] for i in index], dtype=str))
     if "trajectory" in first:
         n_t = max(len(rows[i].get("trajectory", {}).get("t", [])) for i in index)
-        E = np.full((index.size, 6, n_t), np.nan)
-        T = np.full((index.size, 6, n_t), np.nan)
+        E = np.full((index.size, n_t, 6), np.nan)              # (run, time, dof), as a run's file has them
+        T = np.full((index.size, n_t, 6), np.nan)
         tt = np.full(n_t, np.nan)
         for i in index:
             tr = rows[i].get("trajectory")
             if tr:
                 n = len(tr["t"])
-                E[i, :, :n], T[i, :, :n] = tr["e"], tr["tau"]
+                E[i, :n], T[i, :n] = np.asarray(tr["e"]).T, np.asarray(tr["tau"]).T
                 if n == n_t:
                     tt = np.array(tr["t"])
         from .result_dataset import SIGNAL_UNITS
 
         for name, values in (("e", E), ("tau", T)):       # the units and names of a single run's file
             units, long_name = SIGNAL_UNITS[name]
-            data[name] = xr.Variable(("run", "axis", "time"), values, {"units": units, "long_name": long_name})
-    coords = {"run": index, "axis": list(AXES)}
+            data[name] = xr.Variable(("run", "time", "dof"), values, {"units": units, "long_name": long_name})
+    coords = {"run": index, "dof": list(AXES)}
     if "trajectory" in first:
         coords["time"] = xr.Variable(("time",), tt, {"units": "s", "long_name": "time since the run started"})
     coords["parameter"] = list(parameters)
     for key, values in campaign.values.items():
         coords[_coord_name(key)] = xr.Variable(("run",), values, {"key": key})
-    attrs = {"Conventions": "CF-1.10", "angles": "rad",
+    attrs = {"Conventions": "CF-1.10", "angles": "rad", "auvrac_layout": CAMPAIGN_LAYOUT,
              "campaign": campaign.name, "description": campaign.description, "base": campaign.base.name,
              "campaign_file": json.dumps(campaign.document, default=str),
              "status_codes": "0 success; <0 integrator failure (-1), interrupted (-2), run raised (-10), "

@@ -62,7 +62,7 @@ def dataset(tmp_path_factory, cache_dir, ensured_module):
 def test_force_moment_and_energy_metrics_by_hand(dataset):
     t = dataset["time"].values.tolist()
     for run in range(dataset.sizes["run"]):
-        tau = dataset["tau"].values[run]                  # (6, time)
+        tau = dataset["tau"].values[run].T                # (time, dof) in the file
         force = [math.sqrt(sum(tau[i, k] ** 2 for i in range(3))) for k in range(len(t))]
         moment = [math.sqrt(sum(tau[i, k] ** 2 for i in range(3, 6))) for k in range(len(t))]
         T = t[-1] - t[0]
@@ -79,7 +79,7 @@ def test_error_metrics_by_hand(dataset):
     t = dataset["time"].values.tolist()
     settle = 20.0                                         # the campaign's settling time (runs of 100 s)
     for run in range(dataset.sizes["run"]):
-        e = dataset["e"].values[run]
+        e = dataset["e"].values[run].T
         for axis in range(6):
             row = e[axis].tolist()
             late = [v for v, tk in zip(row, t, strict=True) if tk >= settle]

@@ -30,9 +30,18 @@ def _same(r, q) -> None:
     assert q.metadata == json.loads(json.dumps(r.metadata, default=lambda v: np.asarray(v).tolist()))
 
 
-@pytest.mark.parametrize("name", ["case2", "case1-rho1", "bluerov2-saturated"])
+def _shipped() -> list[str]:
+    from auvrac.runtime.scenario import shipped_scenarios
+
+    return sorted(shipped_scenarios())
+
+
+@pytest.mark.parametrize("name", _shipped())
 def test_a_saved_run_loads_back_exactly(ensured, tmp_path, name):
-    r = simulate(ensured(load_scenario(name)).replace_run(duration=4.0))
+    """Every shipped scenario's result (4 s of it, on its own output grid)."""
+    sc = ensured(load_scenario(name))
+    step = sc.simulation.output_step
+    r = simulate(sc.replace_run(duration=max(4.0 // step, 2) * step))
     paths = r.save(tmp_path)
     _same(r, load_result(paths["nc"]))
     old = load_result(paths["npz"])                      # the format of auvrac 0.3 still reads
@@ -77,6 +86,17 @@ def test_a_campaign_uses_the_names_and_units_of_a_run(ensured, tmp_path, cache_d
     assert campaign.attrs["angles"] == run.attrs["angles"] == "rad"
     with xr.open_dataset(tmp_path / "c" / "two.nc", engine="h5netcdf") as ds:
         assert ds["e"].attrs["units"] == run["e"].attrs["units"]
+        assert ds["e"].dims == ("run", *run["e"].dims) == ("run", "time", "dof")
+        assert ds["tau"].dims[1:] == run["tau"].dims and list(ds["dof"].values) == list(run["dof"].values)
+        np.testing.assert_array_equal(ds["time"].values, campaign["time"].values)
+        old = ds.load().rename({"dof": "axis"}).transpose("run", "axis", "time", ...)  # auvrac 0.3's layout
+    from auvrac.runtime.campaign_result import open_campaign, upgrade
+
+    old.to_netcdf(tmp_path / "old.nc", engine="h5netcdf")
+    again = open_campaign(tmp_path / "old.nc")
+    assert again["e"].dims == ("run", "time", "dof") and again["max_error_after_settling"].dims == ("run", "dof")
+    np.testing.assert_array_equal(again["e"].values, campaign["e"].values)
+    assert upgrade(campaign) is campaign                                      # today's file: as it is
 
 
 def test_simulate_draws_the_figure_set_and_plot_redraws_it(ensured, tmp_path, capsys):

@@ -102,7 +102,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     --------
     >>> from auvrac import run_campaign                      # doctest: +SKIP
     >>> ds = run_campaign("rho-sweep", workers=2)            # doctest: +SKIP
-    >>> ds["rms_error_after_settling"].sel(axis="roll")      # doctest: +SKIP
+    >>> ds["rms_error_after_settling"].sel(dof="roll")      # doctest: +SKIP
     """
     from auvrac.app.pipeline import ensure_for
     from auvrac.core.vehicle import load_vehicle

@@ -338,9 +338,8 @@ def _campaign_summary(folder: str) -> int:
     """``auvrac campaign --summary DIR``: the table and figures of a finished campaign."""
     from pathlib import Path
 
-    import xarray as xr
-
     from auvrac.core.names import check_path_text, shown
+    from auvrac.runtime.campaign_result import open_campaign
     from auvrac.runtime.campaign_summary import summary_figures, summary_table
 
     problem = check_path_text(folder, "campaign")
@@ -354,8 +353,7 @@ def _campaign_summary(folder: str) -> int:
     if not files:
         raise BadInputError(f"{shown(folder)} holds no campaign result (*.nc)", "give the --out of a campaign")
     try:
-        with xr.open_dataset(files[0], engine="h5netcdf") as ds:
-            ds = ds.load()
+        ds = open_campaign(files[0])                      # an older file in today's layout
     except (OSError, ValueError) as exc:
         raise BadInputError(f"{files[0]} cannot be read as a campaign result ({type(exc).__name__}: "
                             f"{str(exc)[:200]})", "rerun the campaign with --resume to write it again") from None
