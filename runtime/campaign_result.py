@@ -12,6 +12,10 @@ current layout, so ``ds.sel(dof="roll")`` works on either. To convert an old fil
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["CAMPAIGN_LAYOUT", "open_campaign", "upgrade"]
 
@@ -19,7 +23,7 @@ __all__ = ["CAMPAIGN_LAYOUT", "open_campaign", "upgrade"]
 CAMPAIGN_LAYOUT = "run, time, dof"
 
 
-def upgrade(ds):
+def upgrade(ds: xr.Dataset) -> xr.Dataset:
     """``ds`` in the current layout: ``axis`` renamed ``dof``, time before dof (a file of auvrac 0.3).
 
     Parameters
@@ -35,7 +39,7 @@ def upgrade(ds):
     return ds.assign_attrs(auvrac_layout=CAMPAIGN_LAYOUT)
 
 
-def open_campaign(path: str | os.PathLike):
+def open_campaign(path: str | os.PathLike) -> xr.Dataset:
     """A campaign's result file, loaded, in the current layout.
 
     Parameters

@@ -78,7 +78,13 @@ def step_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, t_
 
 
 def default_frequencies(A: np.ndarray) -> np.ndarray:
-    """Frequencies, rad/s: two decades either side of the model's nonzero modes (1e-3..1e2 without)."""
+    """Frequencies, rad/s: two decades either side of the model's nonzero modes (1e-3..1e2 without).
+
+    Parameters
+    ----------
+    A : ndarray (n, n)
+        State matrix, 1/s.
+    """
     rates = np.abs(np.linalg.eigvals(np.asarray(A, float)))
     rates = rates[rates > 1e-9]
     lo, hi = (rates.min() / 100, rates.max() * 100) if rates.size else (1e-3, 1e2)
@@ -86,13 +92,25 @@ def default_frequencies(A: np.ndarray) -> np.ndarray:
 
 
 def growth_rate(A: np.ndarray) -> float:
-    """The largest real part of A's eigenvalues, 1/s (> 0: the linearised vehicle has an unstable mode)."""
+    """The largest real part of A's eigenvalues, 1/s (> 0: the linearised vehicle has an unstable mode).
+
+    Parameters
+    ----------
+    A : ndarray (n, n)
+        State matrix, 1/s.
+    """
     return float(np.linalg.eigvals(np.asarray(A, float)).real.max())
 
 
 def step_horizon(A: np.ndarray) -> float:
     """A length for the step response, s: four time constants of the median decaying mode
-    (5 to 120 s), cut to three e-foldings of an unstable mode when there is one."""
+    (5 to 120 s), cut to three e-foldings of an unstable mode when there is one.
+
+    Parameters
+    ----------
+    A : ndarray (n, n)
+        State matrix, 1/s.
+    """
     real = np.linalg.eigvals(np.asarray(A, float)).real
     decaying = -real[real < -1e-9]
     t_end = float(np.clip(4.0 / np.median(decaying), 5.0, 120.0)) if decaying.size else 60.0
@@ -106,7 +124,8 @@ def _stability_note(A: np.ndarray) -> str:
             else "")
 
 
-def fig_bode(A, B, C, D, title: str, omega_rad_s: np.ndarray | None = None) -> Figure:
+def fig_bode(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, title: str,
+             omega_rad_s: np.ndarray | None = None) -> Figure:
     """Bode plot of the diagonal nu_i / tau_i.
 
     Parameters
@@ -137,7 +156,8 @@ def fig_bode(A, B, C, D, title: str, omega_rad_s: np.ndarray | None = None) -> F
     return fig
 
 
-def fig_step(A, B, C, D, title: str, t_end_s: float | None = None) -> Figure:
+def fig_step(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, title: str,
+             t_end_s: float | None = None) -> Figure:
     """Step responses of nu_i to a unit tau_i, one panel per degree of freedom.
 
     Parameters

@@ -171,7 +171,13 @@ def fig_lyapunov(r: Result, title: str) -> Figure:
 
 
 def body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body to NED rotation, zyx Euler angles (Fossen 2021 eq. 2.18)."""
+    """Body to NED rotation, zyx Euler angles (Fossen 2021 eq. 2.18).
+
+    Parameters
+    ----------
+    phi, theta, psi : float
+        Roll, pitch and yaw, rad.
+    """
     cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
     return np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
                      [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],

@@ -12,7 +12,13 @@ EXIT_OK = EXIT_CODES["ok"]
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """``auvrac plot RESULT [--what] [--animate]`` or ``auvrac plot VEHICLE --bode``; the exit status."""
+    """``auvrac plot RESULT [--what] [--animate]`` or ``auvrac plot VEHICLE --bode``; the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``plot`` arguments.
+    """
     from pathlib import Path
 
     from auvrac.core.output_paths import check_output_folder

@@ -50,7 +50,12 @@ def fmi_headers() -> dict[str, bytes]:
 
 
 def file_sha256(path: str | os.PathLike) -> str:
-    """SHA-256 of a file's bytes ('' when it cannot be read)."""
+    """SHA-256 of a file's bytes ('' when it cannot be read).
+
+    Parameters
+    ----------
+    path : path
+    """
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError:
@@ -58,7 +63,12 @@ def file_sha256(path: str | os.PathLike) -> str:
 
 
 def guid_of(parts: list[str | bytes]) -> str:
-    """A GUID named by content: the SHA-256 of ``parts`` as a UUID."""
+    """A GUID named by content: the SHA-256 of ``parts`` as a UUID.
+
+    Parameters
+    ----------
+    parts : list of str or bytes
+    """
     h = hashlib.sha256()
     for part in parts:
         h.update(part.encode() if isinstance(part, str) else part)

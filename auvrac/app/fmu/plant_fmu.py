@@ -14,7 +14,10 @@ from __future__ import annotations
 import string
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
+
+from auvrac.core.layout import Layout
 
 from .variables import Group, VariableTable, vector
 
@@ -29,7 +32,7 @@ def _unit(text: str) -> str:
     return "" if text in ("", "1", "-") or "," in text else text.replace(" ", ".")
 
 
-def plant_table(layout, values: np.ndarray) -> VariableTable:
+def plant_table(layout: Layout, values: np.ndarray) -> VariableTable:
     """The plant FMU's variables.
 
     Parameters
@@ -59,7 +62,7 @@ def plant_table(layout, values: np.ndarray) -> VariableTable:
     ])
 
 
-def plant_casadi(forward_dynamics, n_p: int, name: str, folder: Path) -> tuple[list[Path], int, int]:
+def plant_casadi(forward_dynamics: ca.Function, n_p: int, name: str, folder: Path) -> tuple[list[Path], int, int]:
     """CasADi C of the right-hand side and its Jacobian, written to ``folder``.
 
     Parameters
@@ -77,8 +80,6 @@ def plant_casadi(forward_dynamics, n_p: int, name: str, folder: Path) -> tuple[l
     (list of Path, int, int)
         ``NAME_casadi.c`` and ``NAME_casadi.h``; the reals and integers of work space they need.
     """
-    import casadi as ca
-
     eta, nu, tau, p = ca.SX.sym("eta", 6), ca.SX.sym("nu", 6), ca.SX.sym("tau", 6), ca.SX.sym("p", n_p)
     eta_dot, nu_dot = forward_dynamics(eta, nu, tau, p)
     rhs = ca.vertcat(eta_dot, nu_dot)

@@ -1,0 +1,240 @@
+"""Hydrodynamic coefficients from logged motion: equation-error weighted least squares.
+
+The rigid-body and restoring parts of the model are known; the hydrodynamic coefficients
+theta (added mass, damping, cross-flow drag) enter the body-frame equations linearly
+(Fossen 2021 eq. 6.2 with M_A, C_A and D linear in them):
+
+    tau = M(theta) nu_dot + C(nu, theta) nu + D(nu, theta) nu + g(eta) = tau_0 + Phi(eta, nu, nu_dot) theta
+
+The regressor Phi is read off the generated model itself, column by column: the inverse
+dynamics tau = M (nu_dot - f(eta, nu, tau=0)) evaluated with theta = e_j and with theta = 0
+(:func:`regressor`), so it is the same model the simulations run, and its linearity is
+checked on the data (:data:`LINEARITY_TOLERANCE`). nu_dot comes from a Savitzky-Golay
+differentiator (:func:`smooth_derivative`: a cubic over a window, the derivative of the fit).
+
+:func:`least_squares` gives the estimates, their standard errors and 95 % intervals, the
+condition of the problem and the directions in coefficient space the data do not excite.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from auvrac.core.errors import BadInputError
+
+if TYPE_CHECKING:
+    from .loader import LoadedBundle
+
+__all__ = ["smooth_derivative", "inverse_dynamics", "regressor", "least_squares", "Estimate", "nrmse",
+           "LINEARITY_TOLERANCE", "EXCITED_BELOW"]
+
+#: |tau(theta) - tau_0 - Phi theta| relative to |tau| above which the model is not linear in theta.
+LINEARITY_TOLERANCE = 1e-8
+#: A singular value of the scaled regressor below this fraction of the largest marks a direction the data
+#: do not excite.
+EXCITED_BELOW = 1e-3
+
+
+def smooth_derivative(t_s: np.ndarray, y: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """y smoothed and its time derivative, by a Savitzky-Golay cubic over ``window_s``.
+
+    Parameters
+    ----------
+    t_s : ndarray (N,)
+        Uniformly spaced times, s.
+    y : ndarray (k, N)
+        Signals (rows).
+    window_s : float
+        Width of the fitting window, s (rounded to an odd number of samples, at least 5).
+
+    Returns
+    -------
+    (ndarray (k, N), ndarray (k, N))
+        The smoothed signal and its derivative per second.
+    """
+    from scipy.signal import savgol_filter
+
+    dt = float(np.median(np.diff(t_s)))
+    n = max(5, int(round(window_s / dt)) | 1)
+    if n > t_s.size:
+        raise BadInputError(f"the log has {t_s.size} samples, fewer than the {n} of one smoothing window "
+                            f"({window_s:g} s)", "give a longer log or a shorter --window")
+    smooth = savgol_filter(y, n, 3, axis=-1, mode="interp")
+    return smooth, savgol_filter(y, n, 3, deriv=1, delta=dt, axis=-1, mode="interp")
+
+
+def inverse_dynamics(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np.ndarray,
+                     nu_dot: np.ndarray) -> np.ndarray:
+    """tau = M(p) (nu_dot - f(eta, nu, 0, p)) along a log, from the generated functions.
+
+    Parameters
+    ----------
+    model : LoadedBundle
+        The vehicle's model bundle.
+    p : ndarray
+        Its parameter vector.
+    eta, nu, nu_dot : ndarray (6, N)
+        m and rad; m/s and rad/s; per second.
+
+    Returns
+    -------
+    ndarray (6, N)
+        N, N m.
+    """
+    n = eta.shape[1]
+    fd = model.function("forward_dynamics").map(n)
+    _, free = fd(eta, nu, np.zeros((6, n)), np.tile(np.asarray(p, float)[:, None], (1, n)))
+    M = np.array(model.function("M")(p))
+    return M @ (nu_dot - np.array(free))
+
+
+def regressor(model: LoadedBundle, values: dict, coefficients: list[str], eta: np.ndarray, nu: np.ndarray,
+              nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Phi, tau_0) of tau = tau_0 + Phi theta along a log, theta the named coefficients.
+
+    Parameters
+    ----------
+    model : LoadedBundle
+    values : dict of str to float
+        Every parameter of the vehicle (SI); those in ``coefficients`` are what is estimated.
+    coefficients : list of str
+    eta, nu, nu_dot : ndarray (6, N)
+
+    Returns
+    -------
+    Phi : ndarray (6 N, n_c)
+        Rows in the order of ``tau.T.ravel()`` (sample by sample, six forces each).
+    tau_0 : ndarray (6 N,)
+
+    Raises
+    ------
+    BadInputError
+        When the model is not linear in the coefficients along the log (one of them enters it
+        otherwise, e.g. a geometric length).
+    """
+    zero = {**values, **{c: 0.0 for c in coefficients}}
+    tau_0 = inverse_dynamics(model, model.parameter_vector("p", zero), eta, nu, nu_dot)
+    columns = []
+    for c in coefficients:
+        unit = inverse_dynamics(model, model.parameter_vector("p", {**zero, c: 1.0}), eta, nu, nu_dot)
+        columns.append((unit - tau_0).T.ravel())
+    Phi = np.stack(columns, axis=1)
+    theta = np.array([values[c] for c in coefficients])
+    full = inverse_dynamics(model, model.parameter_vector("p", values), eta, nu, nu_dot).T.ravel()
+    gap = np.abs(full - tau_0.T.ravel() - Phi @ theta).max()
+    if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
+        raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
+                            "N)", "identify the added-mass, damping and cross-flow drag coefficients only")
+    return Phi, tau_0.T.ravel()
+
+
+@dataclasses.dataclass
+class Estimate:
+    """A least-squares estimate of coefficients.
+
+    Attributes
+    ----------
+    names : list of str
+    theta : ndarray
+        Estimates, SI.
+    std : ndarray
+        Standard errors, SI.
+    interval : ndarray (n, 2)
+        95 % intervals.
+    condition : float
+        Condition number of the column-scaled, weighted regressor.
+    unexcited : list of dict
+        Directions the data leave (nearly) undetermined: the singular value relative to the
+        largest, and the coefficients it mixes (weights by name).
+    excited : ndarray of bool
+        Per coefficient: whether it lies (mostly) outside the unexcited directions.
+    residual_rms : ndarray (6,)
+        RMS of tau - tau_0 - Phi theta per degree of freedom, N and N m.
+    samples : int
+    """
+
+    names: list[str]
+    theta: np.ndarray
+    std: np.ndarray
+    interval: np.ndarray
+    condition: float
+    unexcited: list[dict]
+    excited: np.ndarray
+    residual_rms: np.ndarray
+    samples: int
+
+
+def _weights(residual: np.ndarray) -> np.ndarray:
+    """1 / sigma_i per degree of freedom from a first fit's residual, (6,)."""
+    sigma = np.sqrt(np.mean(residual.reshape(-1, 6) ** 2, axis=0))
+    return 1.0 / np.maximum(sigma, 1e-12 * max(sigma.max(), 1e-300))
+
+
+def _solve(Phi: np.ndarray, b: np.ndarray, w: np.ndarray, typical: np.ndarray | None):
+    """Weighted least squares on scaled columns: theta, (A^T A)^-1 in theta's units, singular values, V.
+
+    Columns are scaled by the coefficients' typical sizes (each column then in N and N m, so
+    singular values compare across coefficients), or to unit norm without them; a column that
+    is rounding noise next to the others is left out of the solve and shows as unexcited.
+    """
+    rows = np.tile(w, Phi.shape[0] // 6)
+    A = Phi * rows[:, None]
+    norms = np.linalg.norm(A, axis=0)
+    scale = np.asarray(typical, float) if typical is not None else np.where(norms > 0, 1.0 / np.maximum(norms, 1e-300),
+                                                                            1.0)
+    As = A * scale
+    sizes = np.linalg.norm(As, axis=0) if typical is not None else norms
+    dead = sizes < 1e-10 * sizes.max()
+    As[:, dead] = 0.0
+    U, s, Vt = np.linalg.svd(As, full_matrices=False)
+    keep = s > s[0] * 1e-12
+    x = Vt[keep].T @ ((U[:, keep].T @ (b * rows)) / s[keep])
+    cov = (Vt[keep].T / s[keep] ** 2) @ Vt[keep]
+    return x * scale, cov * np.outer(scale, scale), s, Vt
+
+
+def least_squares(Phi: np.ndarray, b: np.ndarray, names: list[str], typical: np.ndarray | None = None) -> Estimate:
+    """Weighted least squares of b = Phi theta, each degree of freedom weighted by its residual's 1/sigma.
+
+    Parameters
+    ----------
+    Phi : ndarray (6 N, n)
+    b : ndarray (6 N,)
+        tau - tau_0.
+    names : list of str
+    typical : ndarray (n,), optional
+        Typical magnitudes of the coefficients, SI (e.g. a base vehicle's values): the
+        excitation of each direction is judged in newtons of force it explains. Default:
+        every column scaled to unit norm.
+    """
+    typical = None if typical is None else np.where(np.abs(typical) > 0, np.abs(typical), 1.0)
+    theta, _, _, _ = _solve(Phi, b, np.ones(6), typical)
+    w = _weights(b - Phi @ theta)                        # one reweighting: per-DOF noise levels
+    theta, cov, s, Vt = _solve(Phi, b, w, typical)
+    residual = b - Phi @ theta
+    dof = max(b.size - theta.size, 1)
+    sigma2 = float(np.sum((residual * np.tile(w, Phi.shape[0] // 6)) ** 2) / dof)
+    std = np.sqrt(np.diag(cov) * sigma2)
+    weak = [k for k in range(s.size) if s[k] < EXCITED_BELOW * s[0]]
+    unexcited = [{"relative_singular_value": float(s[k] / s[0]),
+                  "mixes": {names[j]: float(Vt[k, j]) for j in np.argsort(-np.abs(Vt[k])) if abs(Vt[k, j]) > 0.1}}
+                 for k in weak]
+    share = np.sum(Vt[weak] ** 2, axis=0) if weak else np.zeros(len(names))
+    return Estimate(names=list(names), theta=theta, std=std, interval=np.c_[theta - 1.96 * std, theta + 1.96 * std],
+                    condition=float(s[0] / s[-1]) if s[-1] > 0 else float("inf"), unexcited=unexcited,
+                    excited=share < 0.5, residual_rms=np.sqrt(np.mean(residual.reshape(-1, 6) ** 2, axis=0)),
+                    samples=b.size // 6)
+
+
+def nrmse(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    """Normalised RMS error per row: RMS(measured - predicted) / (max - min of measured), (k,).
+
+    Parameters
+    ----------
+    measured, predicted : ndarray (k, N)
+    """
+    span = np.ptp(measured, axis=1)
+    return np.sqrt(np.mean((measured - predicted) ** 2, axis=1)) / np.where(span > 0, span, 1.0)
