@@ -10,7 +10,7 @@ import numpy as np
 
 
 class PlantFMU:
-    """A Model Exchange FMU of auvrac's plant, x = [eta; nu], integrated with SciPy's DOP853."""
+    """A Model Exchange FMU of auvrac's plant, x = [eta; nu (; actuator forces)], integrated with SciPy's DOP853."""
 
     def __init__(self, path, tau0=(0.0,) * 6, p: dict | None = None) -> None:
         from fmpy import extract, read_model_description
@@ -18,6 +18,7 @@ class PlantFMU:
 
         md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.nx = len(md.derivatives)
         self.fmu = FMU2Model(guid=md.guid, unzipDirectory=extract(str(path)),
                              modelIdentifier=md.modelExchange.modelIdentifier, instanceName="plant")
         self.fmu.instantiate()
@@ -27,18 +28,24 @@ class PlantFMU:
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.fmu.enterContinuousTimeMode()
-        self._x, self._dx = (ctypes.c_double * 12)(), (ctypes.c_double * 12)()
-        self.tau_vr = [self.vr[f"tau[{k + 1}]"] for k in range(6)]
-        self.set_tau(tau0)
+        self._x, self._dx = (ctypes.c_double * self.nx)(), (ctypes.c_double * self.nx)()
+        self.actuated = "thrust_cmd[1]" in self.vr
+        if not self.actuated:
+            self.set_tau(tau0)
+
+    def set(self, base: str, values) -> None:
+        """Set the inputs ``base[1..n]``."""
+        values = np.asarray(values, float)
+        self.fmu.setReal([self.vr[f"{base}[{k + 1}]"] for k in range(values.size)], list(values))
 
     def set_tau(self, tau) -> None:
-        self.fmu.setReal(self.tau_vr, list(np.asarray(tau, float)))
+        self.set("tau", tau)
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         self._x[:] = list(x)
         self.fmu.setTime(t)
-        self.fmu.setContinuousStates(self._x, 12)
-        self.fmu.getDerivatives(self._dx, 12)
+        self.fmu.setContinuousStates(self._x, self.nx)
+        self.fmu.getDerivatives(self._dx, self.nx)
         return np.array(self._dx[:])
 
     def advance(self, t0: float, t1: float, x0: np.ndarray, rtol: float = 1e-11, atol: float = 1e-11) -> np.ndarray:
@@ -85,22 +92,24 @@ def cosimulate(law: LawFMU, plant: PlantFMU, sil) -> np.ndarray:
 
     At each sample the law reads the plant's state and the reference of the SIL run's filter
     (an input to the loop, the same in both), its thrust is held over the period into the
-    plant, which is integrated to the next sample; ``saturated`` goes back at the next one.
+    plant (as actuator commands when the plant FMU has actuators), which is integrated to the
+    next sample; ``saturated`` goes back at the next one.
 
     Returns
     -------
-    ndarray (12, N)
-        [eta; nu] at the samples.
+    ndarray (nx, N)
+        The plant FMU's states at the samples ([eta; nu], then the actuator forces if any).
     """
     names = list(sil.state_names)
     Y = sil.y
     block = {b: [names.index(f"{b}[{k}]") for k in range(6)] for b in ("filter", "filter_dot", "filter_ddot")}
-    x, path, saturated = Y[:12, 0].copy(), [Y[:12, 0]], 0.0
+    x = np.r_[Y[:12, 0], np.zeros(plant.nx - 12)]
+    path, saturated = [x], 0.0
     for k in range(sil.t.size - 1):
         h = sil.t[k + 1] - sil.t[k]
-        out = law.step(sil.t[k], h, x[:6], x[6:], *(Y[block[b], k] for b in block), saturated)
+        out = law.step(sil.t[k], h, x[:6], x[6:12], *(Y[block[b], k] for b in block), saturated)
         saturated = float(out["saturated"])
-        plant.set_tau(out["thrust"])
+        plant.set("thrust_cmd" if plant.actuated else "tau", out["thrust"])
         x = plant.advance(sil.t[k], sil.t[k + 1], x)
         path.append(x)
     return np.array(path).T

@@ -27,7 +27,8 @@ _SCENARIO = Path(__file__).resolve().parents[1] / "examples" / "remus100-fmu.tom
 
 @pytest.fixture(scope="module")
 def plant_fmu(tmp_path_factory, cache_dir):
-    return export_plant_fmu("nps-auv2", tmp_path_factory.mktemp("fmu") / "plant.fmu", cache=cache_dir)
+    return export_plant_fmu("nps-auv2", tmp_path_factory.mktemp("fmu") / "plant.fmu", cache=cache_dir,
+                            actuators=False)
 
 
 def test_both_fmus_validate_with_fmpy(plant_fmu, tmp_path, cache_dir):
@@ -121,6 +122,43 @@ def test_law_and_plant_fmus_coupled_reproduce_the_sil_run(tmp_path, cache_dir):
     scale = np.abs(Y[:12]).max()
     assert np.abs(X - Y[:12]).max() <= 1e-6 * scale
     assert np.all(X[:3, -1] > 0.85 * np.array([1.0, 0.5, 1.0]))                 # most of the way in 6 s
+
+
+def test_the_actuated_plant_fmu_and_the_law_fmu_reproduce_nps_auv2_sil(tmp_path, cache_dir):
+    """nps-auv2 with its actuators (per-axis limits, 0.2 s lag) in the plant FMU, commanded by the law
+    FMU at 50 Hz: the states agree with SIL's within 1e-6 of their range (measured: 7.2e-10 m on 2 m)."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    from auvrac.app.export import export_law
+    from auvrac.app.pipeline import ensure_for
+    from auvrac.runtime.controller import Controller
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.runtime.sil import sil_vehicle, simulate_sil
+
+    scenario = _SCENARIO.parent / "nps-auv2-fmu.toml"
+    sc = load_scenario(scenario).replace_run(duration=10.0)
+    export_law("nps-auv2", "remark5-floor", tmp_path / "package", rate=50, scenario=scenario, cache=cache_dir)
+    ensure_for(sil_vehicle(sc), "remark5-floor", cache=cache_dir, actuated=True)
+    sil = simulate_sil(sc, Controller(tmp_path / "package"), 50.0, cache=cache_dir)
+    law = LawFMU(export_law_fmu("nps-auv2", "remark5-floor", tmp_path / "law.fmu", rate=50, scenario=scenario,
+                                cache=cache_dir))
+    path = export_plant_fmu("nps-auv2", tmp_path / "plant.fmu", cache=cache_dir)
+    assert validate_fmu(str(path)) == []
+    names = {v.name: v.causality for v in read_model_description(str(path)).modelVariables}
+    assert names["thrust_cmd[6]"] == "input" and names["tau_ext[1]"] == "input" and names["tau[3]"] == "output"
+    assert names["thrust[1]"] == "output" and "der(thrust[6])" in names
+    plant = PlantFMU(path)
+    X, Y = cosimulate(law, plant, sil), sil.y
+    assert plant.nx == 18
+    assert np.abs(X[:12] - Y[:12]).max() <= 1e-6 * np.abs(Y[:12]).max()
+    f = np.array(plant.fmu.getReal([plant.vr[f"thrust[{k}]"] for k in range(1, 7)]))
+    np.testing.assert_allclose(f, X[12:, -1], rtol=1e-12)                       # the lag states are the forces
+    limits = np.array([3500.0, 1000.0, 5000.0, 1000.0, 3500.0, 3500.0])
+    plant.set("thrust_cmd", 10 * limits)                                         # far beyond the limits
+    x = X[:, -1].copy()
+    x[12:] = limits                                                              # forces at the limit
+    np.testing.assert_allclose(plant.rhs(10.0, x)[12:], 0.0, atol=1e-9)         # clipped: nothing more to follow
 
 
 def test_the_law_fmu_starts_at_the_package_numbers_and_tunes(tmp_path, cache_dir):

@@ -325,7 +325,8 @@ def _export_fmu(args: argparse.Namespace) -> int:
                             "e.g. auvrac export nps-auv2 --law remark5-floor --scenario case2-sampled --rate 50 "
                             "--fmu law.fmu, or auvrac export nps-auv2 --plant --fmu plant.fmu")
     if args.plant:
-        path = export_plant_fmu(args.vehicle, args.fmu, cache=args.cache, overwrite=args.overwrite)
+        path = export_plant_fmu(args.vehicle, args.fmu, cache=args.cache, overwrite=args.overwrite,
+                                actuators=False if args.no_actuators else None)
     else:
         path = export_law_fmu(args.vehicle, args.law, args.fmu, rate=args.rate, scenario=args.scenario,
                               cache=args.cache, overwrite=args.overwrite, update=args.update, log=print)

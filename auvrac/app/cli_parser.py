@@ -166,7 +166,10 @@ def _add_export(sub, law_names: list) -> None:
                      "matches its vehicle and law")
     exp.add_argument("--fmu", metavar="OUT.fmu", help="write an FMI 2.0 FMU instead of the package: with --law the "
                      "law (Co-Simulation), with --plant the vehicle (Model Exchange); needs the fmu extra")
-    exp.add_argument("--plant", action="store_true", help="with --fmu: the vehicle's plant, not a law")
+    exp.add_argument("--plant", action="store_true", help="with --fmu: the vehicle's plant, not a law (actuator "
+                     "commands in, through the [actuators] limits and lag, when the vehicle has the block)")
+    exp.add_argument("--no-actuators", action="store_true", help="with --plant: the body force tau in, not "
+                     "actuator commands")
 
 
 def _add_campaign(sub) -> None:

@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from auvrac import __version__
+from auvrac.core.errors import BadInputError
 
 from .archive import build_fmu, file_sha256, guid_of, read_fmu
 from .fmi2_c import fmi2_source
@@ -117,7 +118,7 @@ def export_law_fmu(vehicle: str | os.PathLike, law: str, out: str | os.PathLike,
 
 
 def export_plant_fmu(vehicle: str | os.PathLike, out: str | os.PathLike, cache: str | os.PathLike | None = None,
-                     overwrite: bool = False) -> Path:
+                     overwrite: bool = False, actuators: bool | None = None) -> Path:
     """The vehicle's plant as a Model Exchange FMU ``out`` (FMI 2.0, linux64 binary and sources).
 
     Parameters
@@ -127,6 +128,9 @@ def export_plant_fmu(vehicle: str | os.PathLike, out: str | os.PathLike, cache: 
         ``NAME.fmu``.
     cache : path, optional
     overwrite : bool
+    actuators : bool, optional
+        Actuator commands as the inputs, through the ``[actuators]`` limits, deadband and lag
+        (default: when the vehicle has the block); False: the body force tau.
 
     Returns
     -------
@@ -145,17 +149,25 @@ def export_plant_fmu(vehicle: str | os.PathLike, out: str | os.PathLike, cache: 
     ensure_model(v, cache=cache, compile=False)
     model = load_model(v, cache, compiled=False)
     values = model.parameter_vector("p", v.nominal_values())
+    if actuators and v.actuators is None:
+        raise BadInputError(f"{v.name} has no [actuators] block, so its plant takes tau",
+                            "export it without actuators, or add the block (docs/formats.md)")
+    act = v.actuators if (actuators is None or actuators) else None
     name = f"{c_name(v.name)}_plant"
     with tempfile.TemporaryDirectory() as tmp:
-        files, sz_w, sz_iw = plant_casadi(model.symbolic("forward_dynamics"), values.size, name, Path(tmp))
+        files, sz_w, sz_iw = plant_casadi(model.symbolic("forward_dynamics"), values.size, name, Path(tmp), act,
+                                          v.actuator_matrix() if act is not None else None)
         sources = {f.name: f.read_bytes() for f in files}
-    table = plant_table(model.layout("p"), values)
-    includes, fields, hooks, defines = plant_hooks(name, sz_w, sz_iw)
+    table = plant_table(model.layout("p"), values, act)
+    includes, fields, hooks, defines = plant_hooks(name, sz_w, sz_iw, table)
     c = fmi2_source(table, "ModelExchange", _PLACEHOLDER, includes, fields, hooks, defines)
     compiled = [f"{name}_casadi.c", "fmu_plant.c"]
     header = {"modelName": name, "guid": _PLACEHOLDER, "generationTool": f"auvrac {__version__}",
-              "description": f"auvrac: the plant of {v.name}, M nu_dot + C nu + D nu + g = tau, eta_dot = J nu "
-                             "(no disturbance or current: add them to tau)", "numberOfEventIndicators": "0"}
+              "description": f"auvrac: the plant of {v.name}, M nu_dot + C nu + D nu + g = tau, eta_dot = J nu"
+                             + (f", tau = B f + tau_ext, {act.kind} actuators with their limits"
+                                + (f" and a {act.time_constant:g} s lag" if act.time_constant else "")
+                                if act is not None else " (no disturbance or current: add them to tau)"),
+              "numberOfEventIndicators": "0"}
     interface = ("ModelExchange", {"modelIdentifier": name, "providesDirectionalDerivative": "true",
                                    "completedIntegratorStepNotNeeded": "true", "canGetAndSetFMUstate": "false",
                                    "canSerializeFMUstate": "false"})
@@ -163,7 +175,7 @@ def export_plant_fmu(vehicle: str | os.PathLike, out: str | os.PathLike, cache: 
     guid, xml, c = _named_by_content(xml, c, list(sources.values()))
     provenance = {"kind": "plant", "auvrac": __version__, "guid": guid, "vehicle": v.name,
                   "vehicle_file": str(v.path), "vehicle_file_sha256": file_sha256(v.path),
-                  "model_code_sha256": model.manifest["hash"]}
+                  "model_code_sha256": model.manifest["hash"], "actuators": act is not None}
     return build_fmu(out, name, xml, {**sources, "fmu_plant.c": c}, compiled, provenance, overwrite)
 
 
