@@ -28,7 +28,8 @@ from auvrac.core.errors import BadInputError
 if TYPE_CHECKING:
     from .loader import LoadedBundle
 
-__all__ = ["smooth_derivative", "inverse_dynamics", "regressor", "least_squares", "Estimate", "nrmse",
+__all__ = ["smooth_derivative", "inverse_dynamics", "regressor", "integral_regressor", "least_squares", "Estimate",
+           "nrmse",
            "LINEARITY_TOLERANCE", "EXCITED_BELOW"]
 
 #: |tau(theta) - tau_0 - Phi theta| relative to |tau| above which the model is not linear in theta.
@@ -129,6 +130,72 @@ def regressor(model: LoadedBundle, values: dict, coefficients: list[str], eta: n
         raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
                             "N)", "identify the added-mass, damping and cross-flow drag coefficients only")
     return Phi, tau_0.T.ravel()
+
+
+def _integrals(model: LoadedBundle, p: np.ndarray, t: np.ndarray, eta: np.ndarray, nu: np.ndarray,
+               starts: np.ndarray, width: int) -> np.ndarray:
+    """M(p) (nu(t_k + T) - nu(t_k)) + int_{t_k}^{t_k + T} (C nu + D nu + g) dt per window, (6, windows)."""
+    n = eta.shape[1]
+    fd = model.function("forward_dynamics").map(n)
+    _, free = fd(eta, nu, np.zeros((6, n)), np.tile(np.asarray(p, float)[:, None], (1, n)))
+    M = np.array(model.function("M")(p))
+    forces = -M @ np.array(free)                              # C nu + D nu + g = -M f(eta, nu, 0)
+    cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((forces[:, 1:] + forces[:, :-1]) / 2 * np.diff(t),
+                                                             axis=1)], axis=1)
+    return M @ (nu[:, starts + width] - nu[:, starts]) + cumulative[:, starts + width] - cumulative[:, starts]
+
+
+def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str], t: np.ndarray, eta: np.ndarray,
+                       nu: np.ndarray, tau: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Phi, b) of the equations of motion integrated over consecutive windows: no derivative of the data.
+
+    Over each window [t_k, t_k + T] (Fossen 2021 eq. 6.2 integrated; the "integral method" of
+    equation-error identification), M (nu(t_k + T) - nu(t_k)) + int (C nu + D nu + g) dt =
+    int tau dt, affine in the coefficients: b = int tau dt - (the same with theta = 0) = Phi theta.
+    Noise in nu enters through two samples per window instead of through a differentiator, which is
+    what biases the pointwise form (:func:`regressor`) under realistic sensor noise; consecutive
+    windows share no sample, so their residuals are independent for white noise.
+
+    Parameters
+    ----------
+    model : LoadedBundle
+    values : dict of str to float
+    coefficients : list of str
+    t : ndarray (N,)
+        s, uniform.
+    eta, nu, tau : ndarray (6, N)
+    window_s : float
+        T, s.
+
+    Returns
+    -------
+    Phi : ndarray (6 W, n_c)
+    b : ndarray (6 W,)
+
+    Raises
+    ------
+    BadInputError
+        For a window longer than the log, or a model not linear in the coefficients.
+    """
+    width = int(round(window_s / float(np.median(np.diff(t)))))
+    if width < 1 or width >= t.size:
+        raise BadInputError(f"a window of {window_s:g} s does not fit a log of {t[-1] - t[0]:g} s",
+                            "give a window shorter than the log (e.g. --window 2)")
+    starts = np.arange(0, t.size - width, width + 1)      # no sample shared: independent window residuals
+    cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((tau[:, 1:] + tau[:, :-1]) / 2 * np.diff(t), axis=1)],
+                                axis=1)
+    rhs = (cumulative[:, starts + width] - cumulative[:, starts]).T.ravel()
+    zero = {**values, **{c: 0.0 for c in coefficients}}
+    base = _integrals(model, model.parameter_vector("p", zero), t, eta, nu, starts, width).T.ravel()
+    Phi = np.stack([_integrals(model, model.parameter_vector("p", {**zero, c: 1.0}), t, eta, nu, starts, width)
+                    .T.ravel() - base for c in coefficients], axis=1)
+    full = _integrals(model, model.parameter_vector("p", values), t, eta, nu, starts, width).T.ravel()
+    theta = np.array([values[c] for c in coefficients])
+    gap = np.abs(full - base - Phi @ theta).max()
+    if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
+        raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
+                            "N s)", "identify the added-mass, damping and cross-flow drag coefficients only")
+    return Phi, rhs - base
 
 
 @dataclasses.dataclass

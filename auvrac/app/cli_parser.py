@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce(sub)
     _add_verify(sub, law_names())
     _add_export(sub, law_names())
+    _add_identify(sub)
     _add_campaign(sub)
     return parser
 
@@ -170,6 +171,22 @@ def _add_export(sub, law_names: list) -> None:
                      "commands in, through the [actuators] limits and lag, when the vehicle has the block)")
     exp.add_argument("--no-actuators", action="store_true", help="with --plant: the body force tau in, not "
                      "actuator commands")
+
+
+def _add_identify(sub) -> None:
+    """The ``identify`` subcommand's arguments."""
+    ide = sub.add_parser("identify", help="hydrodynamic coefficients from logged runs, written as a vehicle file")
+    ide.add_argument("logs", nargs="+", metavar="LOG", help="auvrac results (.nc) or CSV files with the unit in "
+                     "every column name (docs/formats.md)")
+    ide.add_argument("--vehicle", required=True, help="the base vehicle (shipped name or .toml)")
+    ide.add_argument("--coefficients", default="all", help="comma-separated names, or all (default): every "
+                     "added-mass, damping and cross-flow coefficient of the base")
+    ide.add_argument("--out", help="the new vehicle file (.toml); its report goes beside it as NAME-report.md")
+    ide.add_argument("--window", type=float, default=2.0, help="integration window, s (default 2)")
+    ide.add_argument("--max-relative-std", type=float, default=0.015,
+                     help="a coefficient whose standard error is larger than this fraction of it keeps the "
+                          "base's value (default 0.015: a 95 % interval within about +-3 %)")
+    ide.add_argument("--cache", help="cache folder for compiled libraries")
 
 
 def _add_campaign(sub) -> None:
