@@ -35,7 +35,10 @@ import numpy as np
 from auvrac.core.errors import BadInputError
 from auvrac.core.vehicle_types import Vehicle
 
-__all__ = ["Log", "read_log", "CSV_COLUMNS", "UNIFORM_TOLERANCE"]
+__all__ = ["Log", "read_log", "check_time", "CSV_COLUMNS", "UNIFORM_TOLERANCE", "BAG_SUFFIXES"]
+
+#: A ROS 1 bag file, or a ROS 2 bag (its folder, or the storage file in it).
+BAG_SUFFIXES = (".bag", ".db3", ".mcap")
 
 #: Steps may differ from the median step by this fraction.
 UNIFORM_TOLERANCE = 0.01
@@ -73,7 +76,16 @@ class Log:
     sha256: str
 
 
-def _check_time(path: Path, t: np.ndarray) -> None:
+def check_time(path: Path, t: np.ndarray) -> None:
+    """Refuse time that is not finite, not increasing or not uniform, naming where.
+
+    Parameters
+    ----------
+    path : Path
+        The log, for the message.
+    t : ndarray (N,)
+        s.
+    """
     if t.size < 3:
         raise BadInputError(f"{path}: {t.size} samples", "give a log of at least a few seconds")
     if not np.all(np.isfinite(t)):
@@ -141,14 +153,16 @@ def _read_csv(path: Path, vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
         _forces(path, header, data, vehicle)
 
 
-def read_log(path: str | os.PathLike, vehicle: Vehicle | None = None) -> Log:
-    """Read a log: an auvrac result (``.nc``, ``.npz``) or a CSV file.
+def read_log(path: str | os.PathLike, vehicle: Vehicle | None = None, topics: dict | None = None) -> Log:
+    """Read a log: an auvrac result (``.nc``, ``.npz``), a CSV file or a ROS bag.
 
     Parameters
     ----------
     path : path
     vehicle : Vehicle, optional
         Its ``[actuators]`` turn CSV actuator forces into tau.
+    topics : dict, optional
+        For a bag: the topic map of :func:`~auvrac.runtime.bag_logs.read_bag`.
 
     Returns
     -------
@@ -161,8 +175,14 @@ def read_log(path: str | os.PathLike, vehicle: Vehicle | None = None) -> Log:
         gaps, or values that are not finite.
     """
     path = Path(path)
+    if path.is_dir() or path.suffix in BAG_SUFFIXES:
+        from .bag_logs import read_bag
+
+        if not path.exists():
+            raise BadInputError(f"{path} does not exist", "give a ROS 1 .bag file or a ROS 2 bag folder")
+        return read_bag(path.parent if path.suffix in (".db3", ".mcap") else path, topics)
     if not path.is_file():
-        raise BadInputError(f"{path} does not exist", "give a log file (.nc, .npz or .csv)")
+        raise BadInputError(f"{path} does not exist", "give a log file (.nc, .npz or .csv) or a bag")
     if path.suffix in (".nc", ".npz"):
         from .result_files import load_result
 
@@ -172,7 +192,7 @@ def read_log(path: str | os.PathLike, vehicle: Vehicle | None = None) -> Log:
         t, eta, nu, tau = _read_csv(path, vehicle)
     else:
         raise BadInputError(f"{path}: logs are .nc or .npz (auvrac results) or .csv", "give one of those")
-    _check_time(path, np.asarray(t, float))
+    check_time(path, np.asarray(t, float))
     for name, x in (("eta", eta), ("nu", nu), ("tau", tau)):
         if not np.all(np.isfinite(x)):
             k = int(np.nonzero(~np.all(np.isfinite(x), axis=0))[0][0])

@@ -97,6 +97,34 @@ def test_determined_coefficients_over_seeded_noise(runs, cache_dir, tmp_path):
     assert np.mean(covered) >= 0.8
 
 
+def test_a_ros2_bag_gives_the_estimates_of_the_csv(runs, tmp_path, cache_dir):
+    """The same noisy log as a ROS 2 bag in ROS's frames (ENU, FLU; written by rosbags) and as CSV."""
+    pytest.importorskip("rosbags", reason="the logs extra (rosbags) is part of the test extra")
+    from bag_tools import write_bag
+
+    from auvrac.app.identify import identify
+    from auvrac.runtime.logs import read_log
+
+    excite, _ = runs
+    csv = noisy_csv(excite, tmp_path / "log.csv", seed=4)
+    logged = read_log(csv)
+    bag = write_bag(tmp_path / "log_bag", logged.t, logged.eta, logged.nu, logged.tau)
+    back = read_log(bag)
+    np.testing.assert_allclose(back.t, logged.t, atol=1e-9)
+    np.testing.assert_allclose(back.eta, logged.eta, atol=1e-9)
+    np.testing.assert_allclose(back.nu, logged.nu, atol=1e-12)
+    np.testing.assert_allclose(back.tau, logged.tau, rtol=1e-12, atol=1e-12)
+    a = identify([csv], "remus100", cache=cache_dir).estimate
+    b = identify([bag], "remus100", cache=cache_dir, topics={"odometry": "/auv/odom", "frames": "enu"}).estimate
+    np.testing.assert_allclose(b.theta, a.theta, rtol=1e-6)
+    from auvrac.core.errors import BadInputError
+
+    with pytest.raises(BadInputError, match="no topic '/nope'"):
+        read_log(bag, topics={"odometry": "/nope"})
+    with pytest.raises(BadInputError, match="frames = 'xyz'"):
+        read_log(bag, topics={"frames": "xyz"})
+
+
 def test_bad_input_is_named(tmp_path, capsys, runs):
     excite, _ = runs
     log = noisy_csv(excite, tmp_path / "log.csv", seed=0)

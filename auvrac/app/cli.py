@@ -23,7 +23,7 @@ import traceback
 import warnings
 from collections.abc import Sequence
 
-from auvrac.app.cli_identify import cmd_identify
+from auvrac.app.cli_identify import cmd_excite, cmd_identify
 from auvrac.app.cli_parser import build_parser
 from auvrac.app.cli_plot import cmd_plot
 from auvrac.core.errors import AuvracError, BadInputError, StaleCodeError, disk_full
@@ -444,7 +444,7 @@ def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
 
 COMMANDS = {"check": _cmd_check, "generate": _cmd_generate, "simulate": _cmd_simulate, "plot": cmd_plot,
             "reproduce": _cmd_reproduce, "verify": _cmd_verify, "export": _cmd_export,
-            "identify": cmd_identify, "campaign": _cmd_campaign}
+            "identify": cmd_identify, "excite": cmd_excite, "campaign": _cmd_campaign}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

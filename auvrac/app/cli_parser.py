@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_verify(sub, law_names())
     _add_export(sub, law_names())
     _add_identify(sub)
+    _add_excite(sub)
     _add_campaign(sub)
     return parser
 
@@ -176,8 +177,10 @@ def _add_export(sub, law_names: list) -> None:
 def _add_identify(sub) -> None:
     """The ``identify`` subcommand's arguments."""
     ide = sub.add_parser("identify", help="hydrodynamic coefficients from logged runs, written as a vehicle file")
-    ide.add_argument("logs", nargs="+", metavar="LOG", help="auvrac results (.nc) or CSV files with the unit in "
-                     "every column name (docs/formats.md)")
+    ide.add_argument("logs", nargs="+", metavar="LOG", help="auvrac results (.nc), CSV files with the unit in "
+                     "every column name (docs/formats.md), or ROS 1/2 bags (the logs extra)")
+    ide.add_argument("--topics", metavar="MAP.toml", help="for bags: odometry = TOPIC, wrench = TOPIC, frames = "
+                     "enu|ned (default: the bag's nav_msgs/Odometry and geometry_msgs/Wrench, ENU)")
     ide.add_argument("--vehicle", required=True, help="the base vehicle (shipped name or .toml)")
     ide.add_argument("--coefficients", default="all", help="comma-separated names, or all (default): every "
                      "added-mass, damping and cross-flow coefficient of the base")
@@ -187,6 +190,16 @@ def _add_identify(sub) -> None:
                      help="a coefficient whose standard error is larger than this fraction of it keeps the "
                           "base's value (default 0.015: a 95 % interval within about +-3 %)")
     ide.add_argument("--cache", help="cache folder for compiled libraries")
+
+
+def _add_excite(sub) -> None:
+    """The ``excite`` subcommand's arguments."""
+    exc = sub.add_parser("excite", help="design an identification experiment (multi-sines within the actuators)")
+    exc.add_argument("vehicle", help="shipped vehicle name or .toml path")
+    exc.add_argument("--scenario", help="scenario whose law and gains run the experiment (default: a shipped one)")
+    exc.add_argument("--out", required=True, help="the experiment's scenario file (.toml)")
+    exc.add_argument("--duration", type=float, default=120.0, help="length of the experiment, s (default 120)")
+    exc.add_argument("--cache", help="cache folder for compiled libraries")
 
 
 def _add_campaign(sub) -> None:

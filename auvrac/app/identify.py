@@ -162,7 +162,8 @@ def _reason(est, k: int) -> str:
 
 def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coefficients: list[str] | None = None,
              out: str | os.PathLike | None = None, window_s: float = 2.0,
-             max_relative_std: float = MAX_RELATIVE_STD, cache: str | os.PathLike | None = None) -> Identification:
+             max_relative_std: float = MAX_RELATIVE_STD, cache: str | os.PathLike | None = None,
+             topics: dict | None = None) -> Identification:
     """Estimate ``coefficients`` of ``vehicle`` from ``logs``; write the new vehicle file to ``out``.
 
     Parameters
@@ -180,6 +181,9 @@ def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coeffici
     max_relative_std : float
         A coefficient with a larger relative standard error keeps the base's value.
     cache : path, optional
+    topics : dict, optional
+        For bags: which topics hold the odometry and the wrench, and their frames
+        (:mod:`auvrac.runtime.bag_logs`).
 
     Returns
     -------
@@ -199,7 +203,7 @@ def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coeffici
         raise BadInputError(f"--out {out}: a vehicle file ends in .toml", f"give --out {Path(out).stem}.toml")
     base = load_vehicle(vehicle)
     names = _coefficients(base, coefficients)
-    read = [read_log(p, base) for p in logs]
+    read = [read_log(p, base, topics) for p in logs]
     ensure_model(base, cache=cache)
     model = load_model(base, cache)
     values = base.nominal_values()
