@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from auvrac.app.cli import main
 from auvrac.app.excite import AMPLITUDE_CAP, FORCE_FRACTION, SINES_PER_AXIS, design
