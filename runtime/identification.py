@@ -146,15 +146,19 @@ def _integrals(model: LoadedBundle, p: np.ndarray, t: np.ndarray, eta: np.ndarra
 
 
 def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str], t: np.ndarray, eta: np.ndarray,
-                       nu: np.ndarray, tau: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray]:
+                       nu: np.ndarray, tau: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Phi, b) of the equations of motion integrated over consecutive windows: no derivative of the data.
 
     Over each window [t_k, t_k + T] (Fossen 2021 eq. 6.2 integrated; the "integral method" of
     equation-error identification), M (nu(t_k + T) - nu(t_k)) + int (C nu + D nu + g) dt =
     int tau dt, affine in the coefficients: b = int tau dt - (the same with theta = 0) = Phi theta.
     Noise in nu enters through two samples per window instead of through a differentiator, which is
-    what biases the pointwise form (:func:`regressor`) under realistic sensor noise; consecutive
-    windows share no sample, so their residuals are independent for white noise.
+    what biases the pointwise form (:func:`regressor`) under realistic sensor noise. The noise at a
+    window's two ends is in both Phi (through M's added mass times the velocity change) and b, which
+    still biases least squares a little (errors in the variables); the instruments Z are the same
+    regressor on the window moved by one sample, whose end samples carry independent noise, so the
+    instrumental-variable estimate (:func:`least_squares` with ``instruments``) is free of that bias.
+    Windows are two samples apart: no sample is shared, residuals are independent for white noise.
 
     Parameters
     ----------
@@ -171,6 +175,8 @@ def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str
     -------
     Phi : ndarray (6 W, n_c)
     b : ndarray (6 W,)
+    Z : ndarray (6 W, n_c)
+        Instruments: Phi on the windows moved by one sample.
 
     Raises
     ------
@@ -181,21 +187,29 @@ def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str
     if width < 1 or width >= t.size:
         raise BadInputError(f"a window of {window_s:g} s does not fit a log of {t[-1] - t[0]:g} s",
                             "give a window shorter than the log (e.g. --window 2)")
-    starts = np.arange(0, t.size - width, width + 1)      # no sample shared: independent window residuals
+    if width + 3 > t.size:
+        raise BadInputError(f"a window of {window_s:g} s does not fit a log of {t[-1] - t[0]:g} s",
+                            "give a window shorter than the log (e.g. --window 2)")
+    starts = np.arange(0, t.size - width - 1, width + 2)   # windows two samples apart; +1 is the instruments'
     cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((tau[:, 1:] + tau[:, :-1]) / 2 * np.diff(t), axis=1)],
                                 axis=1)
     rhs = (cumulative[:, starts + width] - cumulative[:, starts]).T.ravel()
     zero = {**values, **{c: 0.0 for c in coefficients}}
-    base = _integrals(model, model.parameter_vector("p", zero), t, eta, nu, starts, width).T.ravel()
-    Phi = np.stack([_integrals(model, model.parameter_vector("p", {**zero, c: 1.0}), t, eta, nu, starts, width)
-                    .T.ravel() - base for c in coefficients], axis=1)
+
+    def columns(at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        base = _integrals(model, model.parameter_vector("p", zero), t, eta, nu, at, width).T.ravel()
+        return base, np.stack([_integrals(model, model.parameter_vector("p", {**zero, c: 1.0}), t, eta, nu, at,
+                                          width).T.ravel() - base for c in coefficients], axis=1)
+
+    base, Phi = columns(starts)
+    _, Z = columns(starts + 1)
     full = _integrals(model, model.parameter_vector("p", values), t, eta, nu, starts, width).T.ravel()
     theta = np.array([values[c] for c in coefficients])
     gap = np.abs(full - base - Phi @ theta).max()
     if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
         raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
                             "N s)", "identify the added-mass, damping and cross-flow drag coefficients only")
-    return Phi, rhs - base
+    return Phi, rhs - base, Z
 
 
 @dataclasses.dataclass
@@ -263,7 +277,28 @@ def _solve(Phi: np.ndarray, b: np.ndarray, w: np.ndarray, typical: np.ndarray | 
     return x * scale, cov * np.outer(scale, scale), s, Vt
 
 
-def least_squares(Phi: np.ndarray, b: np.ndarray, names: list[str], typical: np.ndarray | None = None) -> Estimate:
+def _solve_iv(Phi: np.ndarray, Z: np.ndarray, b: np.ndarray, w: np.ndarray, typical: np.ndarray | None):
+    """Weighted instrumental variables: theta = (Z^T Phi)^-1 Z^T b on scaled columns, and
+    (Z^T Phi)^-1 Z^T Z (Phi^T Z)^-1 in theta's units (times sigma^2 the covariance)."""
+    rows = np.tile(w, Phi.shape[0] // 6)
+    A, Zw = Phi * rows[:, None], Z * rows[:, None]
+    norms = np.linalg.norm(A, axis=0)
+    scale = np.asarray(typical, float) if typical is not None else np.where(norms > 0, 1.0 / np.maximum(norms, 1e-300),
+                                                                            1.0)
+    As, Zs = A * scale, Zw * scale
+    sizes = np.linalg.norm(As, axis=0) if typical is not None else norms
+    live = sizes >= 1e-10 * sizes.max()
+    G = np.linalg.pinv(Zs[:, live].T @ As[:, live], rcond=1e-12)
+    x, cov = np.zeros(Phi.shape[1]), np.full((Phi.shape[1], Phi.shape[1]), 0.0)
+    x[live] = G @ (Zs[:, live].T @ (b * rows))
+    cov[np.ix_(live, live)] = G @ (Zs[:, live].T @ Zs[:, live]) @ G.T
+    cov[~live, ~live] = np.inf
+    _, s, Vt = np.linalg.svd(np.where(live, As, 0.0), full_matrices=False)
+    return x * scale, cov * np.outer(scale, scale), s, Vt
+
+
+def least_squares(Phi: np.ndarray, b: np.ndarray, names: list[str], typical: np.ndarray | None = None,
+                  instruments: np.ndarray | None = None) -> Estimate:
     """Weighted least squares of b = Phi theta, each degree of freedom weighted by its residual's 1/sigma.
 
     Parameters
@@ -276,11 +311,16 @@ def least_squares(Phi: np.ndarray, b: np.ndarray, names: list[str], typical: np.
         Typical magnitudes of the coefficients, SI (e.g. a base vehicle's values): the
         excitation of each direction is judged in newtons of force it explains. Default:
         every column scaled to unit norm.
+    instruments : ndarray (6 N, n), optional
+        Z of :func:`integral_regressor`: instrumental variables instead of least squares, free
+        of the bias that noise in Phi causes; the weights are then iterated on its residual.
     """
     typical = None if typical is None else np.where(np.abs(typical) > 0, np.abs(typical), 1.0)
     theta, _, _, _ = _solve(Phi, b, np.ones(6), typical)
-    w = _weights(b - Phi @ theta)                        # one reweighting: per-DOF noise levels
-    theta, cov, s, Vt = _solve(Phi, b, w, typical)
+    for _ in range(1 if instruments is None else 3):
+        w = _weights(b - Phi @ theta)                    # per-DOF noise levels from the last fit
+        theta, cov, s, Vt = (_solve(Phi, b, w, typical) if instruments is None
+                             else _solve_iv(Phi, instruments, b, w, typical))
     residual = b - Phi @ theta
     dof = max(b.size - theta.size, 1)
     sigma2 = float(np.sum((residual * np.tile(w, Phi.shape[0] // 6)) ** 2) / dof)
@@ -292,8 +332,8 @@ def least_squares(Phi: np.ndarray, b: np.ndarray, names: list[str], typical: np.
     share = np.sum(Vt[weak] ** 2, axis=0) if weak else np.zeros(len(names))
     return Estimate(names=list(names), theta=theta, std=std, interval=np.c_[theta - 1.96 * std, theta + 1.96 * std],
                     condition=float(s[0] / s[-1]) if s[-1] > 0 else float("inf"), unexcited=unexcited,
-                    excited=share < 0.5, residual_rms=np.sqrt(np.mean(residual.reshape(-1, 6) ** 2, axis=0)),
-                    samples=b.size // 6)
+                    excited=(share < 0.5) & np.isfinite(std), samples=b.size // 6,
+                    residual_rms=np.sqrt(np.mean(residual.reshape(-1, 6) ** 2, axis=0)))
 
 
 def nrmse(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:

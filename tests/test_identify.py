@@ -94,7 +94,7 @@ def test_determined_coefficients_over_seeded_noise(runs, cache_dir, tmp_path):
                 taken.append(abs(est.theta[k] / truth[c] - 1))
                 covered.append(est.interval[k, 0] <= truth[c] <= est.interval[k, 1])
     assert max(taken) <= 0.03
-    assert np.mean(covered) >= 0.8
+    assert np.mean(covered) >= 0.85
 
 
 def test_a_ros2_bag_gives_the_estimates_of_the_csv(runs, tmp_path, cache_dir):

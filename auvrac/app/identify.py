@@ -4,6 +4,8 @@ The glue of :mod:`auvrac.runtime.logs` (reading), :mod:`auvrac.runtime.identific
 (the integrated equations of motion, weighted least squares) and
 :mod:`auvrac.core.vehicle_writer` (the new file), with a report and a validation:
 
+- estimates by instrumental variables on the integrated equations (the windows moved by one
+  sample as instruments: no bias from the noise in the velocities);
 - a coefficient is **determined** when the data excite it (:attr:`Estimate.excited`) and
   its standard error is at most ``max_relative_std`` of its estimate; the determined ones
   take their estimates, the others keep the base's values and go to ``[unchecked]`` with
@@ -208,8 +210,8 @@ def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coeffici
     model = load_model(base, cache)
     values = base.nominal_values()
     parts = [integral_regressor(model, values, names, g.t, g.eta, g.nu, g.tau, window_s) for g in read]
-    est = least_squares(np.vstack([a for a, _ in parts]), np.concatenate([b for _, b in parts]), names,
-                        np.array([values[c] for c in names]))
+    est = least_squares(np.vstack([a for a, _, _ in parts]), np.concatenate([b for _, b, _ in parts]), names,
+                        np.array([values[c] for c in names]), instruments=np.vstack([z for _, _, z in parts]))
     determined = {c: bool(est.excited[k] and est.std[k] <= max_relative_std * abs(est.theta[k]))
                   for k, c in enumerate(names)}
     new = {**values, **{c: float(est.theta[k]) for k, c in enumerate(names) if determined[c]}}
