@@ -98,7 +98,7 @@ def _replay(model, p: np.ndarray, log, segment_s: float) -> np.ndarray:
         if n not in integrators:
             grid = log.t[a:b] - log.t[a]
             integrators[n] = ca.integrator("replay", "cvodes", dae, 0.0, grid[1:],
-                                           {"abstol": 1e-10, "reltol": 1e-8, "max_num_steps": 100000})
+                                           {"abstol": 1e-8, "reltol": 1e-6, "max_num_steps": 100000})
         u = np.c_[(log.tau[:, a:b - 1] + log.tau[:, a + 1:b]) / 2]
         try:
             xf = np.array(integrators[n](x0=np.r_[log.eta[:, a], log.nu[:, a]], p=p_dae, u=u)["xf"])
