@@ -127,3 +127,40 @@ def ensured_module(cache_dir):
         _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated)
         return scenario
     return ensure
+
+
+#: Tests of the fast tier that took 6 s or more each (`pytest -m "not slow" --durations=0`, 2026-12-22): they
+#: compile a thruster loop or run a child process per case. They run in the full suite (`.ci/run`), not
+#: between edits. Node ids, parametrizations included where only some cases are slow.
+SLOW_BY_MEASUREMENT = (
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-sampled]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-saturated-aw]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-saturated]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-heading-wrap]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[case2-sampled]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[case2-saturated-aw]",
+    "test_actuators.py::test_plant_outside_the_projection_box_is_refused",
+    "test_faults.py::test_bad_inputs_exit_2_with_a_message",
+    "test_faults.py::test_a_damaged_closed_loop_is_rebuilt_before_a_run",
+    "test_faults.py::test_the_suggested_command_repairs_an_edited_source",
+    "test_faults.py::test_ctrl_c_stops_the_run_keeps_what_was_computed_and_exits_130",
+    "test_faults.py::test_force_always_rebuilds",
+    "test_faults.py::test_two_scenarios_of_the_same_name_do_not_overwrite_each_other",
+    "test_faults.py::test_output_paths_are_checked_before_any_work",
+    "test_batch.py::test_workers_give_the_same_results_in_the_same_order",
+    "test_codegen.py::test_compiled_equals_sympy_at_random_states[nps-auv2]",
+    "test_faults_input.py::test_every_path_argument_too_long_or_with_nul_is_refused_shortened[100k-argv5]",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of :data:`SLOW_BY_MEASUREMENT` slow (a name that no longer matches is an error)."""
+    ids = {item.nodeid.split("tests/", 1)[-1]: item for item in items}
+    selected_files = {nodeid.split("::")[0] for nodeid in ids}
+    for nodeid in SLOW_BY_MEASUREMENT:
+        if nodeid in ids:
+            ids[nodeid].add_marker(pytest.mark.slow)
+        elif nodeid.split("::")[0] in selected_files and not config.getoption("-k") and \
+                not config.getoption("markexpr"):
+            raise pytest.UsageError(f"conftest.SLOW_BY_MEASUREMENT names {nodeid}, which is not collected: "
+                                    "update the list")
