@@ -24,7 +24,7 @@ import numpy as np
 
 from auvrac.core.errors import BadInputError
 
-from .logs import Log, check_time
+from .log_types import Log, check_time
 
 __all__ = ["read_bag", "euler_zyx", "FRAMES"]
 

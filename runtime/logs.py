@@ -25,7 +25,6 @@ with the time where it happens: resample it first).
 from __future__ import annotations
 
 import csv
-import dataclasses
 import hashlib
 import os
 from pathlib import Path
@@ -35,13 +34,13 @@ import numpy as np
 from auvrac.core.errors import BadInputError
 from auvrac.core.vehicle_types import Vehicle
 
+from .log_types import UNIFORM_TOLERANCE, Log, check_time
+
 __all__ = ["Log", "read_log", "check_time", "CSV_COLUMNS", "UNIFORM_TOLERANCE", "BAG_SUFFIXES"]
 
 #: A ROS 1 bag file, or a ROS 2 bag (its folder, or the storage file in it).
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
 
-#: Steps may differ from the median step by this fraction.
-UNIFORM_TOLERANCE = 0.01
 #: Signal -> (column stem, accepted units and their factor to SI).
 _LENGTH, _ANGLE = {"m": 1.0}, {"rad": 1.0, "deg": np.pi / 180}
 _SPEED, _RATE = {"m/s": 1.0}, {"rad/s": 1.0, "deg/s": np.pi / 180}
@@ -52,55 +51,6 @@ CSV_COLUMNS = {
     **{k: _SPEED for k in ("u", "v", "w")}, **{k: _RATE for k in ("p", "q", "r")},
     **{k: _FORCE for k in ("X", "Y", "Z")}, **{k: _MOMENT for k in ("K", "M", "N")},
 }
-
-
-@dataclasses.dataclass
-class Log:
-    """Logged motion on a uniform grid.
-
-    Attributes
-    ----------
-    t : ndarray (N,)
-        s.
-    eta, nu, tau : ndarray (6, N)
-        m and rad; m/s and rad/s; N and N m (body frame).
-    path : str
-    sha256 : str
-    """
-
-    t: np.ndarray
-    eta: np.ndarray
-    nu: np.ndarray
-    tau: np.ndarray
-    path: str
-    sha256: str
-
-
-def check_time(path: Path, t: np.ndarray) -> None:
-    """Refuse time that is not finite, not increasing or not uniform, naming where.
-
-    Parameters
-    ----------
-    path : Path
-        The log, for the message.
-    t : ndarray (N,)
-        s.
-    """
-    if t.size < 3:
-        raise BadInputError(f"{path}: {t.size} samples", "give a log of at least a few seconds")
-    if not np.all(np.isfinite(t)):
-        raise BadInputError(f"{path}: time has a value that is not a number", "fix or remove that row")
-    step = np.diff(t)
-    bad = np.nonzero(step <= 0)[0]
-    if bad.size:
-        raise BadInputError(f"{path}: time does not increase at t = {t[bad[0]]:g} s (row {bad[0] + 2})",
-                            "sort the log by time and remove repeated rows")
-    median = float(np.median(step))
-    off = np.nonzero(np.abs(step - median) > UNIFORM_TOLERANCE * median)[0]
-    if off.size:
-        k = off[0]
-        raise BadInputError(f"{path}: a step of {step[k]:g} s at t = {t[k]:g} s where the log's step is {median:g} s "
-                            "(a gap or jitter)", f"resample the log onto a uniform {median:g} s grid first")
 
 
 def _column(path: Path, header: list[str], stem: str, units: dict) -> tuple[int, float]:

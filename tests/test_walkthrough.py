@@ -63,11 +63,17 @@ def test_the_readme_tour_runs_as_written(tmp_path, cache_dir):
     text = (ROOT / "README.md").read_text()
     tour = text.split("## A five-minute tour")[1].split("## The command line")[0]
     commands = commands_of(tour)
-    assert [c[1] for c in commands] == ["check", "verify", "verify", "verify", "simulate", "export"]
+    assert [c[1] for c in commands] == ["check", "verify", "verify", "verify", "simulate", "plot", "export", "export",
+                                        "export", "export", "simulate", "tools/noisy_log.py", "identify"]
     (tmp_path / "examples").symlink_to(ROOT / "examples")
+    (tmp_path / "tools").symlink_to(ROOT / "tools")
     for argv in commands:
         done = run(argv, tmp_path, _env(cache_dir))
         assert done.returncode == 0, f"{shlex.join(argv)}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
+    assert (tmp_path / "docs" / "figures" / "nps-auv2-bode.png").is_file()
+    assert (tmp_path / "law.fmu").is_file() and (tmp_path / "plant.fmu").is_file()
+    assert (tmp_path / "results" / "remus100-identified.toml").is_file()
+    assert (tmp_path / "results" / "remus100-identified-report.md").is_file()
     package = tmp_path / "bluerov2_pkg"
     made = subprocess.run(["make"], cwd=package, capture_output=True, text=True, timeout=300)
     assert made.returncode == 0, made.stderr
