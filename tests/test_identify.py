@@ -139,3 +139,44 @@ def test_bad_input_is_named(tmp_path, capsys, runs):
     for argv, message in cases:
         assert main(argv) == 2, argv
         assert message in capsys.readouterr().err, argv
+
+
+def _clean(name: str, folder: Path) -> Path:
+    """A shipped scenario without its disturbance and uncertainty (forces identify cannot know of)."""
+    from auvrac.runtime.scenario import load_scenario
+
+    keep, skip = [], False
+    for line in Path(load_scenario(name).path).read_text().splitlines():
+        if line.startswith("["):
+            skip = line.startswith(("[uncertainty", "[disturbance", "[sensors"))
+        if not skip:
+            keep.append(line)
+    path = folder / f"{name}-clean.toml"
+    path.write_text("\n".join(keep).replace(f'name = "{name}"', f'name = "{name}-clean"') + "\n")
+    return path
+
+
+@pytest.mark.parametrize("vehicle, base, expected", [
+    ("bluerov2-heavy", "bluerov2-theorem2", ("Z_wdot", "N_rdot", "N_r|r|")),
+    ("nps-auv2", EXAMPLES / "nps-auv2-fmu.toml", ("M_qdot", "N_rdot")),
+])
+def test_the_other_vehicles_through_excite(vehicle, base, expected, tmp_path, capsys, cache_dir, ensured):
+    """auvrac excite -> simulate -> noisy CSV -> identify, one seed: what is taken is within 3 % (measured
+    0.3 % for both), at least the coefficients of ``expected`` are taken, and the rest is kept and marked."""
+    from auvrac.runtime.scenario import load_scenario
+    from auvrac.runtime.simulate import simulate
+
+    base = base if isinstance(base, Path) else _clean(base, tmp_path)
+    experiment = tmp_path / f"{vehicle}-experiment.toml"
+    assert main(["excite", vehicle, "--scenario", str(base), "--out", str(experiment), "--cache", str(cache_dir)]) == 0
+    log = noisy_csv(simulate(ensured(load_scenario(experiment))), tmp_path / "log.csv", seed=3)
+    out = tmp_path / f"{vehicle}-identified.toml"
+    capsys.readouterr()
+    assert main(["identify", str(log), "--vehicle", vehicle, "--out", str(out), "--cache", str(cache_dir)]) == 0
+    truth, got, new = load_vehicle(vehicle).nominal_values(), load_vehicle(out).nominal_values(), load_vehicle(out)
+    taken = [c for c in got if c in truth and got[c] != truth[c]]
+    assert set(expected) <= set(taken), taken
+    for c in taken:
+        assert abs(got[c] / truth[c] - 1) <= 0.03, c
+    kept = [c for c in ("X_udot", "K_pdot") if got[c] == truth[c]]
+    assert all(c in new.unchecked for c in kept)

@@ -15,13 +15,14 @@ def test_a_primed_file_gets_primed_values_and_keeps_its_comments(tmp_path):
     values = {"Y_vdot": v.added_mass["Y_vdot"] * 1.1, "X_u|u|": v.damping["X_u|u|"] * 0.9, "Cd_y": 0.55,
               "Y_pdot": v.added_mass["Y_pdot"] * 2}
     out = write_vehicle_edit(v, tmp_path / "nps-id.toml", "nps-id", "from a log", values, {"Y_vdot": "+-1 %"},
-                             {"N_ur": "not excited"})
+                             {"N_ur": "not excited", "Cd_z": "not excited"})
     w = load_vehicle(out)
     got = w.nominal_values()
     for k, x in values.items():
         assert got[k] == pytest.approx(x, rel=1e-5), k
     assert w.name == "nps-id" and w.source == "from a log"
-    assert "N_ur" in w.unchecked and "X_u|u|" not in w.unchecked and "X_vv" in w.unchecked   # identified: checked
+    assert "N_ur" in w.unchecked and "cross_flow.Cd_z" in w.unchecked
+    assert "X_u|u|" not in w.unchecked and "X_vv" in w.unchecked   # identified: checked
     text = out.read_text()
     assert "Y_vdot = -0.0605    # +-1 %" in text                       # primed: -5.5e-2 x 1.1
     assert "# Munk moment, destabilising" in text and "[actuators]" in text

@@ -283,6 +283,7 @@ def _check_unchecked(table: TableReader, keys: tuple[str, ...], coefficients: se
     known |= {f"actuators.{k}" for k in ("forward", "reverse", "axis_limits", "time_constant", "deadband")}
     known |= {f"rigid_body.{k}" for k in ("mass", "weight", "buoyancy", "r_g", "r_b")}
     known |= {f"rigid_body.inertia.{k}" for k in ("Ix", "Iy", "Iz", "Ixy", "Ixz", "Iyz")}
+    known |= {f"cross_flow.{k}" for k in ("Cd_y", "Cd_z", "x_tail", "x_nose", "height", "width", "points")}
     for key in keys:
         if key not in known:
             raise table.fail("keys", f"names {key!r}, which this file does not define",

@@ -21,6 +21,8 @@ __all__ = ["write_vehicle_edit"]
 
 _SECTIONS = {"hydrodynamics.added_mass": "added_mass", "hydrodynamics.damping": "damping",
              "hydrodynamics.cross_flow": "cross_flow"}
+#: The cross-flow coefficients, listed in [unchecked] as cross_flow.NAME.
+_CROSS_FLOW = ("Cd_y", "Cd_z")
 _STRING = r'("""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\')'
 
 
@@ -130,6 +132,7 @@ def write_vehicle_edit(base: Vehicle, out: str | os.PathLike, name: str, source:
     text = "\n".join(lines) + "\n"
     text = _set_top(text, "name", f'"{name}"')
     text = _set_top(text, "source", _toml_string(source))
+    unchecked = {(f"cross_flow.{k}" if k in _CROSS_FLOW else k): why for k, why in unchecked.items()}
     keys = list(dict.fromkeys([*(k for k in base.unchecked if k not in values), *unchecked]))
     if keys:
         import tomllib
