@@ -12,7 +12,7 @@ import numpy as np
 from auvrac.core.errors import BadInputError
 
 from .result import Result
-from .run_figures import body_to_ned
+from .run_figures import body_to_ned, ned_axes
 
 __all__ = ["animate", "ANIMATION_FORMATS"]
 
@@ -48,16 +48,7 @@ def _scene(r: Result, title: str):
     eta, ref = r["eta"], r["eta_des"]
     ax.plot(ref[1], ref[0], -ref[2], "k--", lw=1, label="reference")
     ax.plot([], [], [], lw=1.5, label="vehicle")            # its line is drawn frame by frame
-    both = np.c_[eta[:3], ref[:3]]
-    span = max(np.ptp(both, axis=1).max(), 1.0)
-    centre = (both.max(axis=1) + both.min(axis=1)) / 2
-    ax.set_xlim(centre[1] - span / 2, centre[1] + span / 2)       # one scale on the three axes
-    ax.set_ylim(centre[0] - span / 2, centre[0] + span / 2)
-    ax.set_zlim(-centre[2] - span / 2, -centre[2] + span / 2)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("east, m")
-    ax.set_ylabel("north, m")
-    ax.set_zlabel("up (-down), m")
+    span = ned_axes(ax, eta, ref)
     ax.set_title(f"{title}; body x, y, z in red, green, blue", fontsize=9)
     ax.legend(fontsize=8, loc="upper left")
     return fig, ax, span

@@ -92,6 +92,27 @@ def inverse_dynamics(model: LoadedBundle, p: np.ndarray, eta: np.ndarray, nu: np
     return M @ (nu_dot - np.array(free))
 
 
+def _affine_columns(evaluate, values: dict, coefficients: list[str], unit: str,
+                    check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(f(0), Phi) of f(theta) = f(0) + Phi theta, read column by column: f with one coefficient 1, the others 0.
+
+    ``evaluate(values) -> ndarray`` is the model's quantity with the given parameter values. With
+    ``check``, f at the vehicle's own values must equal f(0) + Phi theta (:data:`LINEARITY_TOLERANCE`),
+    else a BadInputError names the coefficients.
+    """
+    zero = {**values, **{c: 0.0 for c in coefficients}}
+    base = evaluate(zero)
+    Phi = np.stack([evaluate({**zero, c: 1.0}) - base for c in coefficients], axis=1)
+    if check:
+        full = evaluate(values)
+        gap = np.abs(full - base - Phi @ np.array([values[c] for c in coefficients])).max()
+        if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
+            raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap "
+                                f"{gap:.3g} {unit})", "identify the added-mass, damping and cross-flow drag "
+                                "coefficients only")
+    return base, Phi
+
+
 def regressor(model: LoadedBundle, values: dict, coefficients: list[str], eta: np.ndarray, nu: np.ndarray,
               nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(Phi, tau_0) of tau = tau_0 + Phi theta along a log, theta the named coefficients.
@@ -116,20 +137,11 @@ def regressor(model: LoadedBundle, values: dict, coefficients: list[str], eta: n
         When the model is not linear in the coefficients along the log (one of them enters it
         otherwise, e.g. a geometric length).
     """
-    zero = {**values, **{c: 0.0 for c in coefficients}}
-    tau_0 = inverse_dynamics(model, model.parameter_vector("p", zero), eta, nu, nu_dot)
-    columns = []
-    for c in coefficients:
-        unit = inverse_dynamics(model, model.parameter_vector("p", {**zero, c: 1.0}), eta, nu, nu_dot)
-        columns.append((unit - tau_0).T.ravel())
-    Phi = np.stack(columns, axis=1)
-    theta = np.array([values[c] for c in coefficients])
-    full = inverse_dynamics(model, model.parameter_vector("p", values), eta, nu, nu_dot).T.ravel()
-    gap = np.abs(full - tau_0.T.ravel() - Phi @ theta).max()
-    if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
-        raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
-                            "N)", "identify the added-mass, damping and cross-flow drag coefficients only")
-    return Phi, tau_0.T.ravel()
+    def evaluate(p: dict) -> np.ndarray:
+        return inverse_dynamics(model, model.parameter_vector("p", p), eta, nu, nu_dot).T.ravel()
+
+    tau_0, Phi = _affine_columns(evaluate, values, coefficients, "N")
+    return Phi, tau_0
 
 
 def _integrals(model: LoadedBundle, p: np.ndarray, t: np.ndarray, eta: np.ndarray, nu: np.ndarray,
@@ -194,21 +206,12 @@ def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str
     cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((tau[:, 1:] + tau[:, :-1]) / 2 * np.diff(t), axis=1)],
                                 axis=1)
     rhs = (cumulative[:, starts + width] - cumulative[:, starts]).T.ravel()
-    zero = {**values, **{c: 0.0 for c in coefficients}}
 
-    def columns(at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        base = _integrals(model, model.parameter_vector("p", zero), t, eta, nu, at, width).T.ravel()
-        return base, np.stack([_integrals(model, model.parameter_vector("p", {**zero, c: 1.0}), t, eta, nu, at,
-                                          width).T.ravel() - base for c in coefficients], axis=1)
+    def evaluate(at: np.ndarray):
+        return lambda p: _integrals(model, model.parameter_vector("p", p), t, eta, nu, at, width).T.ravel()
 
-    base, Phi = columns(starts)
-    _, Z = columns(starts + 1)
-    full = _integrals(model, model.parameter_vector("p", values), t, eta, nu, starts, width).T.ravel()
-    theta = np.array([values[c] for c in coefficients])
-    gap = np.abs(full - base - Phi @ theta).max()
-    if gap > LINEARITY_TOLERANCE * (1.0 + np.abs(full).max()):
-        raise BadInputError(f"the model is not linear in {', '.join(coefficients)} along the log (gap {gap:.3g} "
-                            "N s)", "identify the added-mass, damping and cross-flow drag coefficients only")
+    base, Phi = _affine_columns(evaluate(starts), values, coefficients, "N s")
+    _, Z = _affine_columns(evaluate(starts + 1), values, coefficients, "N s", check=False)
     return Phi, rhs - base, Z
 
 

@@ -25,13 +25,13 @@ with the time where it happens: resample it first).
 from __future__ import annotations
 
 import csv
-import hashlib
 import os
 from pathlib import Path
 
 import numpy as np
 
 from auvrac.core.errors import BadInputError
+from auvrac.core.exported import file_sha256
 from auvrac.core.vehicle_types import Vehicle
 
 from .log_types import UNIFORM_TOLERANCE, Log, check_time
@@ -148,4 +148,4 @@ def read_log(path: str | os.PathLike, vehicle: Vehicle | None = None, topics: di
             k = int(np.nonzero(~np.all(np.isfinite(x), axis=0))[0][0])
             raise BadInputError(f"{path}: {name} is not finite at t = {t[k]:g} s", "remove or repair those rows")
     return Log(np.asarray(t, float), np.asarray(eta, float), np.asarray(nu, float), np.asarray(tau, float),
-               str(path), hashlib.sha256(path.read_bytes()).hexdigest())
+               str(path), file_sha256(path))

@@ -15,9 +15,10 @@ from .result import Result
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d import Axes3D
 
 __all__ = ["FIGURES", "run_figures", "fig_pose", "fig_errors", "fig_forces", "fig_estimates", "fig_lyapunov",
-           "fig_path_3d", "body_to_ned"]
+           "fig_path_3d", "body_to_ned", "ned_axes"]
 
 _UNITS = ("m", "m", "m", "deg", "deg", "deg")
 
@@ -184,6 +185,33 @@ def body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
                      [-st, ct * sf, ct * cf]])
 
 
+def ned_axes(ax: Axes3D, eta: np.ndarray, ref: np.ndarray) -> float:
+    """Lay out 3-D axes for a path in NED: east, north, up (z drawn upwards), one scale on all three.
+
+    Parameters
+    ----------
+    ax : Axes3D
+    eta, ref : ndarray (6, N)
+        The vehicle's pose and the reference, m and rad.
+
+    Returns
+    -------
+    float
+        The side of the cube shown, m.
+    """
+    both = np.c_[eta[:3], ref[:3]]
+    span = max(np.ptp(both, axis=1).max(), 1.0)
+    centre = (both.max(axis=1) + both.min(axis=1)) / 2
+    ax.set_xlim(centre[1] - span / 2, centre[1] + span / 2)      # one scale on the three axes
+    ax.set_ylim(centre[0] - span / 2, centre[0] + span / 2)
+    ax.set_zlim(-centre[2] - span / 2, -centre[2] + span / 2)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("east, m")
+    ax.set_ylabel("north, m")
+    ax.set_zlabel("up (-down), m")
+    return span
+
+
 def fig_path_3d(r: Result, title: str, frames: int = 12) -> Figure:
     """The path in NED (z down, drawn downwards), with the body axes drawn at ``frames`` instants.
 
@@ -203,20 +231,12 @@ def fig_path_3d(r: Result, title: str, frames: int = 12) -> Figure:
     eta, ref = r["eta"], r["eta_des"]
     ax.plot(ref[1], ref[0], -ref[2], "k--", lw=1, label="reference")
     ax.plot(eta[1], eta[0], -eta[2], lw=1.5, label="vehicle")
-    span = max(np.ptp(np.c_[eta[:3], ref[:3]], axis=1).max(), 1.0)
-    centre = (np.c_[eta[:3], ref[:3]].max(axis=1) + np.c_[eta[:3], ref[:3]].min(axis=1)) / 2
+    span = ned_axes(ax, eta, ref)
     for k in np.linspace(0, r.t.size - 1, frames).astype(int):
         R = body_to_ned(*eta[3:, k])
         for axis, color in zip(range(3), ("r", "g", "b"), strict=True):
             d = R[:, axis] * span / 8                  # body x (red), y (green), z (blue) in NED
             ax.quiver(eta[1, k], eta[0, k], -eta[2, k], d[1], d[0], -d[2], color=color, lw=1)
-    ax.set_xlim(centre[1] - span / 2, centre[1] + span / 2)      # one scale on the three axes
-    ax.set_ylim(centre[0] - span / 2, centre[0] + span / 2)
-    ax.set_zlim(-centre[2] - span / 2, -centre[2] + span / 2)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("east, m")
-    ax.set_ylabel("north, m")
-    ax.set_zlabel("up (-down), m")
     ax.set_title(f"{title}: path; body x, y, z axes in red, green, blue")
     ax.legend(fontsize=8)
     return fig

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .errors import BadInputError, ForeignCodeError
 
-__all__ = ["read_package", "text_sha256"]
+__all__ = ["read_package", "text_sha256", "file_sha256", "changed_vehicle_file"]
 
 
 def text_sha256(text: str) -> str:
@@ -27,6 +27,34 @@ def text_sha256(text: str) -> str:
     text : str
     """
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """SHA-256 of a file's bytes ('' when it cannot be read).
+
+    Parameters
+    ----------
+    path : path
+    """
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return ""
+
+
+def changed_vehicle_file(path: str, digest: str | None) -> str | None:
+    """Why an export no longer matches its vehicle file (None when the file is as it was).
+
+    Parameters
+    ----------
+    path : str
+        The vehicle file the export recorded.
+    digest : str
+        Its SHA-256 then.
+    """
+    if file_sha256(path) != digest:
+        return f"the vehicle file {path} changed since the export (or is gone)"
+    return None
 
 
 def read_package(folder: str | os.PathLike) -> dict:

@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 import warnings
 from collections.abc import Callable
@@ -22,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from auvrac.core.errors import BadInputError, OutputPathError
+from auvrac.core.exported import changed_vehicle_file, file_sha256
 from auvrac.core.laws import law_info
 from auvrac.core.layout import Layout
 from auvrac.core.vehicle import Vehicle, load_vehicle
@@ -231,7 +231,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
                       f"({bandwidth / (2 * np.pi):.3g} Hz); sample at {SAMPLES_PER_PERIOD} times that or faster",
                       stacklevel=2)
     code = generate(law_bundle(v, info.name, prefix))
-    provenance = {"vehicle_file": str(v.path), "vehicle_file_sha256": _file_sha(v.path),
+    provenance = {"vehicle_file": str(v.path), "vehicle_file_sha256": file_sha256(v.path),
                   "bandwidth_rad_s": bandwidth, "sampled_gain": dataclasses.asdict(check)}
     from auvrac.core.output_lock import hold_folder
 
@@ -253,13 +253,6 @@ def _allocation(vehicle: Vehicle) -> dict:
     W = np.diag(np.maximum(act.forward, act.reverse) ** 2)
     P = W @ B.T @ np.linalg.inv(B @ W @ B.T)                       # Fossen 2021 eq. 11.13, weighted
     return {"P": P, "forward": act.forward, "reverse": act.reverse, "names": list(act.names), "kind": act.kind}
-
-
-def _file_sha(path) -> str:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ""
 
 
 def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
@@ -289,8 +282,9 @@ def check_export(folder: str | os.PathLike) -> tuple[bool, list[str]]:
         return False, [exc.problem]
     reasons = []
     path = man.get("vehicle_file", "")
-    if _file_sha(path) != man.get("vehicle_file_sha256"):
-        reasons.append(f"the vehicle file {path} changed since the export (or is gone)")
+    changed = changed_vehicle_file(path, man.get("vehicle_file_sha256"))
+    if changed:
+        reasons.append(changed)
     try:
         code = generate(law_bundle(load_vehicle(path), man["law"]["name"], man["package"]))
         if code.manifest["hash"] != man["code_sha256"]:

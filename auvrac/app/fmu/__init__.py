@@ -21,8 +21,9 @@ from pathlib import Path
 
 from auvrac import __version__
 from auvrac.core.errors import BadInputError
+from auvrac.core.exported import changed_vehicle_file, file_sha256
 
-from .archive import build_fmu, file_sha256, guid_of, read_fmu
+from .archive import build_fmu, guid_of, read_fmu
 from .fmi2_c import fmi2_source
 from .variables import model_description
 
@@ -211,8 +212,9 @@ def check_fmu(path: str | os.PathLike) -> tuple[bool, list[str]]:
                     (Path(tmp) / name.split("/", 1)[1]).write_bytes(data)
             return check_export(tmp)
     reasons = []
-    if file_sha256(provenance.get("vehicle_file", "")) != provenance.get("vehicle_file_sha256"):
-        reasons.append(f"the vehicle file {provenance.get('vehicle_file')} changed since the export (or is gone)")
+    changed = changed_vehicle_file(provenance.get("vehicle_file", ""), provenance.get("vehicle_file_sha256"))
+    if changed:
+        reasons.append(changed)
     else:
         from auvrac.core.vehicle import load_vehicle
         from auvrac.derive.generate import generate

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from auvrac.core.errors import BadInputError, BuildError, ForeignCodeError, OutputPathError
 
-__all__ = ["fmi_headers", "build_fmu", "read_fmu", "PROVENANCE", "guid_of", "file_sha256"]
+__all__ = ["fmi_headers", "build_fmu", "read_fmu", "PROVENANCE", "guid_of"]
 
 #: Where an FMU of auvrac's keeps its provenance.
 PROVENANCE = "resources/auvrac.json"
@@ -47,19 +47,6 @@ def fmi_headers() -> dict[str, bytes]:
     except (ImportError, ModuleNotFoundError, FileNotFoundError, OSError) as exc:
         raise BadInputError("an FMU is built with the FMI 2.0 headers that come with fmpy, which is not installed",
                             "pip install 'auvrac[fmu]' (or pip install fmpy)") from exc
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    """SHA-256 of a file's bytes ('' when it cannot be read).
-
-    Parameters
-    ----------
-    path : path
-    """
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ""
 
 
 def guid_of(parts: list[str | bytes]) -> str:
