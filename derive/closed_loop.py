@@ -59,6 +59,7 @@ from .closed_loop_ports import (
     RATES,
     allocation_ports,
     diagnostic_ports,
+    guidance_ports,
     lyapunov_ports,
     output_ports,
     true_inertia,
@@ -66,14 +67,16 @@ from .closed_loop_ports import (
 from .closed_loop_ports import col as _col
 from .closed_loop_ports import sym as _sym
 from .controllers import ControllerLaw
-from .environment import current, disturbance
+from .environment import current, disturbance, froude_krylov
 from .functions import Bundle, FunctionSpec, Let, Port
+from .guidance import GuidanceSymbols, guidance
 from .law_signals import controller_law, law_lets, law_parameters
 from .layout_builder import LayoutBuilder, matrix_symbols
 from .model import BodyModel, body_model, earth_model
 from .model_functions import ETA_UNITS, NU_UNITS, TAU_UNITS
 from .reference import MULTISINE_COMPONENTS, reference
 from .regressor import Regressor
+from .waves import WAVE_COMPONENTS, SeaSymbols, wave_field
 
 __all__ = ["closed_loop_bundle", "law_parameters", "law_lets", "GUARDS"]
 
@@ -110,6 +113,8 @@ def _state(x: LayoutBuilder, plant_b: BodyModel, law: ControllerLaw, reg: Regres
     x_f = x.add("filter", _col("x_f", 6), ETA_UNITS, "reference filter state (Fossen 2021 eq. 12.12)")
     x_f_dot = x.add("filter_dot", _col("x_f_dot", 6), RATES, "its first derivative")
     x_f_ddot = x.add("filter_ddot", _col("x_f_ddot", 6), ACCELERATIONS, "its second derivative")
+    x.add("guidance.e_int", sp.Matrix([_sym("guidance.e_int")]), "m",
+          "ILOS integral of the cross-track error (derive/guidance.py); restarts at each leg")
     return eta, nu, x_f, x_f_dot, x_f_ddot
 
 
@@ -176,6 +181,30 @@ def _segment(s: LayoutBuilder):
     return t_offset, gate0, gate_rate, setpoint
 
 
+def _guidance_symbols(p: LayoutBuilder, s: LayoutBuilder) -> GuidanceSymbols:
+    """The ``guidance`` block of p (run constants) and the ``leg`` block of s (derive/guidance.py)."""
+    consts = p.add("guidance", sp.Matrix([_sym(f"guidance.{n}") for n in ("lookahead", "kappa", "speed")]),
+                   "m, -, m/s", "LOS lookahead Delta, ILOS gain kappa (0: LOS), along-path speed U",
+                   elements=["guidance.lookahead", "guidance.kappa", "guidance.speed"])
+    names = ("on", "x", "y", "course", "along0", "depth")
+    leg = s.add("leg", sp.Matrix([_sym(f"leg.{n}") for n in names]), "-, m, m, rad, m, m",
+                "guidance on (1) or off (0), the leg's first waypoint, its course, the along-path "
+                "point's distance along it at the segment's start, its depth",
+                elements=[f"leg.{n}" for n in names])
+    return GuidanceSymbols(*consts, *leg, _sym("guidance.e_int"))
+
+
+def _sea_symbols(p: LayoutBuilder) -> SeaSymbols:
+    """The ``sea.*`` blocks of p: the irregular sea's components (derive/waves.py)."""
+    K = WAVE_COMPONENTS
+    blocks = [("amplitude", "m", "component amplitudes a_i"), ("omega", "rad/s", "their frequencies"),
+              ("k", "rad/m", "their wave numbers |k_i|"), ("kx", "rad/m", "wave-number vectors, north"),
+              ("ky", "rad/m", "wave-number vectors, east"), ("phase", "rad", "their phases")]
+    cols = [p.add(f"sea.{n}", _col(f"sea.{n}", K), unit, text) for n, unit, text in blocks]
+    depth = p.add("sea.depth", sp.Matrix([_sym("sea.depth", positive=True)]), "m", "water depth")[0]
+    return SeaSymbols(*cols, depth)
+
+
 def _actuators(vehicle: Vehicle, p: LayoutBuilder, u: LayoutBuilder, x: LayoutBuilder, tau: sp.Matrix):
     """Parameter, input and state blocks of the actuators; their model and allocation (derive/actuators.py).
 
@@ -235,7 +264,8 @@ def _guard_block(p: LayoutBuilder) -> sp.Matrix:
                  elements=[f"guard.{g}" for g, _, _ in GUARDS])
 
 
-def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
+def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False,
+           sea: bool = False) -> tuple[_Parts, ControllerLaw, Regressor]:
     plant_b = body_model(vehicle, "plant")
     plant = earth_model(plant_b)
     model_b, model, reg, sig0, law = controller_law(vehicle, law_name)
@@ -245,7 +275,11 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     M_inv, own, binding, kappa_g = _parameters(p, plant_b, model_b, law)
     ref_p, dist_p, cur_p = _environment_parameters(p)
     guard = _guard_block(p)
+    displaced = p.add("displaced_mass", sp.Matrix([_sym("displaced_mass")]), "kg",
+                      "rho V = buoyancy / g, for the Froude-Krylov force")[0]
+    sea_sym = _sea_symbols(p) if sea else None
     t_offset, gate0, gate_rate, setpoint = _segment(s)
+    guide_sym = _guidance_symbols(p, s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
     tau_eta_sym, tau_sym, nu_dot_sym = _col("tau_eta", 6), _col("tau", 6), _col("nu_dot", 6)
     actuators, allocation, command, sat = (_actuators(vehicle, p, u, x, tau_sym) if actuated
@@ -253,18 +287,21 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     theta_true, M_plant, alpha, beta = _truth(p_true, sig.p)
 
     t_int, J = _sym("t_int"), plant_b.J
-    ref = reference(sig.t, x_f, x_f_dot, x_f_ddot, setpoint, ref_p["omega"], ref_p["zeta"], ref_p["amplitude"],
-                    ref_p["frequency"], ref_p["phase"])
+    eta_dot_sym, d_sym = _col("eta_dot", 6), _col("d_eta", 6)
+    guide = guidance(guide_sym, eta, t_int, setpoint)
+    ref = reference(sig.t, x_f, x_f_dot, x_f_ddot, guide.setpoint, ref_p["omega"], ref_p["zeta"],
+                    ref_p["amplitude"], ref_p["frequency"], ref_p["phase"])
     d = disturbance(sig.t, gate0 + gate_rate * t_int, dist_p["bias"], dist_p["amplitude"], dist_p["omega"],
                     dist_p["phase"], noise)
-    cur = current(sig.t, J[:3, :3], nu[3:, :], cur_p["v0"], cur_p["amplitude"], cur_p["omega"])
+    waves = None if sea_sym is None else wave_field(sig.t, eta[:3, :], sea_sym)
+    cur = current(sig.t, J[:3, :3], nu[3:, :], cur_p["v0"], cur_p["amplitude"], cur_p["omega"], waves,
+                  eta_dot_sym[:3, :])
 
     # The law's symbols bound to the loop's: gains to parameter blocks, signals to lets.
     # (The declared law is an expression in sig0's symbols, whatever it makes of its gains.)
     binding[sig0.sat] = sat          # the allocation's saturation indicator (0 with ideal actuators)
     bind = lambda e: e.xreplace(binding)  # noqa: E731
 
-    eta_dot_sym, d_sym = _col("eta_dot", 6), _col("d_eta", 6)
     law_signals, H0_total = law_lets(law, reg, model.g_eta, own, kappa_g, eta, eta_dot_sym, ref.eta_des,
                                      ref.eta_des_dot, ref.eta_des_ddot, tau_eta_sym, bind)
     lets = (
@@ -276,18 +313,25 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     ) + (() if allocation is None else allocation.lets)
     # The force on the plant: the command itself, or what the actuators make of it.
     tau_plant = tau_sym if actuators is None else actuators.tau
-    lets += (Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu - _hydro(plant_b, nu)
-                                            - plant_b.g + plant_b.M_A * cur.nu_c_dot)),)
+    # the fluid's force: added mass of the flow's acceleration, Froude-Krylov, C_A and D on nu_r
+    tau_fluid_sym = _col("tau_fluid", 6)
+    tau_fluid = (plant_b.M_A * cur.nu_c_dot + froude_krylov(J[:3, :3], cur.a_c, displaced, _r_b(plant_b))
+                 - _hydro(plant_b, nu))
+    lets += (Let(tau_fluid_sym, value=tau_fluid),
+             Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu + tau_fluid_sym
+                                            - plant_b.g)),)
     running = _sym("running")
     ode_lets = lets + (Let(sp.Matrix([running]), value=sp.Matrix([_running(guard, eta, nu, sig.e, tau_sym)])),)
     ode = running * sp.Matrix.vstack(
         eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
         sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
-        x_f_dot, x_f_ddot, ref.x_f_dddot, *(() if actuators is None else (actuators.force_dot,)))
+        x_f_dot, x_f_ddot, ref.x_f_dddot, sp.Matrix([guide.e_int_dot]),
+        *(() if actuators is None else (actuators.force_dot,)))
     M_eta_true, M_eta_dot_true, eta_dd = true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
     # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
     outputs = output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
+    outputs += guidance_ports(guide, cur, tau_fluid_sym)
     if actuators is not None:
         outputs += allocation_ports(allocation, command, sat)
     diagnostics = diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
@@ -296,6 +340,12 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False) -> tuple[_Pa
     parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
                    lyapunov_lets)
     return parts, law, reg
+
+
+def _r_b(plant_b: BodyModel) -> sp.Matrix:
+    """The plant's centre of buoyancy, body axes (its parameter symbols)."""
+    by_name = {q.name: q.symbol for q in plant_b.parameters}
+    return sp.Matrix([by_name["x_b"], by_name["y_b"], by_name["z_b"]])
 
 
 def _truth(p_true: LayoutBuilder, n_adapted: int):
@@ -308,7 +358,7 @@ def _truth(p_true: LayoutBuilder, n_adapted: int):
     return theta_true, M_plant, alpha, beta
 
 
-def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) -> Bundle:
+def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False, sea: bool = False) -> Bundle:
     """Generate-ready closed loop of ``vehicle`` under the registered law ``law_name``.
 
     Parameters
@@ -320,6 +370,9 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
         With the vehicle's actuators between the law and the plant (derive/actuators.py):
         extra ``thrust`` states, ``command`` and ``saturation`` inputs, a ``command``
         function giving the commanded force to the allocation.
+    sea : bool
+        With an irregular sea's Airy kinematics (derive/waves.py): ``sea.*``
+        parameter blocks of :data:`~auvrac.derive.waves.WAVE_COMPONENTS` components.
 
     Returns
     -------
@@ -328,8 +381,8 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
         and p_true and the law's metadata.
     """
     info = law_info(law_name)
-    parts, law, reg = _parts(vehicle, law_name, actuated)
-    name = closed_loop_bundle_name(vehicle.name, law_name, actuated)
+    parts, law, reg = _parts(vehicle, law_name, actuated, sea)
+    name = closed_loop_bundle_name(vehicle.name, law_name, actuated, sea)
     empty = sp.zeros(0, 1)
     t_port = Port("t", sp.Matrix([parts.t_int]), "s", "integrator time (t + t_offset is the run's time)")
     x_port = Port("x", parts.x.column(), "see layouts.x", "closed-loop state")
@@ -366,5 +419,5 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False) 
     }
     return Bundle(name=name, functions=functions,
                   layouts={k: getattr(parts, k).layout() for k in ("x", "p", "s", "u", "p_true")},
-                  structure=closed_loop_structure(vehicle, law_name, actuated),
+                  structure=closed_loop_structure(vehicle, law_name, actuated, sea),
                   metadata={"prefix": name, "law": metadata})

@@ -17,13 +17,14 @@ from .claims import PlantSymbols, claimed_bound, lyapunov_function
 from .controllers import ControllerLaw, Signals
 from .environment import Current
 from .functions import Let, Port
+from .guidance import Guidance
 from .layout_builder import matrix_symbols
 from .model import BodyModel, EarthModel
 from .model_functions import ETA_UNITS, TAU_UNITS
 from .reference import Reference
 
-__all__ = ["RATES", "ACCELERATIONS", "col", "sym", "output_ports", "allocation_ports", "diagnostic_ports",
-           "true_inertia", "lyapunov_ports"]
+__all__ = ["RATES", "ACCELERATIONS", "col", "sym", "output_ports", "guidance_ports", "allocation_ports",
+           "diagnostic_ports", "true_inertia", "lyapunov_ports"]
 
 RATES = "m/s, m/s, m/s, rad/s, rad/s, rad/s"
 ACCELERATIONS = "m/s^2, m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2"
@@ -89,6 +90,27 @@ def output_ports(law: ControllerLaw, ref: Reference, cur: Current, bind: Callabl
         Port("thrust", actuators.force, "N (N m for moment axes)", "actuator forces acting"),
         Port("B", actuators.B, "m and -", "allocation matrix, tau = B f"),
     ))
+
+
+def guidance_ports(guide: Guidance, cur: Current, tau_fluid: sp.Matrix) -> tuple:
+    """The guidance's signals (derive/guidance.py) and the fluid's: waves, elevation, force.
+
+    Parameters
+    ----------
+    guide : Guidance
+    cur : Current
+    tau_fluid : sp.Matrix
+    """
+    return (
+        Port("cross_track", sp.Matrix([guide.cross]), "m", "cross-track error e on the leg (> 0: right of it)"),
+        Port("along_track", sp.Matrix([guide.along]), "m", "the vehicle's distance along the leg"),
+        Port("along_error", sp.Matrix([guide.along_error]), "m", "the along-path point's distance ahead"),
+        Port("psi_los", sp.Matrix([guide.heading]), "rad", "the (I)LOS heading"),
+        Port("v_w", cur.v_w, "m/s", "the waves' orbital velocity at the vehicle, NED"),
+        Port("elevation", sp.Matrix([cur.elevation]), "m", "surface elevation above the vehicle (up)"),
+        Port("tau_fluid", tau_fluid, TAU_UNITS, "the fluid's force on the body: M_A nu_c_dot + "
+             "Froude-Krylov - C_A(nu_r) nu_r - D(nu_r) nu_r"),
+    )
 
 
 def allocation_ports(allocation: object, command: sp.Matrix, sat: sp.Expr) -> tuple:

@@ -21,9 +21,11 @@ from auvrac.core.laws import GAINS
 from auvrac.core.vehicle import Vehicle, load_vehicle
 
 from .allocation import Allocator
+from .guidance_legs import NO_LEG
 from .linearize import lqr_feedback
 from .loader import LoadedBundle, load_bundle, load_model
 from .scenario import Scenario
+from .sea_state import sea_values
 
 __all__ = ["ClosedLoop", "allocator_for", "build_closed_loop", "guard_limits", "inertia_perturbation",
            "load_closed_loop"]
@@ -83,7 +85,7 @@ def guard_limits(scenario: Scenario, vehicle: Vehicle) -> dict[str, float]:
 
 
 def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
-                     actuated: bool = False) -> LoadedBundle:
+                     actuated: bool = False, sea: bool = False) -> LoadedBundle:
     """Load the closed-loop bundle of ``vehicle`` under ``law``.
 
     Parameters
@@ -94,10 +96,13 @@ def load_closed_loop(vehicle: Vehicle, law: str, cache: str | os.PathLike | None
     cache : path, optional
     actuated : bool
         The bundle with the vehicle's actuators.
+    sea : bool
+        The bundle with an irregular sea's wave kinematics.
     """
-    hint = f"auvrac generate {vehicle.path} --controller {law}" + (" --actuated" if actuated else "")
-    return load_bundle(closed_loop_bundle_name(vehicle.name, law, actuated),
-                       closed_loop_structure(vehicle, law, actuated), cache, regenerate_hint=hint)
+    hint = (f"auvrac generate {vehicle.path} --controller {law}" + (" --actuated" if actuated else "")
+            + (" --sea" if sea else ""))
+    return load_bundle(closed_loop_bundle_name(vehicle.name, law, actuated, sea),
+                       closed_loop_structure(vehicle, law, actuated, sea), cache, regenerate_hint=hint)
 
 
 @dataclass
@@ -174,7 +179,8 @@ class ClosedLoop:
         """Names of the state entries."""
         return self.bundle.layout("x").element_names()
 
-    def segment_vector(self, t_offset: float, gate: float, gate_rate: float, setpoint: np.ndarray) -> np.ndarray:
+    def segment_vector(self, t_offset: float, gate: float, gate_rate: float, setpoint: np.ndarray,
+                       leg: np.ndarray | None = None) -> np.ndarray:
         """The segment parameters s (layout ``s``).
 
         Parameters
@@ -185,9 +191,11 @@ class ClosedLoop:
             disturbance onset gate and its rate, 1/s
         setpoint : ndarray (6,)
             m and rad
+        leg : ndarray (6,), optional
+            the guidance's ``leg`` block (runtime/guidance_legs.py); guidance off without it
         """
         return self.bundle.layout("s").pack({"t_offset": t_offset, "gate": gate, "gate_rate": gate_rate,
-                                           "setpoint": setpoint})
+                                           "setpoint": setpoint, "leg": NO_LEG if leg is None else leg})
 
     def with_p_true(self, alpha: float, beta: float) -> np.ndarray:
         """p_true with the measured bounds alpha and beta."""
@@ -248,6 +256,8 @@ def _parameter_values(scenario: Scenario, vehicle, model, loop, p_plant, p_model
         "dist.bias": dist.bias, "dist.amplitude": dist.amplitude, "dist.phase": dist.phase,
         "dist.omega": dist.omega, "current.velocity": dist.current, "current.amplitude": dist.current_amplitude,
         "current.omega": dist.current_omega,
+        "displaced_mass": vehicle.buoyancy / vehicle.gravity,
+        "guidance": _guidance_constants(scenario.guidance),
         "guard": [guard_limits(scenario, vehicle)[e.removeprefix("guard.")]
                   for e in loop.layout("p").block("guard").elements],
         # The projection box (read by the laws with projection): nominal +- radius |nominal|.
@@ -259,6 +269,11 @@ def _parameter_values(scenario: Scenario, vehicle, model, loop, p_plant, p_model
         values["K_lin"] = lqr_feedback(model, model.parameter_vector("p", nominal), ref.setpoints[0],
                                        np.array(ctl.lqr_Q), np.array(ctl.lqr_R))
     return values
+
+
+def _guidance_constants(g) -> list[float]:
+    """The ``guidance`` block of p: lookahead, kappa, speed (a finite lookahead without guidance)."""
+    return [1.0, 0.0, 0.0] if g is None else [g.lookahead, g.kappa, g.speed]
 
 
 def _check_inside_box(scenario: Scenario, adapted: list, theta_true, center, radius) -> None:
@@ -309,7 +324,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     """
     vehicle = vehicle or load_vehicle(scenario.vehicle)
     model = load_model(vehicle, cache, compiled=False)   # a few evaluations (M, M0, the LQR gain): the VM
-    loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated)
+    loop = load_closed_loop(vehicle, scenario.controller.law, cache, scenario.actuated, scenario.sea is not None)
     ctl = scenario.controller
     plant_values = _plant_values(scenario, vehicle)
     nominal = vehicle.nominal_values()
@@ -327,6 +342,8 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     values = _parameter_values(scenario, vehicle, model, loop, p_plant, p_model, M_plant, M0, Gamma, nominal,
                                adapted)
     allocator = None
+    if scenario.sea is not None:
+        values.update(sea_values(scenario.sea, vehicle.gravity, loop.layout("p").block("sea.amplitude").shape[0]))
     if scenario.actuated:
         values.update(_actuator_values(vehicle))
         allocator = allocator_for(vehicle)
@@ -339,7 +356,7 @@ def build_closed_loop(scenario: Scenario, cache: str | os.PathLike | None = None
     initial = {
         "eta": scenario.eta0, "nu": scenario.nu0, "theta_hat": theta0, "alpha_hat": ctl.alpha_hat0,
         "beta_hat": ctl.beta_hat0, "filter": scenario.eta0, "filter_dot": np.zeros(6),
-        "filter_ddot": np.zeros(6)}
+        "filter_ddot": np.zeros(6), "guidance.e_int": 0.0}
     if allocator is not None:
         initial["thrust_lag"] = np.zeros(allocator.B.shape[1])   # set from the first command (integration.py)
     x0 = loop.layout("x").pack(initial)

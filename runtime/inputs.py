@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .guidance_legs import NO_LEG, Leg, leg_vector, legs
 from .scenario import Disturbance, Reference, Scenario
 
 __all__ = ["time_grid", "noise_inputs", "Segment", "segments", "setpoint_at"]
@@ -76,6 +77,8 @@ class Segment:
         Its rate on the segment, 1/s (non-zero on the onset ramp).
     setpoint : ndarray (6,)
         The set-point in force, m and rad.
+    leg : Leg or None
+        The guidance's leg in force (runtime/guidance_legs.py); None without guidance.
     """
 
     k0: int
@@ -83,6 +86,23 @@ class Segment:
     gate: float
     gate_rate: float
     setpoint: np.ndarray
+    leg: Leg | None = None
+
+    def leg_block(self, speed: float, t_from: float, grid: np.ndarray) -> np.ndarray:
+        """The ``leg`` block of s for a call whose integrator time 0 is the run's ``t_from``, s.
+
+        Parameters
+        ----------
+        speed : float
+            the guidance's speed, m/s
+        t_from : float
+            s
+        grid : ndarray
+            output times, s
+        """
+        if self.leg is None:
+            return NO_LEG
+        return leg_vector(self.leg, speed, t_from, float(grid[self.leg.k]))
 
 
 def _gate(dist: Disturbance, t: float) -> float:
@@ -109,7 +129,9 @@ def segments(scenario: Scenario, grid: np.ndarray) -> list[Segment]:
     breaks = {float(t) for t in ref.times}
     if dist.has_periodic():
         breaks |= {dist.onset, dist.onset + dist.ramp}
-    indices = sorted({int(round(t / dt)) for t in breaks if 0 < t < grid[-1]})
+    run_legs = [] if scenario.guidance is None else legs(scenario.guidance, grid)
+    indices = sorted({int(round(t / dt)) for t in breaks if 0 < t < grid[-1]}
+                     | {leg.k for leg in run_legs if 0 < leg.k < grid.size - 1})
     edges = [0, *indices, grid.size - 1]
     out = []
     for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
@@ -121,7 +143,9 @@ def segments(scenario: Scenario, grid: np.ndarray) -> list[Segment]:
         rate = 0.0
         if dist.has_periodic() and dist.ramp > 0 and dist.onset <= mid < dist.onset + dist.ramp:
             rate, gate0 = 1.0 / dist.ramp, (t0 - dist.onset) / dist.ramp
-        out.append(Segment(k0, k1, gate0, rate, setpoint_at(ref, mid)))
+        leg = next((g for g in reversed(run_legs) if g.k <= k0), None)
+        setpoint = leg.setpoint if leg is not None and leg.setpoint is not None else setpoint_at(ref, mid)
+        out.append(Segment(k0, k1, gate0, rate, setpoint, leg))
     return out
 
 

@@ -199,6 +199,10 @@ class Integration:
         if loop.allocator is not None and not loop.held:
             self._start_actuators()
 
+    def restart_leg(self, k: int) -> None:
+        """A new guidance leg starts at output k: the ILOS integral restarts from 0 (derive/guidance.py)."""
+        self.X[self.loop.bundle.layout("x").slice("guidance.e_int"), k] = 0.0
+
     def _start_actuators(self) -> None:
         """The actuators start at the first in-loop command (no start-up transient)."""
         seg = segments(self.loop.scenario, self.grid)[0]
@@ -210,8 +214,9 @@ class Integration:
     def _segment(self, seg: Segment, k0: int) -> np.ndarray:
         """The segment parameters s for integrating from output k0 (time offset t_k0, gate there)."""
         t0 = self.grid[k0]
+        g = self.loop.scenario.guidance
         return self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
-                                        seg.setpoint)
+                                        seg.setpoint, seg.leg_block(0.0 if g is None else g.speed, t0, self.grid))
 
     def parameters(self, seg: Segment, k0: int) -> np.ndarray:
         """The integrator's parameter [p; s] from output k0."""
@@ -425,8 +430,10 @@ def integrate(run: Integration, progress: Callable[[float, float], None] | None 
             starts[id(first)] = first.k0 + probe
             if projected > LONG_RUN:
                 parts_per_segment = max(parts_per_segment, int(np.ceil(1 / PROBE)))
-    for seg in segs:
+    for previous, seg in zip([None, *segs[:-1]], segs, strict=True):
         k_start = starts[id(seg)]
+        if previous is not None and seg.leg is not None and seg.leg is not previous.leg:
+            run.restart_leg(seg.k0)
         parts = parts_per_segment
         if progress is not None:
             parts = max(1, int(round(parts_per_segment * (seg.k1 - k_start) / n)))

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .path_figures import fig_guidance, fig_sea, has_guidance, has_sea
 from .plots import AXES, save_figures
 from .result import Result
 
@@ -244,7 +245,9 @@ def fig_path_3d(r: Result, title: str, frames: int = 12) -> Figure:
 
 #: The figure set: file suffix -> what draws it.
 FIGURES = {"pose": fig_pose, "errors": fig_errors, "forces": fig_forces, "estimates": fig_estimates,
-           "lyapunov": fig_lyapunov, "path3d": fig_path_3d}
+           "lyapunov": fig_lyapunov, "path3d": fig_path_3d, "guidance": fig_guidance, "sea": fig_sea}
+#: The figures drawn only for the runs they are about (default set): the key -> whether a run is one.
+CONDITIONAL = {"guidance": has_guidance, "sea": has_sea}
 
 
 def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | None = None,
@@ -258,7 +261,8 @@ def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | Non
     stem : str
         File name stem (the scenario's name).
     which : list of str, optional
-        Keys of :data:`FIGURES` (default all).
+        Keys of :data:`FIGURES` (default all those that apply: ``guidance`` for a guided
+        run, ``sea`` for one in waves).
     workers : int, optional
         Processes drawing them (default the cores, at most 2).
 
@@ -266,7 +270,8 @@ def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | Non
     -------
     list of Path
     """
-    which = list(FIGURES) if which is None else which
+    if which is None:
+        which = [w for w in FIGURES if w not in CONDITIONAL or CONDITIONAL[w](r)]
     unknown = [w for w in which if w not in FIGURES]
     if unknown:
         from auvrac.core.errors import BadInputError

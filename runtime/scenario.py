@@ -26,6 +26,7 @@ from .scenario_readers import (
     read_run,
     read_uncertainty,
 )
+from .scenario_sea import read_guidance, read_sea
 from .scenario_types import (
     ALLOCATIONS,
     AXES,
@@ -123,6 +124,8 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
     eta0, nu0 = read_initial(top.table_of("initial", "initial state", required=False))
     run = read_run(top.table_of("simulation", "integration settings"))
     sensors = read_sensors(top.table_of("sensors", "measurement noise and delay of a sampled law", required=False))
+    sea = read_sea(top.table_of("sea", "irregular waves from a spectrum", required=False))
+    guidance = read_guidance(top.table_of("guidance", "line-of-sight guidance along waypoints", required=False))
     top.finish()
     if abs(eta0[4]) >= run.pitch_limit:
         raise ScenarioError(path, "initial.attitude_deg", f"initial pitch {np.rad2deg(eta0[4]):.1f} deg is at or "
@@ -130,4 +133,4 @@ def parse_scenario(doc: dict, path: str = "<string>") -> Scenario:
                             "kinematics T_zyx is singular at +-90 deg)", "start with |pitch| below the limit")
     check_run(run, path, disturbance, reference)
     return Scenario(name, description, path, vehicle, settings, uncertainty, disturbance, reference,
-                    eta0, nu0, run, doc, actuated, allocation, sensors)
+                    eta0, nu0, run, doc, actuated, allocation, sensors, sea, guidance)

@@ -15,6 +15,8 @@ import numpy as np
 from auvrac.core.errors import ScenarioError
 from auvrac.core.laws import GAINS
 
+from .guidance_legs import Guidance
+from .sea_state import Sea
 from .sensors import NO_SENSORS, Sensors
 
 __all__ = ["AXES", "MAX_OUTPUT_POINTS", "MIN_RTOL", "ALLOCATIONS", "ControllerSettings", "Uncertainty",
@@ -255,6 +257,11 @@ class Scenario:
     sensors : Sensors
         ``[sensors]``: the noise and delay a sampled law's measurements carry (software in
         the loop, :mod:`~auvrac.runtime.sensors`); none by default.
+    sea : Sea or None
+        ``[sea]``: irregular waves (:mod:`~auvrac.runtime.sea_state`); calm water by default.
+    guidance : Guidance or None
+        ``[guidance]``: LOS or ILOS along waypoints (:mod:`~auvrac.runtime.guidance_legs`);
+        the set-points of ``[reference]`` without it.
     """
 
     name: str
@@ -272,6 +279,8 @@ class Scenario:
     actuated: bool = False
     allocation: str = "in-loop"
     sensors: Sensors = NO_SENSORS
+    sea: Sea | None = None
+    guidance: Guidance | None = None
 
     def replace_run(self, **changes) -> Scenario:
         """A copy with some run settings changed (e.g. a shorter duration), checked again.

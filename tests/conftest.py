@@ -103,19 +103,20 @@ DATA = Path(__file__).parent / "data"
 
 
 @functools.cache
-def _ensured_loop(vehicle_path: str, law: str, cache: str, actuated: bool = False) -> None:
+def _ensured_loop(vehicle_path: str, law: str, cache: str, actuated: bool = False, sea: bool = False) -> None:
     from auvrac.app.pipeline import ensure_closed_loop, ensure_model
 
     vehicle = load_vehicle(vehicle_path)
     ensure_model(vehicle, cache=cache, compile=False)       # as ensure_for: a run needs the model's sources only
-    ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)
+    ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated, sea=sea)
 
 
 @pytest.fixture
 def ensured(cache_dir):
     """Generate and compile (once per session) what a scenario needs."""
     def ensure(scenario):
-        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated)
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated,
+                      scenario.sea is not None)
         return scenario
     return ensure
 
@@ -124,7 +125,8 @@ def ensured(cache_dir):
 def ensured_module(cache_dir):
     """Like :func:`ensured`, for module-scoped fixtures."""
     def ensure(scenario):
-        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated)
+        _ensured_loop(scenario.vehicle, scenario.controller.law, str(cache_dir), scenario.actuated,
+                      scenario.sea is not None)
         return scenario
     return ensure
 

@@ -98,15 +98,15 @@ def test_committed_sources_are_fresh(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle_name, law, actuated", shipped_closed_loops())
-def test_committed_closed_loops_are_fresh(vehicle_name, law, actuated):
+@pytest.mark.parametrize("vehicle_name, law, actuated, sea", shipped_closed_loops())
+def test_committed_closed_loops_are_fresh(vehicle_name, law, actuated, sea):
     from auvrac.derive.closed_loop import closed_loop_bundle
 
-    code = generate(closed_loop_bundle(load_vehicle(vehicle_name), law, actuated))
+    code = generate(closed_loop_bundle(load_vehicle(vehicle_name), law, actuated, sea))
     manifest = json.loads((package_generated_dir() / code.name / "manifest.json").read_text())
     assert manifest["hash"] == code.hash, (
         f"generated/{code.name} is stale: run `auvrac generate {vehicle_name} --controller {law} "
-        + ("--actuated " if actuated else "") + "--out generated --force` and commit")
+        + ("--actuated " if actuated else "") + ("--sea " if sea else "") + "--out generated --force` and commit")
 
 
 def test_instruction_budgets():

@@ -204,7 +204,8 @@ def closed_loop(scenario: Scenario | str | os.PathLike, cache: str | os.PathLike
 
     if isinstance(scenario, str | os.PathLike):
         scenario = load_scenario(scenario)
-    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated)
+    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated,
+               sea=scenario.sea is not None)
     return build_closed_loop(scenario, cache)
 
 

@@ -115,7 +115,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
         check_address(scheduler)                 # before anything is loaded or generated
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
     ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,
-               actuated=c.base.actuated)
+               actuated=c.base.actuated, sea=c.base.sea is not None)
     out = Path(out) if out is not None else Path("campaigns") / c.name
     check_output_folder(out, "campaign folder")   # before a cluster is asked for anything
     owned = None

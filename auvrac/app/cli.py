@@ -87,10 +87,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     shipped = shipped_closed_loops() if args.all else []
     for vehicle in vehicles:
         reports = [ensure_model(vehicle, out=args.out, cache=args.cache, force=args.force)]
-        loops = [(law, args.actuated) for law in args.controller]
-        loops += [(law, act) for name, law, act in shipped if name == vehicle.name and (law, act) not in loops]
+        loops = [(law, args.actuated, args.sea) for law in args.controller]
+        loops += [(law, act, sea) for name, law, act, sea in shipped
+                  if name == vehicle.name and (law, act, sea) not in loops]
         reports += [ensure_closed_loop(vehicle, law, out=args.out, cache=args.cache, force=args.force,
-                                       actuated=actuated) for law, actuated in loops]
+                                       actuated=actuated, sea=sea) for law, actuated, sea in loops]
         for report in reports:
             timing = ", ".join(f"{k} {v:.2f} s" for k, v in report.seconds.items())
             if report.status.startswith("up to date"):
@@ -133,7 +134,8 @@ def _software_in_the_loop(args: argparse.Namespace, scenario, vehicle):
     from auvrac.runtime.controller import Controller
     from auvrac.runtime.sil import sil_vehicle, simulate_sil
 
-    ensure_for(sil_vehicle(scenario), scenario.controller.law, cache=args.cache, log=_stderr, actuated=True)
+    ensure_for(sil_vehicle(scenario), scenario.controller.law, cache=args.cache, log=_stderr, actuated=True,
+               sea=scenario.sea is not None)
     folder = args.exported
     if folder is None:
         folder = tempfile.mkdtemp(prefix="auvrac-export-")
@@ -186,7 +188,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.controller_rate is not None:
         result = _software_in_the_loop(args, scenario, vehicle)
     else:
-        ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated)
+        ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated,
+                   sea=scenario.sea is not None)
         _stderr(f"simulating {scenario.name}: {scenario.simulation.duration:g} s of simulated time")
         progress = _Progress(f"simulating {scenario.name}")
         try:
@@ -204,6 +207,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
           f"{result.nfev} RHS and {result.njev} Jacobian evaluations")
     print(f"  final error: position {np.array2string(e[:3], precision=4)} m, "
           f"attitude {np.array2string(np.rad2deg(e[3:]), precision=3)} deg")
+    from auvrac.runtime.path_metrics import summary_lines
+
+    for line in summary_lines(result):
+        print(f"  {line}")
     print("  wrote " + ", ".join(str(p) for p in paths.values()))
     if result.status == -2:
         return EXIT_INTERRUPTED

@@ -74,6 +74,8 @@ def _add_generate(sub, law_names: list) -> None:
     gen.add_argument("--force", action="store_true", help="regenerate and rebuild even when up to date")
     gen.add_argument("--actuated", action="store_true",
                      help="the closed loops with the vehicle's [actuators] (limits, allocation, lag)")
+    gen.add_argument("--sea", action="store_true",
+                     help="the closed loops with an irregular sea's wave kinematics (a scenario's [sea])")
     gen.add_argument("--controller", action="append", default=[], metavar="LAW",
                      help=f"also generate the closed loop under LAW ({', '.join(law_names)})")
 

@@ -85,25 +85,26 @@ def ensure_model(vehicle: Vehicle, out: str | os.PathLike | None = None,
 
 def ensure_closed_loop(vehicle: Vehicle, law: str, out: str | os.PathLike | None = None,
                        cache: str | os.PathLike | None = None, force: bool = False,
-                       actuated: bool = False) -> GenerationReport:
+                       actuated: bool = False, sea: bool = False) -> GenerationReport:
     """Make sure the closed loop of ``vehicle`` under ``law`` is generated and compiled.
 
     Parameters are those of :func:`ensure_model`, plus ``law`` (a registered law,
-    :mod:`auvrac.core.laws`) and ``actuated`` (with the vehicle's ``[actuators]``
-    between the law and the plant).
+    :mod:`auvrac.core.laws`), ``actuated`` (with the vehicle's ``[actuators]``
+    between the law and the plant) and ``sea`` (with an irregular sea's kinematics).
     """
     def make():
         from auvrac.derive.closed_loop import closed_loop_bundle  # SymPy, only when generating
 
-        return closed_loop_bundle(vehicle, law, actuated)
+        return closed_loop_bundle(vehicle, law, actuated, sea)
 
     law_info(law)
-    return _ensure(closed_loop_bundle_name(vehicle.name, law, actuated),
-                   closed_loop_structure(vehicle, law, actuated), make, out, cache, force)
+    return _ensure(closed_loop_bundle_name(vehicle.name, law, actuated, sea),
+                   closed_loop_structure(vehicle, law, actuated, sea), make, out, cache, force)
 
 
 def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = None,
-               log: Callable[[str], None] | None = None, actuated: bool = False) -> list[GenerationReport]:
+               log: Callable[[str], None] | None = None, actuated: bool = False,
+               sea: bool = False) -> list[GenerationReport]:
     """The model (its sources) and the closed loop (compiled) a scenario needs, each up to date; reports
     what changed.
 
@@ -116,9 +117,11 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
         Receives a line per bundle that was not up to date.
     actuated : bool
         The closed loop with the vehicle's actuators.
+    sea : bool
+        The closed loop with an irregular sea's kinematics.
     """
     reports = [ensure_model(vehicle, cache=cache, compile=False),
-               ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated)]
+               ensure_closed_loop(vehicle, law, cache=cache, actuated=actuated, sea=sea)]
     for report in reports:
         if report.status != "up to date" and log is not None:
             log(f"{report.bundle}: {report.status} "
@@ -126,8 +129,8 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
     return reports
 
 
-def shipped_closed_loops() -> list[tuple[str, str, bool]]:
-    """The closed loops shipped in the package's ``generated/`` folder: (vehicle, law, actuated).
+def shipped_closed_loops() -> list[tuple[str, str, bool, bool]]:
+    """The closed loops shipped in the package's ``generated/`` folder: (vehicle, law, actuated, sea).
 
     Read from their manifests, so that ``auvrac generate --all`` refreshes every
     committed bundle and the staleness tests check every one.
@@ -142,7 +145,8 @@ def shipped_closed_loops() -> list[tuple[str, str, bool]]:
         if manifest.is_file():
             structure = json.loads(manifest.read_text())["structure"]
             if structure["kind"] == "closed_loop":
-                out.append((structure["vehicle"]["vehicle"], structure["law"], "actuators" in structure))
+                out.append((structure["vehicle"]["vehicle"], structure["law"], "actuators" in structure,
+                            bool(structure.get("sea"))))
     return out
 
 
@@ -156,8 +160,8 @@ def ensure_all(pairs: list[tuple], cache: str | os.PathLike | None = None, log: 
 
     Parameters
     ----------
-    pairs : iterable of (Vehicle, str) or (Vehicle, str, bool)
-        Vehicle, law and, optionally, whether actuated.
+    pairs : iterable of (Vehicle, str), (Vehicle, str, bool) or (Vehicle, str, bool, bool)
+        Vehicle, law and, optionally, whether actuated and whether in a sea.
     cache : path, optional
     log : callable, optional
         Receives a line per bundle that was not up to date.
@@ -167,11 +171,12 @@ def ensure_all(pairs: list[tuple], cache: str | os.PathLike | None = None, log: 
 
     tasks: dict[str, Callable[[], GenerationReport]] = {}
     for vehicle, law, *rest in pairs:
-        actuated = bool(rest and rest[0])
+        actuated, sea = (bool(x) for x in (list(rest) + [False, False])[:2])
         tasks.setdefault(model_bundle_name(vehicle.name),
                          lambda v=vehicle: ensure_model(v, cache=cache, compile=False))
-        tasks.setdefault(closed_loop_bundle_name(vehicle.name, law, actuated),
-                         lambda v=vehicle, w=law, a=actuated: ensure_closed_loop(v, w, cache=cache, actuated=a))
+        tasks.setdefault(closed_loop_bundle_name(vehicle.name, law, actuated, sea),
+                         lambda v=vehicle, w=law, a=actuated, b=sea: ensure_closed_loop(v, w, cache=cache,
+                                                                                        actuated=a, sea=b))
     # The biggest (closed loops) first, so that the small ones fill the gaps.
     order = sorted(tasks, key=lambda name: name.endswith("_model"))
     with ThreadPoolExecutor(worker_count(workers)) as pool:

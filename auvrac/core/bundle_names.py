@@ -10,8 +10,13 @@ from __future__ import annotations
 from auvrac.core.errors import VehicleFileError
 from auvrac.core.vehicle import Vehicle
 
-__all__ = ["c_name", "model_bundle_name", "model_structure", "closed_loop_bundle_name",
+__all__ = ["SEA_COMPONENTS", "c_name", "model_bundle_name", "model_structure", "closed_loop_bundle_name",
            "closed_loop_structure"]
+
+
+#: Components of an irregular sea in a closed loop's generated code (derive/waves.py); a scenario
+#: may use fewer (the others get zero amplitude).
+SEA_COMPONENTS = 24
 
 
 def c_name(text: str) -> str:
@@ -46,7 +51,7 @@ def model_structure(vehicle: Vehicle) -> dict:
             "theta_p": list(vehicle.controller.adapted)}
 
 
-def closed_loop_bundle_name(vehicle_name: str, law: str, actuated: bool = False) -> str:
+def closed_loop_bundle_name(vehicle_name: str, law: str, actuated: bool = False, sea: bool = False) -> str:
     """Name of a closed-loop bundle (``nps_auv2_theorem2``, ``nps_auv2_remark5_actuated``).
 
     Parameters
@@ -57,11 +62,13 @@ def closed_loop_bundle_name(vehicle_name: str, law: str, actuated: bool = False)
         controller law, e.g. ``remark5``
     actuated : bool
         With the vehicle's actuators (allocation, limits, lags) between the law and the plant.
+    sea : bool
+        With an irregular sea's wave kinematics.
     """
-    return f"{c_name(vehicle_name)}_{c_name(law)}" + ("_actuated" if actuated else "")
+    return f"{c_name(vehicle_name)}_{c_name(law)}" + ("_actuated" if actuated else "") + ("_sea" if sea else "")
 
 
-def closed_loop_structure(vehicle: Vehicle, law: str, actuated: bool = False) -> dict:
+def closed_loop_structure(vehicle: Vehicle, law: str, actuated: bool = False, sea: bool = False) -> dict:
     """What the closed loop of ``vehicle`` under ``law`` is generated from.
 
     Parameters
@@ -71,6 +78,8 @@ def closed_loop_structure(vehicle: Vehicle, law: str, actuated: bool = False) ->
         controller law
     actuated : bool
         With the vehicle's actuators.
+    sea : bool
+        With an irregular sea's wave kinematics.
     """
     out = {"kind": "closed_loop", "law": law, "vehicle": vehicle.structure(),
            "theta_p": list(vehicle.controller.adapted)}
@@ -79,4 +88,6 @@ def closed_loop_structure(vehicle: Vehicle, law: str, actuated: bool = False) ->
             raise VehicleFileError(vehicle.path, "actuators", "is missing: the run asks for the vehicle's actuators",
                                    "add an [actuators] block (docs/formats.md) or set [plant] actuators = false")
         out["actuators"] = {"kind": vehicle.actuators.kind, "names": list(vehicle.actuators.names)}
+    if sea:
+        out["sea"] = True
     return out

@@ -37,7 +37,7 @@ def regenerate(env: dict) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(Path(__file__))], cwd=ROOT, env=env, capture_output=True, text=True)
 
 
-def _one(job: tuple[str, str | None, bool]) -> str:
+def _one(job: tuple) -> str:
     from auvrac.core.vehicle import load_vehicle
     from auvrac.derive.closed_loop import closed_loop_bundle
     from auvrac.derive.generate import generate
@@ -45,9 +45,9 @@ def _one(job: tuple[str, str | None, bool]) -> str:
     from auvrac.runtime.build import write_bundle
     from auvrac.runtime.cache import package_generated_dir
 
-    name, law, actuated = job
+    name, law, actuated, sea = (*job, False)[:4]
     vehicle = load_vehicle(name)
-    spec = model_bundle(vehicle) if law is None else closed_loop_bundle(vehicle, law, actuated)
+    spec = model_bundle(vehicle) if law is None else closed_loop_bundle(vehicle, law, actuated, sea)
     code = generate(spec)
     write_bundle(package_generated_dir(), code.manifest, code.c_source, code.serialized)
     return code.name

@@ -207,7 +207,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
     _check_out(out, prefix, overwrite)
     sc = _scenario_for(v, law, scenario)
     sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, law=law))
-    ensure_for(v, law, cache=cache, actuated=sc.actuated)
+    ensure_for(v, law, cache=cache, actuated=sc.actuated, sea=sc.sea is not None)
     loop = build_closed_loop(sc, cache)
     floor = bool(loop.law.get("c_floor"))
     if not floor:

@@ -26,7 +26,8 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     out = {"runs": {}}
     for name in cases:
         sc = load_scenario(name)
-        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, actuated=sc.actuated)
+        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, actuated=sc.actuated,
+                   sea=sc.sea is not None)
         r = results[name] if results and name in results else simulate(sc, cache=cache)
         check = integrated_inequality(r)
         out["runs"][name] = {"law": sc.controller.law, "holds": check["holds"], "smallest": check["smallest"],

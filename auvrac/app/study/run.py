@@ -162,7 +162,8 @@ def _reproduce_held(final: Path, cache, duration, log, verify: bool, workers, pa
     pending = start_certificates(law_jobs(None, False), VERIFIER_POINTS, 0, workers, cache) if verify else None
     out = None
     try:
-        pairs = [(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated) for sc in scenarios.values()]
+        pairs = [(load_vehicle(sc.vehicle), sc.controller.law, sc.actuated, sc.sea is not None)
+                 for sc in scenarios.values()]
         if "baselines" in parts:
             pairs += [(load_vehicle(scenarios[c].vehicle), b) for c in BASELINE_CASES for b in BASELINES]
         ensure_all(pairs, cache=cache, log=log, workers=workers)
