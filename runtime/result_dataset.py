@@ -49,6 +49,13 @@ SIGNAL_UNITS = {
     "V": ("J", "Lyapunov function V"), "bound": ("W", "the theorem's bound on V_dot"), "c": ("W", "c(t)"),
     "thrust": ("N (N m for moment axes)", "actuator forces acting"),
     "command": ("N (N m for moment axes)", "actuator commands"),
+    "cross_track": ("m", "cross-track error on the guidance leg (> 0: right of it)"),
+    "along_track": ("m", "distance along the guidance leg"),
+    "along_error": ("m", "how far the along-path point is ahead of the vehicle"),
+    "psi_los": ("rad", "the (I)LOS heading"),
+    "v_w": ("m/s", "the waves' orbital velocity at the vehicle, NED"),
+    "elevation": ("m", "surface elevation above the vehicle (up)"),
+    "tau_fluid": (_FORCE, "the fluid's force on the body (waves, current: added mass, Froude-Krylov, damping)"),
 }
 
 

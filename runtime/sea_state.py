@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import welch
 
 __all__ = ["SPECTRA", "Sea", "spectrum", "wave_numbers", "components", "sea_values", "elevation_statistics"]
 
@@ -208,6 +207,8 @@ def elevation_statistics(t: np.ndarray, elevation: np.ndarray, segment_s: float 
     dict
         ``Hs`` (m), ``Tp`` (s), ``omega`` (rad/s), ``S`` (m^2 s/rad), ``d_omega`` (rad/s).
     """
+    from scipy.signal import welch   # only here: a run of up-to-date code imports no more than it needs
+
     dt = float(t[1] - t[0])
     nper = min(elevation.size, int(round(segment_s / dt)))
     f, Pf = welch(elevation - np.mean(elevation), fs=1.0 / dt, nperseg=nper)

@@ -64,7 +64,8 @@ def test_the_readme_tour_runs_as_written(tmp_path, cache_dir):
     tour = text.split("## A five-minute tour")[1].split("## The command line")[0]
     commands = commands_of(tour)
     assert [c[1] for c in commands] == ["check", "verify", "verify", "verify", "simulate", "plot", "export", "export",
-                                        "export", "export", "simulate", "tools/noisy_log.py", "identify"]
+                                        "export", "export", "simulate", "tools/noisy_log.py", "identify",
+                                        "simulate"]
     (tmp_path / "examples").symlink_to(ROOT / "examples")
     (tmp_path / "tools").symlink_to(ROOT / "tools")
     for argv in commands:
@@ -74,6 +75,7 @@ def test_the_readme_tour_runs_as_written(tmp_path, cache_dir):
     assert (tmp_path / "law.fmu").is_file() and (tmp_path / "plant.fmu").is_file()
     assert (tmp_path / "results" / "remus100-identified.toml").is_file()
     assert (tmp_path / "results" / "remus100-identified-report.md").is_file()
+    assert (tmp_path / "results" / "nps-auv2-los-guidance.png").is_file()
     package = tmp_path / "bluerov2_pkg"
     made = subprocess.run(["make"], cwd=package, capture_output=True, text=True, timeout=300)
     assert made.returncode == 0, made.stderr

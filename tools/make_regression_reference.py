@@ -54,7 +54,8 @@ def main() -> None:
         scenario = baseline_run(name)
         if scenario.actuated:       # reproducible over its first seconds only (tests/test_regression.py)
             scenario = scenario.replace_run(duration=min(scenario.simulation.duration, ACTUATED_WINDOW))
-        ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated)
+        ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, actuated=scenario.actuated,
+                   sea=scenario.sea is not None)
         loop = build_closed_loop(scenario)
         run = simulate(scenario, closed_loop=loop)
         tight = simulate(scenario.replace_run(rtol=TIGHT, atol=TIGHT), closed_loop=loop)
