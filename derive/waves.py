@@ -4,7 +4,7 @@ The sea is a sum of :data:`WAVE_COMPONENTS` long-crested components, each with
 amplitude a_i (m), frequency omega_i (rad/s), wave-number vector (kx_i, ky_i)
 (rad/m, NED, pointing where the component travels) of magnitude k_i, and phase
 eps_i (rad); the water depth is h (m). With NED coordinates (z positive down,
-the still surface at z = 0) and theta_i = omega_i t - kx_i x - ky_i y + eps_i:
+the still surface at z = 0) and theta_i = omega_i t - kx_i x - ky_i y + eps_i::
 
     zeta   = sum_i a_i cos(theta_i)                                  (surface elevation, up)
     phi    = sum_i -(a_i omega_i / (k_i tanh(k_i h))) F_i(z) sin(theta_i)
