@@ -399,12 +399,13 @@ def closed_loop_bundle(vehicle: Vehicle, law_name: str, actuated: bool = False, 
                        integrator_jacobian=True)
     signature = (t_port, x_port, p_port, s_port, u_port, true_port)
     outputs = FunctionSpec(f"{name}_outputs", signature, parts.outputs,
-                           "closed-loop signals at an output time", lets=parts.lets)
+                           "closed-loop signals at an output time", lets=parts.lets, at_outputs=True)
     diagnostics = FunctionSpec(f"{name}_diagnostics", signature, parts.diagnostics,
                                "true inertia and its rate, lumped uncertainty, regressor, accelerations",
-                               lets=parts.lets)
+                               lets=parts.lets, at_outputs=True)
     lyapunov = FunctionSpec(f"{name}_lyapunov", signature, parts.lyapunov,
-                            "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets)
+                            "Lyapunov function and the claimed bound on its rate", lets=parts.lyapunov_lets,
+                            at_outputs=True)
     functions = (dae, outputs, diagnostics, lyapunov)
     if actuated:
         functions += (FunctionSpec(f"{name}_command", (t_port, x_port, p_port, s_port, u_port),

@@ -113,6 +113,10 @@ class FunctionSpec:
     integrator_jacobian : bool
         Also generate ``jacF``, d ode / d x with its sparsity, the function CasADi's
         CVODES interface asks the DAE for by that name (only one per library).
+    at_outputs : bool
+        Evaluated at output times only, not by the integrator (a closed loop's outputs,
+        diagnostics, Lyapunov function): compiled in a unit of its own, at -O0
+        (derive/generate.py UNITS).
     """
 
     name: str
@@ -124,6 +128,7 @@ class FunctionSpec:
     forward: bool = False
     dae: bool = False
     integrator_jacobian: bool = False
+    at_outputs: bool = False
 
     def lambdify(self):
         """A NumPy evaluation of this spec straight from SymPy (the reference for tests).

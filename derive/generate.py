@@ -44,13 +44,17 @@ MANIFEST_FORMAT = 3
 #: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
 COMPILER_FLAGS = ("-fPIC",)
 #: The translation units, by role: (macro that selects it in the C file, its flags). A
-#: bundle without jacF (an exported law) is one unit without guards. Every unit at -O1,
-#: by measurement (the same C built at -O0 while choosing, 2026-12-19): at -O0, jacF costs 4x, the
-#: outputs 2x and the Lyapunov function 3x their -O1 time per evaluation, which made a
-#: Case II run 10 % and a BlueROV2 thruster run 23 % slower. -O1 against -O2: nps-auv2
-#: Theorem 2 compiled in 3.0 s against 12.4 s, and a 100 s CVODES run took the same 37 ms.
-#: Two units take the CPU time of one file and, where two cores are free, half its wall time.
-UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",))}
+#: bundle without jacF (an exported law) is one unit without guards. By measurement (the same C
+#: built at -O0 while choosing, 2026-12-19): at -O0, jacF costs 4x, the outputs 2x and the
+#: Lyapunov function 3x their -O1 time per evaluation. -O1 against -O2: nps-auv2 Theorem 2
+#: compiled in 3.0 s against 12.4 s, and a 100 s CVODES run took the same 37 ms. So what the
+#: integrator calls (the right-hand side, jacF) is at -O1, and what is evaluated once per output
+#: time (outputs, diagnostics, the Lyapunov function: ``FunctionSpec.at_outputs``) has a unit of
+#: its own at -O0, which compiles 2.4x faster (the BlueROV2 thruster loop's 72k lines of them and
+#: the right-hand side: 7.2 s at -O0, 17.0 s at -O1) and costs a few milliseconds per run.
+#: The units compile at once, on as many cores as there are.
+UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",)),
+         "outputs": ("AUVRAC_UNIT_OUTPUTS", ("-O0",))}
 
 
 @dataclass(frozen=True)
@@ -182,8 +186,10 @@ def _code(bundle: Bundle, functions: list) -> tuple[str, list, list]:
     split = any(spec.integrator_jacobian for spec in bundle.functions)
     generators = {"functions": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
     if split:
-        # its own name: the generator prefixes the symbols it exports with it
+        # their own names: the generator prefixes the symbols it exports with them
         generators["jacobian"] = ca.CodeGenerator(f"{bundle.name}_jacobian.c", {"with_header": False})
+        if any(spec.at_outputs for spec in bundle.functions):
+            generators["outputs"] = ca.CodeGenerator(f"{bundle.name}_outputs.c", {"with_header": False})
     members: dict[str, list[str]] = {role: [] for role in generators}
 
     def add(role: str, f: ca.Function) -> None:
@@ -192,13 +198,14 @@ def _code(bundle: Bundle, functions: list) -> tuple[str, list, list]:
 
     entries = []
     for spec, f in zip(bundle.functions, functions, strict=True):
-        add("functions", f)
+        role = "outputs" if spec.at_outputs and "outputs" in generators else "functions"
+        add(role, f)
         derivatives = []
         if spec.jacobian:
-            add("functions", f.jacobian())
+            add(role, f.jacobian())
             derivatives.append(f"jac_{spec.name}")
         if spec.forward:
-            add("functions", f.forward(1))
+            add(role, f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
         if spec.integrator_jacobian:
             add("jacobian", integrator_jacobian(f))

@@ -207,7 +207,7 @@ def elevation_statistics(t: np.ndarray, elevation: np.ndarray, segment_s: float 
     dict
         ``Hs`` (m), ``Tp`` (s), ``omega`` (rad/s), ``S`` (m^2 s/rad), ``d_omega`` (rad/s).
     """
-    from scipy.signal import welch   # only here: a run of up-to-date code imports no more than it needs
+    from scipy.signal import welch  # only here: a run of up-to-date code imports no more than it needs
 
     dt = float(t[1] - t[0])
     nper = min(elevation.size, int(round(segment_s / dt)))

@@ -172,8 +172,9 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
 
 
 def test_the_jacobian_is_its_own_unit(tmp_path):
-    # generate.UNITS: jacF apart from the rest, two translation units of one C file selected by a
-    # macro and compiled at once; without a macro the file refuses to compile
+    # generate.UNITS: jacF apart from the right-hand side, and what is evaluated at output times in a
+    # third unit at -O0: translation units of one C file selected by a macro and compiled at once;
+    # without a macro the file refuses to compile
     import subprocess
 
     from auvrac.derive.generate import UNITS
@@ -181,15 +182,19 @@ def test_the_jacobian_is_its_own_unit(tmp_path):
 
     folder = package_generated_dir() / "nps_auv2_theorem1"
     manifest = json.loads((folder / "manifest.json").read_text())
-    rest, jacobian = manifest["units"]
+    rest, jacobian, at_outputs = manifest["units"]
     assert (rest["define"], tuple(rest["flags"])) == UNITS["functions"]
     assert (jacobian["define"], tuple(jacobian["flags"]), jacobian["functions"]) == (*UNITS["jacobian"], ["jacF"])
+    assert (at_outputs["define"], tuple(at_outputs["flags"])) == UNITS["outputs"] and UNITS["outputs"][1] == ("-O0",)
+    assert sorted(at_outputs["functions"]) == sorted(f"nps_auv2_theorem1_{k}" for k in
+                                                     ("outputs", "diagnostics", "lyapunov"))
+    assert "nps_auv2_theorem1_dae" in rest["functions"]
     exported = [e["name"] for e in manifest["functions"]] + ["jacF"]
-    assert sorted(rest["functions"] + jacobian["functions"]) == sorted(exported)
+    assert sorted(rest["functions"] + jacobian["functions"] + at_outputs["functions"]) == sorted(exported)
     source = folder / manifest["c_source"]
     proc = subprocess.run([find_compiler(), "-E", str(source)], capture_output=True, text=True)
     assert proc.returncode != 0 and "compile this file once per unit" in proc.stderr
-    for unit in (rest, jacobian):
+    for unit in (rest, jacobian, at_outputs):
         text = subprocess.run([find_compiler(), "-E", f"-D{unit['define']}", str(source)], capture_output=True,
                               text=True, check=True).stdout
         for name in exported:
