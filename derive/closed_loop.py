@@ -275,9 +275,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False,
     M_inv, own, binding, kappa_g = _parameters(p, plant_b, model_b, law)
     ref_p, dist_p, cur_p = _environment_parameters(p)
     guard = _guard_block(p)
-    displaced = p.add("displaced_mass", sp.Matrix([_sym("displaced_mass")]), "kg",
-                      "rho V = buoyancy / g, for the Froude-Krylov force")[0]
-    sea_sym = _sea_symbols(p) if sea else None
+    displaced, sea_sym = _fluid_blocks(p, sea)
     t_offset, gate0, gate_rate, setpoint = _segment(s)
     guide_sym = _guidance_symbols(p, s)
     noise = u.add("noise", _col("noise", 6), TAU_UNITS, "white-noise sample of the output interval, earth frame")
@@ -293,9 +291,7 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False,
                     ref_p["amplitude"], ref_p["frequency"], ref_p["phase"])
     d = disturbance(sig.t, gate0 + gate_rate * t_int, dist_p["bias"], dist_p["amplitude"], dist_p["omega"],
                     dist_p["phase"], noise)
-    waves = None if sea_sym is None else wave_field(sig.t, eta[:3, :], sea_sym)
-    cur = current(sig.t, J[:3, :3], nu[3:, :], cur_p["v0"], cur_p["amplitude"], cur_p["omega"], waves,
-                  eta_dot_sym[:3, :])
+    cur = _fluid(sig.t, eta, nu, J, eta_dot_sym, cur_p, sea_sym)
 
     # The law's symbols bound to the loop's: gains to parameter blocks, signals to lets.
     # (The declared law is an expression in sig0's symbols, whatever it makes of its gains.)
@@ -313,33 +309,57 @@ def _parts(vehicle: Vehicle, law_name: str, actuated: bool = False,
     ) + (() if allocation is None else allocation.lets)
     # The force on the plant: the command itself, or what the actuators make of it.
     tau_plant = tau_sym if actuators is None else actuators.tau
-    # the fluid's force: added mass of the flow's acceleration, Froude-Krylov, C_A and D on nu_r
     tau_fluid_sym = _col("tau_fluid", 6)
-    tau_fluid = (plant_b.M_A * cur.nu_c_dot + froude_krylov(J[:3, :3], cur.a_c, displaced, _r_b(plant_b))
-                 - _hydro(plant_b, nu))
-    lets += (Let(tau_fluid_sym, value=tau_fluid),
+    lets += (Let(tau_fluid_sym, value=_fluid_force(plant_b, cur, J, displaced, nu)),
              Let(nu_dot_sym, value=M_inv * (tau_plant + J.T * d_sym - plant_b.C_RB * nu + tau_fluid_sym
                                             - plant_b.g)),)
     running = _sym("running")
     ode_lets = lets + (Let(sp.Matrix([running]), value=sp.Matrix([_running(guard, eta, nu, sig.e, tau_sym)])),)
-    ode = running * sp.Matrix.vstack(
-        eta_dot_sym, nu_dot_sym, law.Theta_hat_dot.applyfunc(bind),
-        sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
-        x_f_dot, x_f_ddot, ref.x_f_dddot, sp.Matrix([guide.e_int_dot]),
-        *(() if actuators is None else (actuators.force_dot,)))
+    rates = (eta_dot_sym, nu_dot_sym, x_f_dot, x_f_ddot, ref.x_f_dddot, sp.Matrix([guide.e_int_dot]))
+    ode = running * _ode(law, bind, rates, actuators)
     M_eta_true, M_eta_dot_true, eta_dd = true_inertia(plant_b, plant, M_plant, eta_dot_sym, nu_dot_sym)
     # the lumped uncertainty of eq. 20-21, (M0 + M_Delta) eta_dd + H0 + zeta Theta_p = tau_eta - Delta
     Delta = tau_eta_sym - M_eta_true * eta_dd - H0_total - sig.zeta * theta_true
-    outputs = output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
-    outputs += guidance_ports(guide, cur, tau_fluid_sym)
-    if actuators is not None:
-        outputs += allocation_ports(allocation, command, sat)
+    outputs = (output_ports(law, ref, cur, bind, tau_plant, tau_sym, tau_eta_sym, d_sym, actuators)
+               + guidance_ports(guide, cur, tau_fluid_sym)
+               + (() if actuators is None else allocation_ports(allocation, command, sat)))
     diagnostics = diagnostic_ports(sig, eta_dd, nu_dot_sym, M_eta_true, M_eta_dot_true, Delta)
     lyapunov, lyapunov_lets = lyapunov_ports(law, lets, bind, theta_true, eta_dd, M_eta_true, M_eta_dot_true,
                                               Delta, alpha, beta)
     parts = _Parts(x, p, s, u, p_true, t_int, lets, ode_lets, ode, tau_sym, outputs, diagnostics, lyapunov,
                    lyapunov_lets)
     return parts, law, reg
+
+
+def _ode(law: ControllerLaw, bind, rates: tuple, actuators) -> sp.Matrix:
+    """The right-hand side in the order of the state x: the plant, the estimates, the filter, the guidance,
+    the actuators' lags (``rates``: eta_dot, nu_dot, the filter's three rates, e_int_dot)."""
+    eta_dot, nu_dot, x_f_dot, x_f_ddot, x_f_dddot, e_int_dot = rates
+    return sp.Matrix.vstack(
+        eta_dot, nu_dot, law.Theta_hat_dot.applyfunc(bind),
+        sp.Matrix([bind(law.alpha_hat_dot), bind(law.beta_hat_dot) if law.uses_beta else 0]),
+        x_f_dot, x_f_ddot, x_f_dddot, e_int_dot, *(() if actuators is None else (actuators.force_dot,)))
+
+
+def _fluid_blocks(p: LayoutBuilder, sea: bool) -> tuple[sp.Symbol, SeaSymbols | None]:
+    """The displaced mass (for the Froude-Krylov force) and, in a sea, the waves' blocks of p."""
+    displaced = p.add("displaced_mass", sp.Matrix([_sym("displaced_mass")]), "kg",
+                      "rho V = buoyancy / g, for the Froude-Krylov force")[0]
+    return displaced, (_sea_symbols(p) if sea else None)
+
+
+def _fluid(t: sp.Symbol, eta: sp.Matrix, nu: sp.Matrix, J: sp.Matrix, eta_dot: sp.Matrix, cur_p: dict,
+           sea_sym: SeaSymbols | None):
+    """The fluid at the vehicle: the current, plus the waves' field at its position in a sea."""
+    waves = None if sea_sym is None else wave_field(t, eta[:3, :], sea_sym)
+    return current(t, J[:3, :3], nu[3:, :], cur_p["v0"], cur_p["amplitude"], cur_p["omega"], waves,
+                   eta_dot[:3, :])
+
+
+def _fluid_force(plant_b: BodyModel, cur, J: sp.Matrix, displaced: sp.Symbol, nu: sp.Matrix) -> sp.Matrix:
+    """The fluid's force on the body: added mass of the flow's acceleration, Froude-Krylov, C_A and D on nu_r."""
+    return (plant_b.M_A * cur.nu_c_dot + froude_krylov(J[:3, :3], cur.a_c, displaced, _r_b(plant_b))
+            - _hydro(plant_b, nu))
 
 
 def _r_b(plant_b: BodyModel) -> sp.Matrix:
