@@ -59,7 +59,7 @@ def _base_scenario(vehicle, scenario: str | None):
         return load_scenario(scenario)
     for name in shipped_scenarios():
         sc = load_scenario(name)
-        if sc.vehicle == vehicle.name and not sc.reference.sines:
+        if sc.vehicle == vehicle.name and not sc.reference.sines and sc.sea is None and sc.guidance is None:
             return sc
     raise BadInputError(f"no shipped scenario of {vehicle.name} to take the law and gains from",
                         "give --scenario FILE.toml of this vehicle (e.g. examples/remus100-fmu.toml for remus100)")

@@ -55,7 +55,8 @@ def _scenario_for(vehicle: Vehicle, law: str, scenario):
         return sc
     for name in shipped_scenarios():
         sc = load_scenario(name)
-        if sc.vehicle == vehicle.name and sc.controller.law == law and not sc.actuated:
+        if (sc.vehicle == vehicle.name and sc.controller.law == law and not sc.actuated and sc.sea is None
+                and sc.guidance is None):
             return sc
     raise BadInputError(f"no shipped scenario runs {vehicle.name} under {law}, so there are no gains to export",
                         "give --scenario FILE.toml with [plant] vehicle and [controller] law and gains")
