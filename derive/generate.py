@@ -44,17 +44,18 @@ MANIFEST_FORMAT = 3
 #: Flags of every translation unit: no -march=native or -ffast-math (portable, exact IEEE).
 COMPILER_FLAGS = ("-fPIC",)
 #: The translation units, by role: (macro that selects it in the C file, its flags). A
-#: bundle without jacF (an exported law) is one unit without guards. By measurement (the same C
-#: built at -O0 while choosing, 2026-12-19): at -O0, jacF costs 4x, the outputs 2x and the
-#: Lyapunov function 3x their -O1 time per evaluation. -O1 against -O2: nps-auv2 Theorem 2
-#: compiled in 3.0 s against 12.4 s, and a 100 s CVODES run took the same 37 ms. So what the
-#: integrator calls (the right-hand side, jacF) is at -O1, and what is evaluated once per output
-#: time (outputs, diagnostics, the Lyapunov function: ``FunctionSpec.at_outputs``) has a unit of
-#: its own at -O0, which compiles 2.4x faster (the BlueROV2 thruster loop's 72k lines of them and
-#: the right-hand side: 7.2 s at -O0, 17.0 s at -O1) and costs a few milliseconds per run.
-#: The units compile at once, on as many cores as there are.
-UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-O1",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-O1",)),
-         "outputs": ("AUVRAC_UNIT_OUTPUTS", ("-O0",))}
+#: bundle without jacF (an exported law) is one unit without guards. What the integrator calls
+#: (the right-hand side; jacF) and what is evaluated once per output time (outputs, diagnostics,
+#: the Lyapunov function: ``FunctionSpec.at_outputs``) are separate units, compiled at once.
+#: All at -Og, by measurement on 2026-12-22 (quiet machine, tests/benchmarks/bench_closed_loop.py
+#: and gcc on the same C, user seconds): against -O1, the BlueROV2 thruster loop's jacF unit
+#: compiles in 9.3 s against 13.4 s and its right-hand side in 3.2 s against 4.4 s; nps-auv2
+#: Remark 5 in 3.0 s against 4.4 s; Case II's jacF costs 17.7 us a call against 19.8 us, its
+#: right-hand side 4.6 against 4.3 us, its outputs at 2001 points 4.7 ms against 7.1 ms (-O0
+#: there) and its whole simulate() 16.2 ms against 18.5 ms. -O0 compiles faster still but
+#: costs 4x in jacF; -O2 compiled nps-auv2 Theorem 2 in 12.4 s for no faster run (2026-12-19).
+UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-Og",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-Og",)),
+         "outputs": ("AUVRAC_UNIT_OUTPUTS", ("-Og",))}
 
 
 @dataclass(frozen=True)

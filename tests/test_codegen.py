@@ -173,7 +173,7 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
 
 def test_the_jacobian_is_its_own_unit(tmp_path):
     # generate.UNITS: jacF apart from the right-hand side, and what is evaluated at output times in a
-    # third unit at -O0: translation units of one C file selected by a macro and compiled at once;
+    # third unit: translation units of one C file selected by a macro and compiled at once;
     # without a macro the file refuses to compile
     import subprocess
 
@@ -185,7 +185,7 @@ def test_the_jacobian_is_its_own_unit(tmp_path):
     rest, jacobian, at_outputs = manifest["units"]
     assert (rest["define"], tuple(rest["flags"])) == UNITS["functions"]
     assert (jacobian["define"], tuple(jacobian["flags"]), jacobian["functions"]) == (*UNITS["jacobian"], ["jacF"])
-    assert (at_outputs["define"], tuple(at_outputs["flags"])) == UNITS["outputs"] and UNITS["outputs"][1] == ("-O0",)
+    assert (at_outputs["define"], tuple(at_outputs["flags"])) == UNITS["outputs"]
     assert sorted(at_outputs["functions"]) == sorted(f"nps_auv2_theorem1_{k}" for k in
                                                      ("outputs", "diagnostics", "lyapunov"))
     assert "nps_auv2_theorem1_dae" in rest["functions"]
