@@ -131,7 +131,8 @@ def ensured_module(cache_dir):
     return ensure
 
 
-#: Tests of the fast tier that took 6 s or more each (`pytest -m "not slow" --durations=0`, 2026-12-22): they
+#: Tests of the fast tier that took 6 s or more each, or that share a fixture that does
+#: (`pytest -m "not slow" --durations=0`, 2026-12-22): they
 #: compile a thruster loop or run a child process per case. They run in the full suite (`.ci/run`), not
 #: between edits. Node ids, parametrizations included where only some cases are slow.
 SLOW_BY_MEASUREMENT = (
@@ -152,6 +153,18 @@ SLOW_BY_MEASUREMENT = (
     "test_batch.py::test_workers_give_the_same_results_in_the_same_order",
     "test_codegen.py::test_compiled_equals_sympy_at_random_states[nps-auv2]",
     "test_faults_input.py::test_every_path_argument_too_long_or_with_nul_is_refused_shortened[100k-argv5]",
+    # measured again after the sea and the guidance landed (2026-12-22, 666 tests in 122 s): each compiles
+    # a loop of its own (the sea's, the guided torpedo's) or runs 100-360 s of it
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-waves]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[bluerov2-waves-pd]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[nps-auv2-los]",
+    "test_regression.py::test_runs_agree_with_the_stored_references[nps-auv2-los-plain]",
+    "test_waves.py::test_the_generated_code_carries_the_closed_form_sum",
+    "test_waves.py::test_the_force_on_a_held_vehicle_is_morisons",
+    "test_waves.py::test_the_fluid_force_is_what_moves_the_plant",
+    "test_waves.py::test_a_long_record_gives_back_hs_and_tp[7]",
+    "test_waves.py::test_a_long_record_gives_back_hs_and_tp[8]",
+    "test_waves.py::test_a_long_record_gives_back_hs_and_tp[9]",
 )
 
 
