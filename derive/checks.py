@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 import sympy as sp
 
@@ -19,6 +20,7 @@ from auvrac.core.vehicle import Vehicle
 
 from .model import BodyModel, EarthModel, body_model, earth_model
 from .regressor import Regressor, regressor
+from .to_casadi import SympyToCasadi
 
 __all__ = ["CheckResult", "NumericModel", "run_checks", "DEFAULT_POINTS", "DEFAULT_RTOL"]
 
@@ -89,15 +91,22 @@ class NumericModel:
             self.names.append("M_eta_dot")
             exprs.append(M_eta_dot)
         symbols = list(body.eta) + list(body.nu) + [p.symbol for p in body.parameters]
-        self._f = sp.lambdify(symbols, exprs, modules="numpy", cse=True)
+        # CasADi's virtual machine, not sympy.lambdify: the same numbers (IEEE double, the
+        # expressions translated term by term), and 5 s less for a vehicle's checks
+        x = ca.SX.sym("x", len(symbols))
+        translate = SympyToCasadi({sym: x[k] for k, sym in enumerate(symbols)})
+        self._shapes = [e.shape for e in exprs]
+        self._f = ca.Function("numeric_model", [x], [translate.matrix(e) for e in exprs])
         self.nominal = np.array([p.value for p in body.parameters])
 
     def __call__(self, eta: np.ndarray, nu: np.ndarray, params: np.ndarray | None = None
                  ) -> dict[str, np.ndarray]:
         """Evaluate every matrix at one state; ``params`` defaults to the nominal values."""
         params = self.nominal if params is None else params
-        out = self._f(*eta, *nu, *params)
-        return {n: np.array(v, dtype=float) for n, v in zip(self.names, out, strict=True)}
+        out = self._f(np.concatenate([np.ravel(eta), np.ravel(nu), np.ravel(params)]).astype(float))
+        out = out if isinstance(out, list | tuple) else [out]
+        return {n: np.array(v, dtype=float).reshape(shape)
+                for n, v, shape in zip(self.names, out, self._shapes, strict=True)}
 
 
 def _random_states(rng: np.random.Generator, n: int):
