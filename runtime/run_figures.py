@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .figure_names import CONDITIONAL_FIGURES, FIGURE_NAMES
 from .path_figures import fig_guidance, fig_sea, has_guidance, has_sea
 from .plots import AXES, save_figures
 from .result import Result
@@ -244,10 +245,10 @@ def fig_path_3d(r: Result, title: str, frames: int = 12) -> Figure:
 
 
 #: The figure set: file suffix -> what draws it.
-FIGURES = {"pose": fig_pose, "errors": fig_errors, "forces": fig_forces, "estimates": fig_estimates,
-           "lyapunov": fig_lyapunov, "path3d": fig_path_3d, "guidance": fig_guidance, "sea": fig_sea}
+FIGURES = dict(zip(FIGURE_NAMES, (fig_pose, fig_errors, fig_forces, fig_estimates, fig_lyapunov, fig_path_3d,
+                                   fig_guidance, fig_sea), strict=True))
 #: The figures drawn only for the runs they are about (default set): the key -> whether a run is one.
-CONDITIONAL = {"guidance": has_guidance, "sea": has_sea}
+CONDITIONAL = dict(zip(CONDITIONAL_FIGURES, (has_guidance, has_sea), strict=True))
 
 
 def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | None = None,

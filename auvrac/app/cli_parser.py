@@ -101,13 +101,13 @@ def _add_simulate(sub) -> None:
 
 def _add_plot(sub) -> None:
     """The ``plot`` subcommand's arguments."""
-    from auvrac.runtime.run_figures import FIGURES
+    from auvrac.runtime.figure_names import FIGURE_NAMES  # not run_figures: matplotlib costs 0.5 s per command
 
     plot = sub.add_parser("plot", help="draw the figure set of a saved run, its animation, or a vehicle's "
                                        "frequency and step responses")
     plot.add_argument("result", help="NAME.nc written by `auvrac simulate` (or NAME.npz of earlier versions); "
                                      "with --bode a vehicle (shipped name or .toml)")
-    plot.add_argument("--what", metavar="FIG[,FIG]", help=f"only these: {', '.join(FIGURES)} (default all)")
+    plot.add_argument("--what", metavar="FIG[,FIG]", help=f"only these: {', '.join(FIGURE_NAMES)} (default all)")
     plot.add_argument("--out", help="folder for the files (default: beside the result; with --bode the "
                                     "current folder)")
     plot.add_argument("--animate", nargs="?", const="gif", choices=("gif", "mp4"),
