@@ -37,7 +37,7 @@ def has_sea(r: Result) -> bool:
 
 
 def fig_guidance(r: Result, title: str) -> Figure:
-    """The path in the horizontal plane over the waypoints; the cross-track error and the headings.
+    """The path in the horizontal plane over the waypoints; the cross- and along-track errors; the headings.
 
     Parameters
     ----------
@@ -58,11 +58,13 @@ def fig_guidance(r: Result, title: str) -> Figure:
     ax.set(xlabel="east, m", ylabel="north, m", aspect="equal")
     ax.legend(fontsize=8)
     ax_e = fig.add_subplot(grid[0, 1])
-    ax_e.plot(r.t, r["cross_track"].ravel(), lw=1.2)
+    ax_e.plot(r.t, r["cross_track"].ravel(), lw=1.2, label="cross-track error")
+    ax_e.plot(r.t, r["along_error"].ravel(), lw=1.0, ls="--", label="along-track: the point ahead by")
     for leg in leg_metrics(r):
         ax_e.axvline(leg["t0"], color="0.7", lw=0.8)
     ax_e.axhline(0.0, color="k", lw=0.6)
-    ax_e.set(ylabel="cross-track error, m", title=f"RMS position error {rms_position_error(r):.2f} m")
+    ax_e.set(ylabel="m", title=f"RMS position error {rms_position_error(r):.2f} m")
+    ax_e.legend(fontsize=8)
     ax_p = fig.add_subplot(grid[1, 1], sharex=ax_e)
     ax_p.plot(r.t, np.rad2deg(np.unwrap(r["psi_los"].ravel())), "k--", lw=1, label="LOS heading")
     ax_p.plot(r.t, np.rad2deg(np.unwrap(r["eta"][5])), lw=1.2, label="heading")
