@@ -63,17 +63,23 @@ class Leg:
     ----------
     k : int
         First output index.
+    t : float
+        The run's time there, s.
     index : int
         Leg number (0-based); len(legs) after the last waypoint (guidance off).
     vector : ndarray (6,)
         The ``leg`` block: on, x_k, y_k, course, along0 (at t[k]), depth.
+    speed : float
+        The along-path point's speed, m/s.
     setpoint : ndarray (6,) or None
         The set-point after the last waypoint (guidance off), m and rad.
     """
 
     k: int
+    t: float
     index: int
     vector: np.ndarray
+    speed: float
     setpoint: np.ndarray | None = None
 
 
@@ -101,28 +107,26 @@ def legs(g: Guidance, grid: np.ndarray) -> list[Leg]:
         if i == lengths.size:
             end, last = g.waypoints[-1], g.waypoints[-2]
             vector = np.array([0.0, last[0], last[1], courses[-1], lengths[-1], end[2]])
-            out.append(Leg(k, i, vector, np.array([end[0], end[1], end[2], 0.0, 0.0, courses[-1]])))
+            out.append(Leg(k, float(grid[k]), i, vector, g.speed,
+                           np.array([end[0], end[1], end[2], 0.0, 0.0, courses[-1]])))
             break
         wp = g.waypoints[i]
-        out.append(Leg(k, i, np.array([1.0, wp[0], wp[1], courses[i], along0, g.waypoints[i + 1][2]])))
+        out.append(Leg(k, float(grid[k]), i, np.array([1.0, wp[0], wp[1], courses[i], along0, g.waypoints[i + 1][2]]),
+                       g.speed))
     return out
 
 
-def leg_vector(leg: Leg, speed: float, t_from: float, t_leg: float) -> np.ndarray:
+def leg_vector(leg: Leg, t_from: float) -> np.ndarray:
     """The ``leg`` block for a call whose integrator time 0 is the run's ``t_from`` (s).
 
-    The generated point is along0 + U t_int, so along0 moves back by U (t_leg - t_from).
+    The generated point is along0 + U t_int, so along0 moves on by U (t_from - leg.t).
 
     Parameters
     ----------
     leg : Leg
-    speed : float
-        m/s
     t_from : float
         s, the run's time at t_int = 0
-    t_leg : float
-        s, the run's time at the leg's output k
     """
     v = leg.vector.copy()
-    v[4] = v[4] + v[0] * speed * (t_from - t_leg)
+    v[4] = v[4] + v[0] * leg.speed * (t_from - leg.t)
     return v

@@ -88,21 +88,15 @@ class Segment:
     setpoint: np.ndarray
     leg: Leg | None = None
 
-    def leg_block(self, speed: float, t_from: float, grid: np.ndarray) -> np.ndarray:
+    def leg_block(self, t_from: float) -> np.ndarray:
         """The ``leg`` block of s for a call whose integrator time 0 is the run's ``t_from``, s.
 
         Parameters
         ----------
-        speed : float
-            the guidance's speed, m/s
         t_from : float
             s
-        grid : ndarray
-            output times, s
         """
-        if self.leg is None:
-            return NO_LEG
-        return leg_vector(self.leg, speed, t_from, float(grid[self.leg.k]))
+        return NO_LEG if self.leg is None else leg_vector(self.leg, t_from)
 
 
 def _gate(dist: Disturbance, t: float) -> float:

@@ -214,9 +214,8 @@ class Integration:
     def _segment(self, seg: Segment, k0: int) -> np.ndarray:
         """The segment parameters s for integrating from output k0 (time offset t_k0, gate there)."""
         t0 = self.grid[k0]
-        g = self.loop.scenario.guidance
         return self.loop.segment_vector(t0, seg.gate + seg.gate_rate * (t0 - self.grid[seg.k0]), seg.gate_rate,
-                                        seg.setpoint, seg.leg_block(0.0 if g is None else g.speed, t0, self.grid))
+                                        seg.setpoint, seg.leg_block(t0))
 
     def parameters(self, seg: Segment, k0: int) -> np.ndarray:
         """The integrator's parameter [p; s] from output k0."""

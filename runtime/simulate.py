@@ -54,9 +54,8 @@ def _segment_matrix(loop: ClosedLoop, grid: np.ndarray, keep: int) -> np.ndarray
             continue
         # The generated gate is gate0 + gate_rate * t_int, and here t_int is the run's time t (offset
         # 0): gate0 = gate(t_k0) - gate_rate * t_k0 makes it gate(t_k0) + gate_rate (t - t_k0).
-        speed = 0.0 if loop.scenario.guidance is None else loop.scenario.guidance.speed
         S[:, seg.k0:hi] = loop.segment_vector(0.0, seg.gate - seg.gate_rate * grid[seg.k0], seg.gate_rate,
-                                              seg.setpoint, seg.leg_block(speed, 0.0, grid))[:, None]
+                                              seg.setpoint, seg.leg_block(0.0))[:, None]
     return S
 
 

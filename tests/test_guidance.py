@@ -63,7 +63,8 @@ def test_legs_switch_when_the_along_path_point_reaches_each_waypoint():
     end = run[2]
     assert end.vector[0] == 0 and end.setpoint.tolist() == [30.0, 0.0, 7.0, 0.0, 0.0, -math.pi / 2]
     # a call starting 3 s into leg 1 sees the point 6 m further on at its t_int = 0
-    assert leg_vector(run[1], 2.0, grid[84] + 3.0, grid[84])[4] == pytest.approx(run[1].vector[4] + 6.0)
+    assert run[1].t == grid[84] and run[1].speed == 2.0
+    assert leg_vector(run[1], grid[84] + 3.0)[4] == pytest.approx(run[1].vector[4] + 6.0)
 
 
 def _with(table: str, text: str) -> dict:
