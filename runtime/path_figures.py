@@ -13,27 +13,7 @@ from .result import Result
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["fig_guidance", "fig_sea", "has_guidance", "has_sea"]
-
-
-def has_guidance(r: Result) -> bool:
-    """Whether the run was guided along waypoints (its scenario has ``[guidance]``).
-
-    Parameters
-    ----------
-    r : Result
-    """
-    return guidance_of(r) is not None
-
-
-def has_sea(r: Result) -> bool:
-    """Whether the run was in waves (its scenario has ``[sea]``).
-
-    Parameters
-    ----------
-    r : Result
-    """
-    return "sea" in r.metadata.get("scenario", {}).get("document", {})
+__all__ = ["fig_guidance", "fig_sea"]
 
 
 def fig_guidance(r: Result, title: str) -> Figure:

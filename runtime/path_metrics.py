@@ -12,10 +12,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from auvrac.core.errors import ScenarioError
+from auvrac.core.strict_toml import TableReader
+
 from .guidance_legs import Guidance, legs
 from .result import Result
+from .scenario_sea import read_guidance
 
-__all__ = ["rms_position_error", "leg_metrics", "guidance_of", "summary_lines"]
+__all__ = ["rms_position_error", "leg_metrics", "guidance_of", "has_guidance", "has_sea", "summary_lines"]
+
+
+def _document(r: Result) -> dict:
+    """The run's scenario file as parsed, from its metadata."""
+    return r.metadata.get("scenario", {}).get("document", {})
 
 
 def rms_position_error(r: Result, t_from: float = 0.0) -> float:
@@ -39,11 +48,28 @@ def guidance_of(r: Result) -> Guidance | None:
     ----------
     r : Result
     """
-    doc = r.metadata.get("scenario", {}).get("document", {}).get("guidance")
-    if doc is None:
-        return None
-    return Guidance(doc["kind"], np.array(doc["waypoints"], dtype=float), float(doc["speed"]),
-                    float(doc["lookahead"]), float(doc.get("kappa", 0.0)))
+    top = TableReader(_document(r), r.metadata.get("scenario", {}).get("path", "<result>"), "", ScenarioError)
+    return read_guidance(top.table_of("guidance", "line-of-sight guidance along waypoints", required=False))
+
+
+def has_guidance(r: Result) -> bool:
+    """Whether the run was guided along waypoints (its scenario has ``[guidance]``).
+
+    Parameters
+    ----------
+    r : Result
+    """
+    return "guidance" in _document(r)
+
+
+def has_sea(r: Result) -> bool:
+    """Whether the run was in waves (its scenario has ``[sea]``).
+
+    Parameters
+    ----------
+    r : Result
+    """
+    return "sea" in _document(r)
 
 
 def leg_metrics(r: Result) -> list[dict]:
@@ -84,17 +110,16 @@ def summary_lines(r: Result) -> list[str]:
     ----------
     r : Result
     """
-    doc = r.metadata.get("scenario", {}).get("document", {})
-    if "guidance" not in doc and "sea" not in doc:
+    if not (has_guidance(r) or has_sea(r)):
         return []
     lines = [f"RMS position error {rms_position_error(r):.3f} m"]
-    if "sea" in doc:
+    if has_sea(r):
         from .sea_state import elevation_statistics
 
         stats = elevation_statistics(r.t, r["elevation"].ravel(), segment_s=min(64.0, float(r.t[-1])))
         lines.append(f"sea above the vehicle: Hs {stats['Hs']:.2f} m, Tp {stats['Tp']:.1f} s "
                      f"(from {r.t[-1]:.0f} s of elevation)")
-    if "guidance" in doc:
+    if has_guidance(r):
         for m in leg_metrics(r):
             lines.append(f"leg {m['leg']} ({m['t0']:.0f}-{m['t1']:.0f} s): largest cross-track error "
                          f"{m['max_cross_track']:.2f} m, steady {m['steady_cross_track']:+.3f} m")

@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .figure_names import CONDITIONAL_FIGURES, FIGURE_NAMES
-from .path_figures import fig_guidance, fig_sea, has_guidance, has_sea
+from .path_figures import fig_guidance, fig_sea
+from .path_metrics import has_guidance, has_sea
 from .plots import AXES, save_figures
 from .result import Result
 
