@@ -199,13 +199,12 @@ def closed_loop(scenario: Scenario | str | os.PathLike, cache: str | os.PathLike
     >>> loop.bundle.name, loop.K.shape
     ('nps_auv2_remark5', (6, 6))
     """
-    from auvrac.app.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_scenario
     from auvrac.runtime.closed_loop import build_closed_loop
 
     if isinstance(scenario, str | os.PathLike):
         scenario = load_scenario(scenario)
-    ensure_for(load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, actuated=scenario.actuated,
-               sea=scenario.sea is not None)
+    ensure_scenario(scenario, cache=cache)
     return build_closed_loop(scenario, cache)
 
 

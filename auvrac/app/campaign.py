@@ -104,8 +104,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
     >>> ds = run_campaign("rho-sweep", workers=2)            # doctest: +SKIP
     >>> ds["rms_error_after_settling"].sel(dof="roll")      # doctest: +SKIP
     """
-    from auvrac.app.pipeline import ensure_for
-    from auvrac.core.vehicle import load_vehicle
+    from auvrac.app.pipeline import ensure_scenario
     from auvrac.runtime.campaign import run_campaign as _run
     from auvrac.runtime.campaign_file import Campaign, load_campaign
 
@@ -114,8 +113,7 @@ def run_campaign(campaign: str | os.PathLike | object, client: object | None = N
 
         check_address(scheduler)                 # before anything is loaded or generated
     c = campaign if isinstance(campaign, Campaign) else load_campaign(campaign)
-    ensure_for(load_vehicle(c.base.vehicle), c.base.controller.law, cache=cache, log=log,
-               actuated=c.base.actuated, sea=c.base.sea is not None)
+    ensure_scenario(c.base, cache=cache, log=log)
     out = Path(out) if out is not None else Path("campaigns") / c.name
     check_output_folder(out, "campaign folder")   # before a cluster is asked for anything
     owned = None

@@ -170,7 +170,7 @@ def _with_run_options(scenario, duration: float | None, output_step: float | Non
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from auvrac.app.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_scenario
     from auvrac.core.output_paths import check_not_overwriting, check_output_folder
     from auvrac.core.vehicle import load_vehicle
     from auvrac.runtime.result import result_paths
@@ -188,8 +188,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.controller_rate is not None:
         result = _software_in_the_loop(args, scenario, vehicle)
     else:
-        ensure_for(vehicle, scenario.controller.law, cache=args.cache, log=_stderr, actuated=scenario.actuated,
-                   sea=scenario.sea is not None)
+        ensure_scenario(scenario, cache=args.cache, log=_stderr, vehicle=vehicle)
         _stderr(f"simulating {scenario.name}: {scenario.simulation.duration:g} s of simulated time")
         progress = _Progress(f"simulating {scenario.name}")
         try:

@@ -11,17 +11,21 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from auvrac.core.bundle_names import closed_loop_bundle_name, closed_loop_structure, model_bundle_name, model_structure
 from auvrac.core.cores import worker_count
 from auvrac.core.errors import CompilerNotFoundError, StaleCodeError
 from auvrac.core.laws import law_info
-from auvrac.core.vehicle import Vehicle
+from auvrac.core.vehicle import Vehicle, load_vehicle
 from auvrac.runtime.build import compile_library, verify_file, write_bundle
 from auvrac.runtime.cache import sources_dir
 from auvrac.runtime.loader import find_manifest, warn_slow_fallback
 
-__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_all",
+if TYPE_CHECKING:
+    from auvrac.runtime.scenario_types import Scenario
+
+__all__ = ["GenerationReport", "ensure_model", "ensure_closed_loop", "ensure_for", "ensure_scenario", "ensure_all",
            "shipped_closed_loops"]
 
 
@@ -127,6 +131,25 @@ def ensure_for(vehicle: Vehicle, law: str, cache: str | os.PathLike | None = Non
             log(f"{report.bundle}: {report.status} "
                 f"({', '.join(f'{k} {v:.1f} s' for k, v in report.seconds.items())})")
     return reports
+
+
+def ensure_scenario(scenario: Scenario, cache: str | os.PathLike | None = None,
+                    log: Callable[[str], None] | None = None, vehicle: Vehicle | None = None
+                    ) -> list[GenerationReport]:
+    """:func:`ensure_for` the closed loop a scenario runs: its vehicle and law, with its actuators
+    (``[plant] actuators``) and its sea (``[sea]``) as it asks.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    cache : path, optional
+    log : callable, optional
+        Receives a line per bundle that was not up to date.
+    vehicle : Vehicle, optional
+        Instead of loading the scenario's vehicle file again.
+    """
+    return ensure_for(vehicle or load_vehicle(scenario.vehicle), scenario.controller.law, cache=cache, log=log,
+                      actuated=scenario.actuated, sea=scenario.sea is not None)
 
 
 def shipped_closed_loops() -> list[tuple[str, str, bool, bool]]:

@@ -190,7 +190,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
         passes the limit within the scenario (with the rate it would need), and when ``rate`` gives
         fewer than :data:`SAMPLES_PER_PERIOD` samples per period of the loop's fastest mode.
     """
-    from auvrac.app.pipeline import ensure_for
+    from auvrac.app.pipeline import ensure_scenario
     from auvrac.derive.exported_law import export_prefix, law_bundle
     from auvrac.derive.generate import generate
     from auvrac.runtime.closed_loop import build_closed_loop
@@ -208,7 +208,7 @@ def export_law(vehicle: str | os.PathLike, law: str, out: str | os.PathLike, rat
     _check_out(out, prefix, overwrite)
     sc = _scenario_for(v, law, scenario)
     sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, law=law))
-    ensure_for(v, law, cache=cache, actuated=sc.actuated, sea=sc.sea is not None)
+    ensure_scenario(sc, cache=cache, vehicle=v)
     loop = build_closed_loop(sc, cache)
     floor = bool(loop.law.get("c_floor"))
     if not floor:

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from auvrac.app.pipeline import ensure_for
-from auvrac.core.vehicle import load_vehicle
+from auvrac.app.pipeline import ensure_scenario
 from auvrac.runtime.scenario import load_scenario
 from auvrac.runtime.simulate import simulate
 
@@ -26,8 +25,7 @@ def along_runs(cases, cache=None, results: dict | None = None) -> dict:
     out = {"runs": {}}
     for name in cases:
         sc = load_scenario(name)
-        ensure_for(load_vehicle(sc.vehicle), sc.controller.law, cache=cache, actuated=sc.actuated,
-                   sea=sc.sea is not None)
+        ensure_scenario(sc, cache=cache)
         r = results[name] if results and name in results else simulate(sc, cache=cache)
         check = integrated_inequality(r)
         out["runs"][name] = {"law": sc.controller.law, "holds": check["holds"], "smallest": check["smallest"],
