@@ -112,15 +112,19 @@ def _sea_components(loop):
     return {k: loop.p[layout.slice(f"sea.{k}")] for k in ("amplitude", "omega", "k", "kx", "ky", "phase")}
 
 
+def _airy_sum(c, h, t, position):
+    """The closed form summed over the loop's components: velocity, its time derivative, elevation."""
+    each = [_airy(c["amplitude"][i], c["omega"][i], c["k"][i], math.atan2(c["ky"][i], c["kx"][i]), c["phase"][i],
+                  h, t, *position) for i in range(c["k"].size)]
+    return tuple(sum(e[j] for e in each) for j in range(3))
+
+
 def test_the_generated_code_carries_the_closed_form_sum(sea_loop):
     c = _sea_components(sea_loop)
     h = sea_loop.scenario.sea.depth
     for t, eta in ((0.0, [0.0, 0.0, 2.0, 0, 0, 0]), (17.3, [3.0, -4.0, 6.0, 0.1, -0.05, 1.2])):
         got = _outputs(sea_loop, t, np.array(eta, float), np.zeros(6), ("v_w", "elevation"))
-        v = sum(_airy(c["amplitude"][i], c["omega"][i], c["k"][i], math.atan2(c["ky"][i], c["kx"][i]),
-                      c["phase"][i], h, t, *eta[:3])[0] for i in range(c["k"].size))
-        zeta = sum(_airy(c["amplitude"][i], c["omega"][i], c["k"][i], math.atan2(c["ky"][i], c["kx"][i]),
-                         c["phase"][i], h, t, *eta[:3])[2] for i in range(c["k"].size))
+        v, _, zeta = _airy_sum(c, h, t, eta[:3])
         np.testing.assert_allclose(got["v_w"], v, rtol=1e-10, atol=1e-12)
         assert got["elevation"][0] == pytest.approx(zeta, rel=1e-10, abs=1e-12)
 
@@ -146,12 +150,7 @@ def test_the_force_on_a_held_vehicle_is_morisons(sea_loop):
     h = sea_loop.scenario.sea.depth
     for t, psi in ((4.0, 0.0), (11.7, 0.9)):
         eta = np.array([1.0, 2.0, 2.0, 0.0, 0.0, psi])
-        v = np.zeros(3)
-        a = np.zeros(3)
-        for i in range(c["k"].size):
-            vi, ai, _ = _airy(c["amplitude"][i], c["omega"][i], c["k"][i], math.atan2(c["ky"][i], c["kx"][i]),
-                              c["phase"][i], h, t, *eta[:3])
-            v, a = v + vi, a + ai
+        v, a, _ = _airy_sum(c, h, t, eta[:3])
         R = np.array([[math.cos(psi), -math.sin(psi), 0], [math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
         got = _outputs(sea_loop, t, eta, np.zeros(6), ("tau_fluid",))["tau_fluid"]
         expected = _morison_by_hand(vehicle, sea_loop.scenario.uncertainty.scale, R, v, a)
