@@ -31,9 +31,8 @@ import sympy as sp
 
 from auvrac import __version__
 
-from . import active_set
-from .functions import Bundle, FunctionSpec
-from .to_casadi import SympyToCasadi
+from .functions import Bundle
+from .spec_to_casadi import casadi_function, integrator_jacobian, shared_function, translate
 from .version import GENERATOR_VERSION
 
 __all__ = ["GENERATOR_VERSION", "COMPILER_FLAGS", "UNITS", "MANIFEST_FORMAT", "GeneratedCode",
@@ -87,71 +86,6 @@ class GeneratedCode:
         return f"{self.name}_{self.hash[:16]}"
 
 
-def _port_sx(name: str, expr: sp.Matrix) -> ca.SX:
-    rows, cols = expr.shape
-    return ca.SX.sym(name, rows, cols)
-
-
-def casadi_function(spec: FunctionSpec) -> ca.Function:
-    """Translate one spec to an SX ``casadi.Function`` with named inputs and outputs.
-
-    Parameters
-    ----------
-    spec : FunctionSpec
-
-    Returns
-    -------
-    casadi.Function
-        Outputs pass through ``casadi.cse`` so that repeated subexpressions
-        are computed once.
-    """
-    sx_inputs, symbol_map = [], {}
-    for port in spec.inputs:
-        sx = _port_sx(port.name, port.expr)
-        sx_inputs.append(sx)
-        for k, sym in enumerate(port.expr):
-            if sym in symbol_map:
-                raise ValueError(f"{spec.name}: symbol {sym} appears in two inputs")
-            symbol_map[sym] = sx[k]
-    translate = SympyToCasadi(symbol_map)
-    for let in spec.lets:
-        if let.kind == "value":
-            value = translate.matrix(let.value)
-        elif let.kind == "solve":
-            A, b = let.solve
-            value = ca.solve(translate.matrix(A), translate.matrix(b))
-        else:
-            Bs, t, lo, hi = (translate.matrix(m) for m in let.allocate)
-            value = active_set.allocate(Bs, t, lo, hi, active_set.passes_for(Bs.shape[1]))
-        bound = {sym: value[k] for k, sym in enumerate(let.symbols)}
-        translate = SympyToCasadi({**translate._memo, **bound})
-    # One CSE over all outputs: per output, it would rebuild (and so duplicate) what they share.
-    sx_outputs = ca.cse([translate.matrix(port.expr) for port in spec.outputs])
-    return ca.Function(spec.name, sx_inputs, sx_outputs,
-                       [p.name for p in spec.inputs], [p.name for p in spec.outputs])
-
-
-def integrator_jacobian(dae: ca.Function) -> ca.Function:
-    """``jacF``: d ode / d x of a DAE function, in the signature CasADi's CVODES interface expects.
-
-    The interface asks its oracle's factory for a function named ``jacF`` with inputs
-    (t, x, z, p, u) and outputs (jac_ode_x, jac_alg_x, jac_ode_z, jac_alg_z); an external
-    oracle hands it the library's function of that name, so CVODES evaluates only the
-    Jacobian it needs, with its true sparsity.
-
-    Parameters
-    ----------
-    dae : casadi.Function
-        SX function (t, x, z, p, u) -> (ode, alg, quad, zero) with no algebraic states.
-    """
-    t, x, z, p, u = (dae.sx_in(i) for i in range(5))
-    ode = dae(t, x, z, p, u)[0]
-    nx = x.numel()
-    jac = ca.jacobian(ode, x)
-    return ca.Function("jacF", [t, x, z, p, u], [jac, ca.SX(0, nx), ca.SX(nx, 0), ca.SX(0, 0)],
-                       ["t", "x", "z", "p", "u"], ["jac_ode_x", "jac_alg_x", "jac_ode_z", "jac_alg_z"])
-
-
 def _port_doc(port) -> dict:
     return {"name": port.name, "shape": list(port.shape), "unit": port.unit,
             "description": port.description}
@@ -181,7 +115,7 @@ def _check_bundle(bundle: Bundle) -> None:
         raise ValueError(f"{bundle.name}: only one function per library can provide jacF")
 
 
-def _code(bundle: Bundle, functions: list) -> tuple[str, list, list]:
+def _code(bundle: Bundle, functions: list, translated: list) -> tuple[str, list, list]:
     """(C source, units, manifest entries) of the bundle's CasADi functions and their derivatives."""
     # jacF, CVODES's Jacobian, is about half of a closed loop's code: its own unit, compiled beside the rest
     split = any(spec.integrator_jacobian for spec in bundle.functions)
@@ -198,7 +132,7 @@ def _code(bundle: Bundle, functions: list) -> tuple[str, list, list]:
         members[role].append(f.name())
 
     entries = []
-    for spec, f in zip(bundle.functions, functions, strict=True):
+    for spec, f, tr in zip(bundle.functions, functions, translated, strict=True):
         role = "outputs" if spec.at_outputs and "outputs" in generators else "functions"
         add(role, f)
         derivatives = []
@@ -209,7 +143,7 @@ def _code(bundle: Bundle, functions: list) -> tuple[str, list, list]:
             add(role, f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
         if spec.integrator_jacobian:
-            add("jacobian", integrator_jacobian(f))
+            add("jacobian", integrator_jacobian(spec, tr))
             derivatives.append("jacF")
         entries.append({
             "name": spec.name, "description": spec.description, "dae": spec.dae,
@@ -236,8 +170,11 @@ def generate(bundle: Bundle) -> GeneratedCode:
     """
     _check_bundle(bundle)
     layouts = {k: v.to_json() for k, v in bundle.all_layouts().items()}
-    functions = [casadi_function(spec) for spec in bundle.functions]
-    c_source, units, entries = _code(bundle, functions)
+    # What is evaluated at output times shares one compiled allocation per unit; the rest inlines it
+    translated = [translate(spec) for spec in bundle.functions]
+    functions = [(shared_function if spec.at_outputs else casadi_function)(spec, tr)
+                 for spec, tr in zip(bundle.functions, translated, strict=True)]
+    c_source, units, entries = _code(bundle, functions, translated)
     serialized = json.dumps({f.name(): f.serialize() for f in functions}, sort_keys=True)
     defining = json.dumps({
         "generator": GENERATOR_VERSION, "casadi": ca.__version__, "flags": list(COMPILER_FLAGS), "units": units,

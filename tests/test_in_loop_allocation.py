@@ -147,3 +147,38 @@ def test_per_axis_clip_deadband_and_flags_by_hand():
     np.testing.assert_array_equal(np.ravel(saturated), [0, 0, 1, 1, 0, 1])
     assert saturation == 1
     assert f(0.5, -3.0, 9.0, -4.0, 0.0, 10.0)[1] == 0            # at a limit is still attainable
+
+
+@pytest.mark.slow
+def test_jacF_and_the_outputs_agree_with_the_allocation_inlined(bluerov2_run):
+    # derive/spec_to_casadi.py: the compiled jacF is the chain rule through the allocation, and the
+    # outputs call one shared allocation. References: CasADi's jacobian of the inlined right-hand side
+    # (the serialized SX function), and the outputs with the allocation inlined, at the run's states,
+    # saturated and not.
+    from auvrac.derive.closed_loop import closed_loop_bundle
+    from auvrac.derive.spec_to_casadi import casadi_function
+    from auvrac.runtime.simulate import _segment_matrix
+
+    r = bluerov2_run
+    loop = build_closed_loop(load_scenario("bluerov2-saturated"))
+    dae = loop.bundle._serialized(f"{loop.bundle.manifest['metadata']['prefix']}_dae")
+    assert dae.is_a("SXFunction")
+    t, x, z, p, u = (dae.sx_in(i) for i in range(5))
+    reference = ca.Function("reference", [t, x, z, p, u], [ca.jacobian(dae(t, x, z, p, u)[0], x)])
+    jacF = ca.external("jacF", str(loop.bundle.library))
+    outputs = loop.bundle.function("outputs")
+    spec = next(s for s in closed_loop_bundle(loop.vehicle, "theorem2", actuated=True).functions
+                if s.name.endswith("_outputs"))
+    inlined = casadi_function(spec)
+    S, u = _segment_matrix(loop, r.t, r.t.size), np.zeros(loop.bundle.layout("u").size)
+    saturated = np.flatnonzero(r["attainable"] == 0)
+    free = np.flatnonzero(r["attainable"] == 1)
+    assert saturated.size and free.size
+    for k in (*saturated[:: max(1, saturated.size // 6)], *free[:: max(1, free.size // 6)]):
+        args = [r.t[k], r.y[:, k], ca.DM(0, 1), np.r_[loop.p, S[:, k]], u]
+        want, got = np.array(reference(*args)), np.array(jacF(*args)[0])
+        assert np.abs(want).max() > 0
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+        args = [r.t[k], r.y[:, k], loop.p, S[:, k], u, loop.p_true]
+        for a, b in zip(outputs(*args), inlined(*args), strict=True):
+            np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
