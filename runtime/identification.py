@@ -144,17 +144,27 @@ def regressor(model: LoadedBundle, values: dict, coefficients: list[str], eta: n
     return Phi, tau_0
 
 
-def _integrals(model: LoadedBundle, p: np.ndarray, t: np.ndarray, eta: np.ndarray, nu: np.ndarray,
-               starts: np.ndarray, width: int) -> np.ndarray:
-    """M(p) (nu(t_k + T) - nu(t_k)) + int_{t_k}^{t_k + T} (C nu + D nu + g) dt per window, (6, windows)."""
+def _window_integrals(model: LoadedBundle, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, width: int):
+    """``integrals(p, starts)``: M(p) (nu(t_k + T) - nu(t_k)) + int_{t_k}^{t_k + T} (C nu + D nu + g) dt, (6, windows).
+
+    The log is converted for CasADi once and p is broadcast, not copied per sample.
+    """
+    import casadi as ca
+
     n = eta.shape[1]
-    fd = model.function("forward_dynamics").map(n)
-    _, free = fd(eta, nu, np.zeros((6, n)), np.tile(np.asarray(p, float)[:, None], (1, n)))
-    M = np.array(model.function("M")(p))
-    forces = -M @ np.array(free)                              # C nu + D nu + g = -M f(eta, nu, 0)
-    cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((forces[:, 1:] + forces[:, :-1]) / 2 * np.diff(t),
-                                                             axis=1)], axis=1)
-    return M @ (nu[:, starts + width] - nu[:, starts]) + cumulative[:, starts + width] - cumulative[:, starts]
+    fd = model.function("forward_dynamics").map("forward_dynamics_log", "serial", n, [3], [])
+    eta_dm, nu_dm, zero = ca.DM(eta), ca.DM(nu), ca.DM.zeros(6, n)
+    M_of = model.function("M")
+
+    def integrals(p: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        _, free = fd(eta_dm, nu_dm, zero, ca.DM(np.asarray(p, float)))
+        M = np.array(M_of(p))
+        forces = -M @ np.array(free)                          # C nu + D nu + g = -M f(eta, nu, 0)
+        cumulative = np.concatenate([np.zeros((6, 1)), np.cumsum((forces[:, 1:] + forces[:, :-1]) / 2 * np.diff(t),
+                                                                 axis=1)], axis=1)
+        return M @ (nu[:, starts + width] - nu[:, starts]) + cumulative[:, starts + width] - cumulative[:, starts]
+
+    return integrals
 
 
 def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str], t: np.ndarray, eta: np.ndarray,
@@ -207,12 +217,13 @@ def integral_regressor(model: LoadedBundle, values: dict, coefficients: list[str
                                 axis=1)
     rhs = (cumulative[:, starts + width] - cumulative[:, starts]).T.ravel()
 
-    def evaluate(at: np.ndarray):
-        return lambda p: _integrals(model, model.parameter_vector("p", p), t, eta, nu, at, width).T.ravel()
-
-    base, Phi = _affine_columns(evaluate(starts), values, coefficients, "N s")
-    _, Z = _affine_columns(evaluate(starts + 1), values, coefficients, "N s", check=False)
-    return Phi, rhs - base, Z
+    integrals = _window_integrals(model, t, eta, nu, width)
+    # the windows and the instruments' windows (moved by one sample) from the same forces along the log
+    both = np.concatenate([starts, starts + 1])
+    base, columns = _affine_columns(lambda p: integrals(model.parameter_vector("p", p), both).T.ravel(),
+                                    values, coefficients, "N s")
+    rows = 6 * starts.size
+    return columns[:rows], rhs - base[:rows], columns[rows:]
 
 
 @dataclasses.dataclass

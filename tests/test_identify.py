@@ -87,7 +87,9 @@ def test_determined_coefficients_over_seeded_noise(runs, cache_dir, tmp_path):
     truth = load_vehicle("remus100").nominal_values()
     covered, taken = [], []
     for seed in range(20):
-        result = identify([noisy_csv(excite, tmp_path / f"s{seed}.csv", seed)], "remus100", cache=cache_dir)
+        result = identify([noisy_csv(excite, tmp_path / f"s{seed}.csv", seed)], "remus100", cache=cache_dir,
+                          replay=False)
+        assert not result.nrmse and not result.replays
         est = result.estimate
         for k, c in enumerate(est.names):
             if result.determined[c]:

@@ -165,7 +165,7 @@ def _reason(est, k: int) -> str:
 def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coefficients: list[str] | None = None,
              out: str | os.PathLike | None = None, window_s: float = 2.0,
              max_relative_std: float = MAX_RELATIVE_STD, cache: str | os.PathLike | None = None,
-             topics: dict | None = None) -> Identification:
+             topics: dict | None = None, replay: bool = True) -> Identification:
     """Estimate ``coefficients`` of ``vehicle`` from ``logs``; write the new vehicle file to ``out``.
 
     Parameters
@@ -186,6 +186,10 @@ def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coeffici
     topics : dict, optional
         For bags: which topics hold the odometry and the wrench, and their frames
         (:mod:`auvrac.runtime.bag_logs`).
+    replay : bool
+        Replay each log under the base and the identified vehicle for the fit (``nrmse``,
+        ``replays``; about 1 s per log of 120 s). False leaves both empty: for many
+        identifications whose estimates alone are wanted (a Monte Carlo over noise seeds).
 
     Returns
     -------
@@ -216,10 +220,10 @@ def identify(logs: list[str | os.PathLike], vehicle: str | os.PathLike, coeffici
                   for k, c in enumerate(names)}
     new = {**values, **{c: float(est.theta[k]) for k, c in enumerate(names) if determined[c]}}
     checks, replays = {}, {}
-    for g in read:
-        replay = _replay(model, model.parameter_vector("p", new), g, SEGMENT_S)
-        replays[g.path] = (g.t, g.nu, replay)
-        checks[g.path] = {"identified": nrmse(g.nu, replay),
+    for g in read if replay else ():
+        replayed = _replay(model, model.parameter_vector("p", new), g, SEGMENT_S)
+        replays[g.path] = (g.t, g.nu, replayed)
+        checks[g.path] = {"identified": nrmse(g.nu, replayed),
                           "base": nrmse(g.nu, _replay(model, model.parameter_vector("p", values), g, SEGMENT_S))}
     path = None
     if out is not None:
