@@ -144,4 +144,4 @@ def law_bundle(vehicle: Vehicle, law_name: str, prefix: str | None = None) -> Bu
     structure = {"kind": "exported law", "vehicle": vehicle.name, "law": law_name,
                  "coefficients": list(vehicle.controller.coefficients), "adapted": [q.name for q in reg.adapted]}
     return Bundle(name=prefix, functions=(law_fn, ref_fn), layouts={"p": p.layout(), "p_ref": p_ref.layout()},
-                  structure=structure, metadata=metadata)
+                  structure=structure, metadata=metadata, single_file=True)

@@ -218,6 +218,10 @@ class Bundle:
     metadata : dict
         What the runtime needs to know of the bundle besides its layouts (a law's
         estimates, dead zones, ...), written into the manifest.
+    single_file : bool
+        The C file must compile as it is, one translation unit without guards (an exported
+        law, built by the vehicle's own tools). Otherwise the code is split into units that
+        compile at once (derive/generate.py UNITS).
     """
 
     name: str
@@ -226,6 +230,7 @@ class Bundle:
     structure: dict = field(default_factory=dict)
     layouts: dict = field(default_factory=dict)
     metadata: dict = field(default_factory=dict)
+    single_file: bool = False
 
     def all_layouts(self) -> dict:
         """Every layout of the bundle: the named-scalar vectors' and :attr:`layouts`."""

@@ -32,6 +32,7 @@ import sympy as sp
 from auvrac import __version__
 
 from .functions import Bundle
+from .jacobian_blocks import BLOCKS, jacobian_blocks, wrapper_source
 from .spec_to_casadi import casadi_function, integrator_jacobian, shared_function, translate
 from .version import GENERATOR_VERSION
 
@@ -53,8 +54,11 @@ COMPILER_FLAGS = ("-fPIC",)
 #: right-hand side 4.6 against 4.3 us, its outputs at 2001 points 4.7 ms against 7.1 ms (-O0
 #: there) and its whole simulate() 16.2 ms against 18.5 ms. -O0 compiles faster still but
 #: costs 4x in jacF; -O2 compiled nps-auv2 Theorem 2 in 12.4 s for no faster run (2026-12-19).
-UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-Og",)), "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-Og",)),
-         "outputs": ("AUVRAC_UNIT_OUTPUTS", ("-Og",))}
+#: jacF without an allocation is split by columns over "jacobian" and "jacobian1" (derive/jacobian_blocks.py).
+#: A bundle without jacF (a vehicle's model) splits its functions over "functions" and "functions1".
+UNITS = {"functions": ("AUVRAC_UNIT_FUNCTIONS", ("-Og",)), "functions1": ("AUVRAC_UNIT_FUNCTIONS1", ("-Og",)),
+         "jacobian": ("AUVRAC_UNIT_JACOBIAN", ("-Og",)),
+         "jacobian1": ("AUVRAC_UNIT_JACOBIAN1", ("-Og",)), "outputs": ("AUVRAC_UNIT_OUTPUTS", ("-Og",))}
 
 
 @dataclass(frozen=True)
@@ -115,25 +119,47 @@ def _check_bundle(bundle: Bundle) -> None:
         raise ValueError(f"{bundle.name}: only one function per library can provide jacF")
 
 
+def _balanced_roles(bundle: Bundle, functions: list) -> dict[str, str]:
+    """Function name -> "functions" or "functions1": two units of about as many instructions each.
+
+    The largest first, each to the unit with fewer so far (derivatives count twice).
+    """
+    load = {"functions": 0, "functions1": 0}
+    roles = {}
+    weight = {spec.name: f.n_instructions() * (1 + spec.jacobian + spec.forward)
+              for spec, f in zip(bundle.functions, functions, strict=True)}
+    for name in sorted(weight, key=lambda n: -weight[n]):
+        role = min(load, key=lambda r: (load[r], r))
+        roles[name], load[role] = role, load[role] + weight[name]
+    return roles
+
+
 def _code(bundle: Bundle, functions: list, translated: list) -> tuple[str, list, list]:
     """(C source, units, manifest entries) of the bundle's CasADi functions and their derivatives."""
     # jacF, CVODES's Jacobian, is about half of a closed loop's code: its own unit, compiled beside the rest
-    split = any(spec.integrator_jacobian for spec in bundle.functions)
+    has_jacF = any(spec.integrator_jacobian for spec in bundle.functions)
+    split = not bundle.single_file and (len(bundle.functions) > 1 or has_jacF)
+    # without jacF (a vehicle's model), the functions are shared between two units
+    home = _balanced_roles(bundle, functions) if split and not has_jacF else {}
     generators = {"functions": ca.CodeGenerator(f"{bundle.name}.c", {"with_header": False})}
-    if split:
+    if split and not home:
         # their own names: the generator prefixes the symbols it exports with them
         generators["jacobian"] = ca.CodeGenerator(f"{bundle.name}_jacobian.c", {"with_header": False})
         if any(spec.at_outputs for spec in bundle.functions):
             generators["outputs"] = ca.CodeGenerator(f"{bundle.name}_outputs.c", {"with_header": False})
     members: dict[str, list[str]] = {role: [] for role in generators}
+    appended: dict[str, str] = {}
 
     def add(role: str, f: ca.Function) -> None:
+        if role not in generators:
+            generators[role] = ca.CodeGenerator(f"{bundle.name}_{role}.c", {"with_header": False})
+            members[role] = []
         generators[role].add(f)
         members[role].append(f.name())
 
     entries = []
     for spec, f, tr in zip(bundle.functions, functions, translated, strict=True):
-        role = "outputs" if spec.at_outputs and "outputs" in generators else "functions"
+        role = "outputs" if spec.at_outputs and "outputs" in generators else home.get(spec.name, "functions")
         add(role, f)
         derivatives = []
         if spec.jacobian:
@@ -142,8 +168,15 @@ def _code(bundle: Bundle, functions: list, translated: list) -> tuple[str, list,
         if spec.forward:
             add(role, f.forward(1))
             derivatives.append(f"fwd1_{spec.name}")
-        if spec.integrator_jacobian:
+        if spec.integrator_jacobian and tr.allocations:     # three functions called from MX: one unit
             add("jacobian", integrator_jacobian(spec, tr))
+            derivatives.append("jacF")
+        elif spec.integrator_jacobian:                      # column blocks in units of their own
+            blocks = jacobian_blocks(ca.cse(tr.outputs)[0], tr.inputs, BLOCKS)
+            for k, block in enumerate(blocks):
+                add("jacobian" if k == 0 else f"jacobian{k}", block)
+            appended["jacobian"] = wrapper_source(blocks)
+            members["jacobian"].append("jacF")
             derivatives.append("jacF")
         entries.append({
             "name": spec.name, "description": spec.description, "dae": spec.dae,
@@ -153,7 +186,8 @@ def _code(bundle: Bundle, functions: list, translated: list) -> tuple[str, list,
         })
     units = [{"role": role, "define": UNITS[role][0] if split else None, "flags": list(UNITS[role][1]),
               "functions": members[role]} for role in generators]
-    return _join_units(units, [generators[u["role"]].dump() for u in units]), units, entries
+    sources = [generators[u["role"]].dump() + appended.get(u["role"], "") for u in units]
+    return _join_units(units, sources), units, entries
 
 
 def generate(bundle: Bundle) -> GeneratedCode:

@@ -17,6 +17,7 @@ formed without expansion, nothing is simplified. The domain is
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -165,6 +166,8 @@ class EarthModel:
     J_dot : Matrix, shape (6, 6)
         dJ/dt along eta_dot = J nu.
     M_eta, C_eta, D_eta : Matrix, shape (6, 6)
+        C_eta and D_eta are formed when first read (the closed loops need neither; C_eta's
+        products cost 0.25 s of SymPy per model).
     g_eta : Matrix, shape (6, 1)
     a : Matrix, shape (6, 1)
         J^-1 J_dot nu, the kinematic term of C_eta eta_dot; it does not depend
@@ -172,18 +175,32 @@ class EarthModel:
     H : Matrix, shape (6, 1)
         C_eta eta_dot + D_eta eta_dot (paper eq. 3), formed as
         J^-T (C nu + D nu - M J^-1 J_dot nu), which is the same expression
-        with eta_dot = J nu substituted.
+        with eta_dot = J nu substituted; formed when first read.
     """
 
     body: BodyModel
     eta_dot: sp.Matrix
     J_dot: sp.Matrix
     M_eta: sp.Matrix
-    C_eta: sp.Matrix
-    D_eta: sp.Matrix
     g_eta: sp.Matrix
     a: sp.Matrix
-    H: sp.Matrix
+
+    @functools.cached_property
+    def C_eta(self) -> sp.Matrix:
+        """J^-T (C - M J^-1 J_dot) J^-1 (paper eq. 2)."""
+        J_inv = self.body.J_inv
+        return J_inv.T * (self.body.C - self.body.M * J_inv * self.J_dot) * J_inv
+
+    @functools.cached_property
+    def D_eta(self) -> sp.Matrix:
+        """J^-T D J^-1 (paper eq. 2)."""
+        return self.body.J_inv.T * self.body.D * self.body.J_inv
+
+    @functools.cached_property
+    def H(self) -> sp.Matrix:
+        """J^-T (C nu + D nu - M a), paper eq. 3 with eta_dot = J nu."""
+        b = self.body
+        return b.J_inv.T * (b.C * b.nu + b.D * b.nu - b.M * self.a)
 
 
 def earth_model(body: BodyModel) -> EarthModel:
@@ -205,12 +222,7 @@ def earth_model(body: BodyModel) -> EarthModel:
     for i in (PHI, THETA, PSI):
         J_dot += J.diff(eta[i]) * eta_dot[i]
     J_inv_T = J_inv.T
-    MJi = body.M * J_inv
-    M_eta = J_inv_T * MJi                                   # paper eq. 2
-    C_eta = J_inv_T * (body.C - MJi * J_dot) * J_inv        # paper eq. 2
-    D_eta = J_inv_T * body.D * J_inv
+    M_eta = J_inv_T * (body.M * J_inv)                      # paper eq. 2 (C_eta, D_eta, H: when read)
     g_eta = J_inv_T * body.g
     a = J_inv * (J_dot * nu)
-    H = J_inv_T * (body.C * nu + body.D * nu - body.M * a)  # eq. 3 with eta_dot = J nu
-    return EarthModel(body=body, eta_dot=eta_dot, J_dot=J_dot, M_eta=M_eta, C_eta=C_eta,
-                      D_eta=D_eta, g_eta=g_eta, a=a, H=H)
+    return EarthModel(body=body, eta_dot=eta_dot, J_dot=J_dot, M_eta=M_eta, g_eta=g_eta, a=a)

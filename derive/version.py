@@ -9,4 +9,4 @@ SymPy (0.45 s) into every ``auvrac simulate``.
 __all__ = ["GENERATOR_VERSION"]
 
 #: Bumped whenever the generator's output changes for the same input.
-GENERATOR_VERSION = "10"
+GENERATOR_VERSION = "11"

@@ -21,7 +21,7 @@ from multiprocessing import get_context
 from auvrac.core.cores import worker_count
 from auvrac.core.processes import die_with_parent, kill_pool
 
-__all__ = ["simulate_many", "forked_map"]
+__all__ = ["simulate_many", "forked_map", "forked_map_beside"]
 
 #: The work of the running :func:`forked_map`, which its forked workers inherit (nothing is pickled
 #: on the way out but indices).
@@ -51,11 +51,37 @@ def forked_map(function: Callable, items: Sequence, workers: int | None = None) 
     list
         The values, in the order of ``items``. An exception of an item is raised here.
     """
+    return forked_map_beside(function, items, lambda: None, workers)[0]
+
+
+def forked_map_beside(function: Callable, items: Sequence, beside: Callable, workers: int | None = None
+                      ) -> tuple[list, object]:
+    """:func:`forked_map`, with ``beside()`` run in this process while the workers work.
+
+    For work of this process that the workers do not need (writing a run's files while its
+    figures are drawn). The workers are forked before ``beside`` starts, so they see nothing
+    it does. If ``beside`` raises, the workers are stopped and its exception is raised.
+
+    Parameters
+    ----------
+    function : callable
+    items : sequence
+    beside : callable
+        Called once, without arguments.
+    workers : int, optional
+        Processes (default: the cores, at most 2); 1 runs ``beside`` and then the items here.
+
+    Returns
+    -------
+    (list, object)
+        The values of the items in their order, and the value of ``beside()``.
+    """
     global _WORK
     items = list(items)
     workers = worker_count(workers, len(items))
     if workers <= 1:
-        return [function(item) for item in items]
+        done = beside()
+        return [function(item) for item in items], done
     _WORK = (function, items)
     try:
         # fork: the workers start with this process's imports, loaded modules and _WORK; no thread
@@ -63,12 +89,14 @@ def forked_map(function: Callable, items: Sequence, workers: int | None = None) 
         pool = ProcessPoolExecutor(workers, mp_context=get_context("fork"), initializer=die_with_parent,
                                    initargs=(os.getpid(),))
         try:
-            values = list(pool.map(_apply, range(len(items))))
+            futures = [pool.submit(_apply, k) for k in range(len(items))]   # the workers start here
+            done = beside()
+            values = [f.result() for f in futures]
         except BaseException:
-            kill_pool(pool)                   # Ctrl-C, SIGTERM: no worker runs on for nothing
+            kill_pool(pool)                   # Ctrl-C, SIGTERM, beside's error: no worker runs on for nothing
             raise
         pool.shutdown(wait=True)
-        return values
+        return values, done
     finally:
         _WORK = None
 

@@ -13,15 +13,15 @@ import numpy as np
 from .figure_names import CONDITIONAL_FIGURES, FIGURE_NAMES
 from .path_figures import fig_guidance, fig_sea
 from .path_metrics import has_guidance, has_sea
-from .plots import AXES, save_figures
+from .plots import AXES, save_figure, save_figures
 from .result import Result
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d import Axes3D
 
-__all__ = ["FIGURES", "run_figures", "fig_pose", "fig_errors", "fig_forces", "fig_estimates", "fig_lyapunov",
-           "fig_path_3d", "body_to_ned", "ned_axes"]
+__all__ = ["FIGURES", "run_figures", "save_and_draw", "fig_pose", "fig_errors", "fig_forces", "fig_estimates",
+           "fig_lyapunov", "fig_path_3d", "body_to_ned", "ned_axes"]
 
 _UNITS = ("m", "m", "m", "deg", "deg", "deg")
 
@@ -272,6 +272,40 @@ def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | Non
     -------
     list of Path
     """
+    return save_figures(_figure_jobs(r, folder, stem, which), workers)
+
+
+def save_and_draw(r: Result, folder: str | Path, stem: str, overwrite: bool = False) -> dict[str, Path]:
+    """Write a run's files (:meth:`Result.save`) here while forked workers draw its figures.
+
+    Writing the files (the netCDF file's libraries loaded, its compression) and drawing the
+    figures are independent, so the one is done while the other is: a run's outputs cost
+    about the longer of the two instead of their sum.
+
+    Parameters
+    ----------
+    r : Result
+    folder : path
+    stem : str
+        File name stem (the scenario's name).
+    overwrite : bool
+        As for :meth:`Result.save`.
+
+    Returns
+    -------
+    dict of str to Path
+        The files by kind (``nc``, ``npz``, ``json``, ``csv``), then the figures by file stem.
+    """
+    from .batch import forked_map_beside
+
+    jobs = _figure_jobs(r, folder, stem, None)
+    figures, files = forked_map_beside(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()),
+                                       lambda: r.save(folder, overwrite=overwrite))
+    return {**files, **{f.stem: f for f in figures}}
+
+
+def _figure_jobs(r: Result, folder: str | Path, stem: str, which: list[str] | None) -> dict:
+    """PNG path -> (drawing function, its arguments), every signal they read computed."""
     if which is None:
         which = [w for w in FIGURES if w not in CONDITIONAL or CONDITIONAL[w](r)]
     unknown = [w for w in which if w not in FIGURES]
@@ -281,5 +315,4 @@ def run_figures(r: Result, folder: str | Path, stem: str, which: list[str] | Non
         raise BadInputError(f"no figure {', '.join(unknown)}", f"choose from {', '.join(FIGURES)}")
     r.compute_all()
     title = r.metadata.get("scenario", {}).get("name", stem)
-    jobs = {Path(folder) / f"{stem}-{w}.png": (FIGURES[w], (r, title)) for w in which}
-    return save_figures(jobs, workers)
+    return {Path(folder) / f"{stem}-{w}.png": (FIGURES[w], (r, title)) for w in which}

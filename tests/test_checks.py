@@ -33,7 +33,9 @@ def test_checks_catch_a_wrong_earth_frame_coriolis():
     body = body_model(vehicle, "plant")
     earth = earth_model(body)
     # Drop the -M J^-1 J_dot term from C_eta: the identities must fail.
-    wrong = dataclasses.replace(earth, C_eta=body.J_inv.T * body.C * body.J_inv)
+    wrong = dataclasses.replace(earth)
+    vars(wrong)["C_eta"] = body.J_inv.T * body.C * body.J_inv       # C_eta is formed when first read: set it
+    assert wrong.C_eta != earth.C_eta
     results = {r.name: r for r in _numeric_checks(NumericModel(wrong, with_M_eta_dot=True), "plant", 20,
                                                   1e-9, 0)}
     assert not results["s^T (M_eta_dot - 2 C_eta) s = 0"].passed

@@ -171,10 +171,11 @@ def test_the_code_hash_changes_with_every_input_that_defines_it(monkeypatch):
         assert gen.generate(base).hash != reference, "casadi version"
 
 
-def test_the_jacobian_is_its_own_unit(tmp_path):
-    # generate.UNITS: jacF apart from the right-hand side, and what is evaluated at output times in a
-    # third unit: translation units of one C file selected by a macro and compiled at once;
-    # without a macro the file refuses to compile
+def test_the_jacobian_is_split_over_units_of_its_own(tmp_path):
+    # generate.UNITS: jacF's column blocks apart from the right-hand side (the first block's unit also
+    # holds the jacF that calls them), and what is evaluated at output times in a unit of its own:
+    # translation units of one C file selected by a macro and compiled at once; without a macro the
+    # file refuses to compile
     import subprocess
 
     from auvrac.derive.generate import UNITS
@@ -182,31 +183,63 @@ def test_the_jacobian_is_its_own_unit(tmp_path):
 
     folder = package_generated_dir() / "nps_auv2_theorem1"
     manifest = json.loads((folder / "manifest.json").read_text())
-    rest, jacobian, at_outputs = manifest["units"]
-    assert (rest["define"], tuple(rest["flags"])) == UNITS["functions"]
-    assert (jacobian["define"], tuple(jacobian["flags"]), jacobian["functions"]) == (*UNITS["jacobian"], ["jacF"])
-    assert (at_outputs["define"], tuple(at_outputs["flags"])) == UNITS["outputs"]
-    assert sorted(at_outputs["functions"]) == sorted(f"nps_auv2_theorem1_{k}" for k in
-                                                     ("outputs", "diagnostics", "lyapunov"))
-    assert "nps_auv2_theorem1_dae" in rest["functions"]
-    exported = [e["name"] for e in manifest["functions"]] + ["jacF"]
-    assert sorted(rest["functions"] + jacobian["functions"] + at_outputs["functions"]) == sorted(exported)
+    units = {u["role"]: u for u in manifest["units"]}
+    assert sorted(units) == ["functions", "jacobian", "jacobian1", "outputs"]
+    for role, unit in units.items():
+        assert (unit["define"], tuple(unit["flags"])) == UNITS[role]
+    assert units["jacobian"]["functions"] == ["jacF_block0", "jacF"]
+    assert units["jacobian1"]["functions"] == ["jacF_block1"]
+    assert sorted(units["outputs"]["functions"]) == sorted(f"nps_auv2_theorem1_{k}" for k in
+                                                           ("outputs", "diagnostics", "lyapunov"))
+    assert "nps_auv2_theorem1_dae" in units["functions"]["functions"]
+    exported = [e["name"] for e in manifest["functions"]] + ["jacF", "jacF_block0", "jacF_block1"]
+    assert sorted(n for u in units.values() for n in u["functions"]) == sorted(exported)
     source = folder / manifest["c_source"]
     proc = subprocess.run([find_compiler(), "-E", str(source)], capture_output=True, text=True)
     assert proc.returncode != 0 and "compile this file once per unit" in proc.stderr
-    for unit in (rest, jacobian, at_outputs):
+    for unit in units.values():
         text = subprocess.run([find_compiler(), "-E", f"-D{unit['define']}", str(source)], capture_output=True,
                               text=True, check=True).stdout
         for name in exported:
             assert (f" int {name}(const " in text) == (name in unit["functions"]), (unit, name)
 
 
-def test_a_bundle_without_jacF_is_one_unit():
-    # (a vehicle model's bundle, or an exported law's: its C file is compiled as it is)
-    spec = model_spec("remus100")
-    assert not any(f.integrator_jacobian for f in spec.functions)
-    code = generate(spec)
+def test_the_column_blocks_make_the_whole_jacobian():
+    # derive/jacobian_blocks.py: the blocks side by side are d ode/dx, and the wrapper's offsets are
+    # where each block's nonzeros start in the whole matrix's compressed columns
+    import casadi as ca
+
+    from auvrac.derive.jacobian_blocks import jacobian_blocks, wrapper_source
+
+    x, p = ca.SX.sym("x", 5), ca.SX.sym("p", 2)
+    t, z, u = ca.SX.sym("t"), ca.SX(0, 1), ca.SX.sym("u", 1)
+    ode = ca.vertcat(x[1] * x[2], ca.sin(x[0]) + p[0] * x[4], x[3] ** 2 * u, t * x[0], p[1] * x[2] * x[4])
+    blocks = jacobian_blocks(ode, [t, x, z, p, u], 2)
+    whole = ca.jacobian(ode, x)
+    args = [0.3, [0.1, -0.4, 0.7, 1.1, -0.2], ca.DM(0, 1), [2.0, -3.0], [0.5]]
+    assert float(ca.norm_inf(ca.horzcat(*[b(*args) for b in blocks]) - ca.Function("J", [t, x, z, p, u],
+                                                                                    [whole])(*args))) == 0
+    source = wrapper_source(blocks)
+    assert f"r[0] = res[0] + {blocks[0].nnz_out(0)};" in source and "r[0] = res[0] + 0;" in source
+    assert blocks[0].nnz_out(0) + blocks[1].nnz_out(0) == whole.nnz()
+
+
+def test_an_exported_law_is_one_unit_and_a_model_two():
+    # an exported law's C file is compiled as it is, by the vehicle's tools: one unit, no guards; a
+    # vehicle model's functions are shared between two units, each function in one of them
+    from auvrac.derive.exported_law import law_bundle
+
+    code = generate(law_bundle(load_vehicle("nps-auv2"), "remark5"))
     (unit,) = code.manifest["units"]
     assert unit["define"] is None and "#if defined(AUVRAC_UNIT" not in code.c_source
     entries = code.manifest["functions"]
     assert unit["functions"] == [n for e in entries for n in [e["name"], *e["derivatives"]]]
+    spec = model_spec("remus100")
+    assert not any(f.integrator_jacobian for f in spec.functions)
+    code = generate(spec)
+    assert [u["role"] for u in code.manifest["units"]] == ["functions", "functions1"]
+    names = [n for e in code.manifest["functions"] for n in [e["name"], *e["derivatives"]]]
+    assert sorted(n for u in code.manifest["units"] for n in u["functions"]) == sorted(names)
+    assert all(u["functions"] for u in code.manifest["units"])
+
+

@@ -195,11 +195,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             result = simulate(scenario, cache=args.cache, progress=progress)
         finally:
             progress.close()
-    paths = result.save(args.out, overwrite=args.overwrite)
-    if not args.no_figures:
-        from auvrac.runtime.run_figures import run_figures
+    if args.no_figures:
+        paths = result.save(args.out, overwrite=args.overwrite)
+    else:
+        from auvrac.runtime.run_figures import save_and_draw
 
-        paths.update({f.stem: f for f in run_figures(result, args.out, scenario.name)})
+        paths = save_and_draw(result, args.out, scenario.name, overwrite=args.overwrite)
     e = result["e"][:, -1]
     print(f"{scenario.name}: {result.message}")
     print(f"  wall time {result.stats['wall_time'] * 1e3:.1f} ms, {result.stats['nsteps']} steps, "
