@@ -115,7 +115,7 @@ class FunctionSpec:
         CVODES interface asks the DAE for by that name (only one per library).
     at_outputs : bool
         Evaluated at output times only, not by the integrator (a closed loop's outputs,
-        diagnostics, Lyapunov function): compiled in a unit of its own, at -O0
+        diagnostics, Lyapunov function): compiled in a unit of its own, sharing one compiled allocation
         (derive/generate.py UNITS).
     """
 

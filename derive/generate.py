@@ -13,11 +13,13 @@ build stage's (:mod:`auvrac.runtime.build`). What it returns:
   vector orders, the structure the code was generated from, versions, the
   compiler flags, and the content hash that names the files.
 
-The C file holds one or two translation units (:data:`UNITS`): CVODES's
-Jacobian ``jacF`` apart from the rest, so that the two compile at once (a
-closed loop's ``jacF`` is about half of its code). Each unit sits between
-``#if defined(<its macro>)`` guards of the one file; the manifest's ``units``
-say how to compile and link them.
+The C file holds several translation units (:data:`UNITS`), compiled at once:
+a closed loop's right-hand side, its jacF (in two column blocks when it has
+no allocation, derive/jacobian_blocks.py) and what is evaluated at output
+times; a vehicle model's functions in two units of about equal size. Each unit
+sits between ``#if defined(<its macro>)`` guards of the one file; the
+manifest's ``units`` say how to compile and link them. An exported law
+(``Bundle.single_file``) is one plain unit.
 """
 
 from __future__ import annotations

@@ -18,9 +18,9 @@ from .result import Result  # noqa: E402
 if TYPE_CHECKING:  # noqa: E402
     from matplotlib.figure import Figure
 
-__all__ = ["save_figure", "save_figures", "fig_noise", "fig_attitude_errors", "fig_added_mass", "fig_estimation_error",
-           "fig_selected_estimates", "fig_saturation", "fig_baselines", "fig_relative_estimates",
-           "fig_frequency_response"]
+__all__ = ["save_figure", "save_figures", "save_figures_beside", "fig_noise", "fig_attitude_errors",
+           "fig_added_mass", "fig_estimation_error", "fig_selected_estimates", "fig_saturation",
+           "fig_baselines", "fig_relative_estimates", "fig_frequency_response"]
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -67,6 +67,32 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     from .batch import forked_map
 
     return forked_map(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), workers)
+
+
+def save_figures_beside(jobs: dict, beside, workers: int | None = None) -> tuple[list[Path], object]:
+    """:func:`save_figures`, with ``beside()`` run in this process while the workers draw.
+
+    For what this process has to do anyway and the figures do not need: writing the runs'
+    files (:func:`~auvrac.runtime.batch.forked_map_beside`).
+
+    Parameters
+    ----------
+    jobs : dict of Path to (callable, tuple)
+        As for :func:`save_figures`.
+    beside : callable
+        Called once, without arguments.
+    workers : int, optional
+        Processes (default: the cores, at most 2); 1 calls ``beside`` and then draws here.
+
+    Returns
+    -------
+    (list of Path, object)
+        The files, in the order of ``jobs``, and the value of ``beside()``.
+    """
+    from .batch import forked_map_beside
+
+    return forked_map_beside(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), beside,
+                             workers)
 
 
 def fig_noise(result: Result, title: str) -> Figure:

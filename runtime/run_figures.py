@@ -13,7 +13,7 @@ import numpy as np
 from .figure_names import CONDITIONAL_FIGURES, FIGURE_NAMES
 from .path_figures import fig_guidance, fig_sea
 from .path_metrics import has_guidance, has_sea
-from .plots import AXES, save_figure, save_figures
+from .plots import AXES, save_figures, save_figures_beside
 from .result import Result
 
 if TYPE_CHECKING:
@@ -296,11 +296,8 @@ def save_and_draw(r: Result, folder: str | Path, stem: str, overwrite: bool = Fa
     dict of str to Path
         The files by kind (``nc``, ``npz``, ``json``, ``csv``), then the figures by file stem.
     """
-    from .batch import forked_map_beside
-
-    jobs = _figure_jobs(r, folder, stem, None)
-    figures, files = forked_map_beside(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()),
-                                       lambda: r.save(folder, overwrite=overwrite))
+    figures, files = save_figures_beside(_figure_jobs(r, folder, stem, None),
+                                         lambda: r.save(folder, overwrite=overwrite))
     return {**files, **{f.stem: f for f in figures}}
 
 

@@ -327,12 +327,15 @@ def _run_study(scenarios, out: Path, cache, duration, log, pending, started, wor
     results = simulate_many(scenarios, cache, workers)
     for name, r in results.items():
         log(f"{name}: {r.message} ({r.stats['wall_time'] * 1e3:.0f} ms)")
-    files: dict[str, Path] = {}
-    for name, r in results.items():
-        for kind, path in r.save(out / "results", name).items():
-            files[f"{name}.{kind}"] = path
+
+    def save_results() -> dict[str, Path]:
+        return {f"{name}.{kind}": path for name, r in results.items()
+                for kind, path in r.save(out / "results", name).items()}
+
     figs = _case_figures(results, scenarios, parts)
-    paths = plots.save_figures({out / "figures" / f"{key}.png": job for key, job in figs.items()}, workers)
+    # the runs' files are written here while the workers draw the figures
+    paths, files = plots.save_figures_beside({out / "figures" / f"{key}.png": job for key, job in figs.items()},
+                                             save_results, workers)
     files.update(zip(figs, paths, strict=True))
     summary = summarize(results, scenarios)
     summary["parts"] = list(parts)
