@@ -53,9 +53,16 @@ def passes_for(m: int) -> int:
     Each pass adds one actuator to the held set or releases one. Measured
     (tests/benchmarks/bench_allocation.py, 20,000 random commands from 1 % to
     30 times the capacity): the shipped eight-thruster layout needs at most
-    12 passes, 99 % need 6 or fewer. A command that needs more gets a feasible
-    but not optimal force, its optimality residual shows it in the run's
-    ``allocation_residual`` and the run warns.
+    14 passes, 0.03 % more than 12, 99 % 6 or fewer. Of 20,000 commands with
+    entries from {0, +-0.5, +-1, +-2.5, +-5, +-10} times 0.3, 1 or 3 (the
+    boundary values a property test draws), 0.1 % need more than 12 and at
+    most 17 (t_s = [2.5, 0, 10, 0, -10, 0] needs 16). A command that needs more
+    gets a feasible force whose achieved force is still the closest to ~1e-5
+    (scaled), the split between redundant thrusters not the least-effort one:
+    its optimality residual shows it in the run's ``allocation_residual`` (the
+    run warns above 1e-6; 3e-6 for the command above). Each pass costs about
+    1,400 instructions in every function that allocates: 16 passes would make
+    the thruster loops' right-hand side a third larger for those 0.03 %.
 
     Parameters
     ----------
