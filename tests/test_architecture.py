@@ -8,6 +8,7 @@ they name types for annotations and run never.
 """
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -68,7 +69,10 @@ def _imports(name: str, path: Path) -> set[str]:
     return resolved - {name}
 
 
-GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+@functools.cache
+def graph() -> dict[str, set[str]]:
+    """Module -> the auvrac modules it imports (parsed when a test first asks, not at collection)."""
+    return {name: _imports(name, path) for name, path in MODULES.items()}
 
 
 def _floor(module: str) -> str:
@@ -80,7 +84,7 @@ def _floor(module: str) -> str:
 
 @pytest.mark.parametrize("floor", list(PACKAGES))
 def test_each_floor_imports_only_the_floors_below(floor):
-    bad = sorted(f"{m} imports {t}" for m, targets in GRAPH.items() if _floor(m) == floor
+    bad = sorted(f"{m} imports {t}" for m, targets in graph().items() if _floor(m) == floor
                  for t in targets if _floor(t) != floor and _floor(t) not in ALLOWED[floor])
     assert not bad, bad
 
@@ -106,8 +110,8 @@ def test_no_import_circle():
         counter[0] += 1
         stack.append(v)
         on.add(v)
-        for w in GRAPH.get(v, ()):
-            if w not in GRAPH:
+        for w in graph().get(v, ()):
+            if w not in graph():
                 continue
             if w not in index:
                 visit(w)
@@ -125,7 +129,7 @@ def test_no_import_circle():
             if len(component) > 1:
                 circles.append(sorted(component))
 
-    for v in GRAPH:
+    for v in graph():
         if v not in index:
             visit(v)
     assert not circles, circles
@@ -134,5 +138,5 @@ def test_no_import_circle():
 def test_the_graph_is_not_empty():
     # The test above passes vacuously on an empty graph: the parser must see real imports.
     assert len(MODULES) > 60
-    assert "auvrac.core.errors" in GRAPH["auvrac.runtime.scenario"]
-    assert "auvrac.derive.verifier" in GRAPH["auvrac.app.verification"]
+    assert "auvrac.core.errors" in graph()["auvrac.runtime.scenario"]
+    assert "auvrac.derive.verifier" in graph()["auvrac.app.verification"]

@@ -55,13 +55,21 @@ def test_every_key_of_the_shipped_files_is_documented(path):
 
 
 def _modules() -> list[str]:
-    """Every module of the four floors: the docstring rules hold over the whole package."""
-    import pkgutil
+    """Every module of the four floors: the docstring rules hold over the whole package.
+
+    Found on disk (the packages' folders), so that collecting the tests imports none of them.
+    """
+    import importlib.util
 
     out = []
     for package in ("auvrac.core", "auvrac.app", "auvrac.derive", "auvrac.runtime"):
+        folder = Path(importlib.util.find_spec(package).submodule_search_locations[0])
         out.append(package)
-        out += [m.name for m in pkgutil.walk_packages(importlib.import_module(package).__path__, package + ".")]
+        for path in sorted(folder.rglob("*.py")):
+            if path.name == "__init__.py" and path.parent == folder:
+                continue
+            parts = path.relative_to(folder).with_suffix("").parts
+            out.append(".".join([package, *(p for p in parts if p != "__init__")]))
     return out
 
 

@@ -14,6 +14,7 @@ Three references, each independent of the active-set code under test:
 
 from __future__ import annotations
 
+import functools
 import tomllib
 
 import casadi as ca
@@ -44,14 +45,14 @@ def _function(m: int) -> ca.Function:
 ALLOCATE_8 = _function(8)
 
 
+@functools.cache
 def _passes(m: int, counting: int = 40) -> ca.Function:
-    """The passes a command's solution takes, counted with far more passes than are generated."""
+    """The passes a command's solution takes, counted with far more passes than are generated (built when
+    first used, not at collection)."""
     Bs, t = ca.SX.sym("Bs", 6, m), ca.SX.sym("t", 6)
     lo, hi = ca.SX.sym("lo", m), ca.SX.sym("hi", m)
     return ca.Function("passes", [Bs, t, lo, hi], [passes_taken(Bs, t, lo, hi, counting)])
 
-
-PASSES_8 = _passes(8)
 
 commands = st.tuples(st.lists(st.floats(-1, 1), min_size=6, max_size=6), st.floats(-2, 1.5)).map(
     lambda a: np.array(a[0]) * 10 ** a[1])
@@ -67,7 +68,7 @@ def test_active_set_solves_problem_1_like_bvls(t_s):
     A = BLUEROV
     f, residual = (np.array(v).ravel() for v in ALLOCATE_8(A.Bs, t_s, A.lo_s, A.hi_s))
     assert np.all(f >= A.lo_s) and np.all(f <= A.hi_s)
-    if int(PASSES_8(A.Bs, t_s, A.lo_s, A.hi_s)) <= passes_for(8):
+    if int(_passes(8)(A.Bs, t_s, A.lo_s, A.hi_s)) <= passes_for(8):
         np.testing.assert_allclose(f, _bvls_allocation(A.Bs, t_s, A.lo_s, A.hi_s), atol=1e-7)
         assert residual[0] <= 1e-9                                      # converged in its passes
     else:
@@ -78,7 +79,7 @@ def test_active_set_solves_problem_1_like_bvls(t_s):
 @given(commands)
 def test_in_loop_allocation_agrees_with_the_exact_two_stage_allocation(t_s):
     A = BLUEROV
-    assume(int(PASSES_8(A.Bs, t_s, A.lo_s, A.hi_s)) <= passes_for(8))   # the others: the test above
+    assume(int(_passes(8)(A.Bs, t_s, A.lo_s, A.hi_s)) <= passes_for(8))   # the others: the test above
     f = np.array(ALLOCATE_8(A.Bs, t_s, A.lo_s, A.hi_s)[0]).ravel() * A.scale
     exact = A(t_s * A.capacity)
     assert np.abs(f - exact.force).max() <= 1e-4 * A.scale.max()

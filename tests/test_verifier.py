@@ -8,6 +8,7 @@ expected verdict and the argument for it.
 """
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import pytest
@@ -123,13 +124,21 @@ def _mutants():
     }
 
 
-MUTANTS = _mutants()
+#: The mutants' names, for the test ids; the mutants are declared when a test first needs them (declaring
+#: them costs a second of SymPy, which collecting the tests should not).
+MUTANT_NAMES = ("K S sign flipped", "M0 S_r dropped", "H0 dropped", "zeta Theta_hat sign flipped",
+                "alpha_hat S/2 dropped", "Theta_hat_dot uses e, not S", "Theta_hat_dot sign flipped",
+                "alpha_hat adaptation removed", "alpha_hat_dot without the 1/2", "tau_s with the printed sign",
+                "c constant", "S_r as printed", "beta_hat adaptation removed",
+                "beta term with beta_hat, not beta_hat^2", "robust beta term dropped",
+                "robust term off while saturated", "projection acting inside the box", "anti-windup switch inverted")
+mutants = functools.cache(_mutants)
 
 
-@pytest.mark.parametrize("name", list(MUTANTS))
+@pytest.mark.parametrize("name", MUTANT_NAMES)
 def test_every_mutant_is_rejected(name):
-    assert len(MUTANTS) >= 12
-    cert = verify(MUTANTS[name], points=POINTS, climb=CLIMB)
+    assert tuple(mutants()) == MUTANT_NAMES and len(MUTANT_NAMES) >= 12
+    cert = verify(mutants()[name], points=POINTS, climb=CLIMB)
     assert not cert.passed, f"mutant {name!r} was accepted"
 
 
