@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -69,7 +70,8 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     return forked_map(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), workers)
 
 
-def save_figures_beside(jobs: dict, beside, workers: int | None = None) -> tuple[list[Path], object]:
+def save_figures_beside(jobs: dict, beside: Callable[[], object], workers: int | None = None
+                        ) -> tuple[list[Path], object]:
     """:func:`save_figures`, with ``beside()`` run in this process while the workers draw.
 
     For what this process has to do anyway and the figures do not need: writing the runs'
