@@ -165,6 +165,12 @@ SLOW_BY_MEASUREMENT = (
     "test_waves.py::test_a_long_record_gives_back_hs_and_tp[7]",
     "test_waves.py::test_a_long_record_gives_back_hs_and_tp[8]",
     "test_waves.py::test_a_long_record_gives_back_hs_and_tp[9]",
+    # measured 2026-12-22 (662 tests in 92 s): the persistent-excitation runs compile two BlueROV2 loops of
+    # their own for the module's fixture (7.5 s)
+    "test_persistent_excitation.py::test_estimates_converge_to_the_plant_within_5_percent_when_it_is_in_the_span",
+    "test_persistent_excitation.py::test_the_reference_excites_every_adapted_parameter",
+    "test_persistent_excitation.py::test_unmodelled_dynamics_bias_the_estimates_but_not_all_of_them",
+    "test_persistent_excitation.py::test_learning_shows_in_the_tracking",
 )
 
 
