@@ -22,8 +22,8 @@ Measured on the BlueROV2 Heavy thruster loop (2026-12-22, gcc -Og, user seconds)
 jacF 59.1k -> 52.8k instructions, its unit 8.8 -> 4.4 s, 148 -> 120 us a call;
 the outputs unit 5.8 -> 3.6 s; the library 10.5 -> 6.2 s wall on two cores.
 
-The values are the same as the inlined expressions' (tests/test_codegen.py
-compares them at random states).
+The values are the same as the inlined expressions' (tests/test_in_loop_allocation.py
+compares jacF and the outputs with them at states of a saturated run).
 """
 
 from __future__ import annotations
@@ -126,6 +126,17 @@ def _operands(a: ca.SX, m: int) -> tuple:
     return ca.reshape(a[:6 * m], 6, m), a[6 * m:6 * m + 6], a[6 * m + 6:7 * m + 6], a[7 * m + 6:8 * m + 6]
 
 
+def _allocated(m: int) -> tuple[ca.SX, ca.SX]:
+    """(args, f*): a symbolic args vector of m actuators and the allocation's forces in its terms."""
+    a = ca.SX.sym("a", 8 * m + 6)
+    return a, active_set.allocate(*_operands(a, m), active_set.passes_for(m))
+
+
+def _operands_function(name: str, tr: Translated, k: int) -> ca.Function:
+    """SX function (the spec's inputs, the forces of allocations 0..k-1) -> allocation k's args."""
+    return ca.Function(f"{name}_allocation{k}_args", tr.inputs + tr.symbols[:k], [ca.cse(tr.allocations[k].args)])
+
+
 @functools.cache
 def allocation_function(m: int) -> ca.Function:
     """SX function args -> f*, the allocation of m actuators (derive/active_set.py eq. 1).
@@ -138,16 +149,14 @@ def allocation_function(m: int) -> ca.Function:
     m : int
         Number of actuators.
     """
-    a = ca.SX.sym("a", 8 * m + 6)
-    f = active_set.allocate(*_operands(a, m), active_set.passes_for(m))
+    a, f = _allocated(m)
     return ca.Function(f"allocation{m}", [a], [ca.cse(f)], ["a"], ["f"])
 
 
 @functools.cache
 def _allocation_with_jacobian(m: int, wrt: tuple) -> ca.Function:
     """SX function args -> (f*, d f*/d args[wrt]), from one evaluation of the passes."""
-    a = ca.SX.sym("a", 8 * m + 6)
-    f = active_set.allocate(*_operands(a, m), active_set.passes_for(m))
+    a, f = _allocated(m)
     return ca.Function(f"allocation{m}_jacobian", [a], ca.cse([f, ca.jacobian(f, a[list(wrt)])]))
 
 
@@ -212,8 +221,7 @@ def shared_function(spec: FunctionSpec, translated: Translated | None = None) ->
     mx_inputs = [ca.MX.sym(name, *sx.shape) for name, sx in zip(names_in, tr.inputs, strict=True)]
     forces = []
     for k, alloc in enumerate(tr.allocations):
-        operands = ca.Function(f"{spec.name}_allocation{k}_args", tr.inputs + tr.symbols[:k], [ca.cse(alloc.args)])
-        forces.append(allocation_function(alloc.m)(operands(*mx_inputs, *forces)))
+        forces.append(allocation_function(alloc.m)(_operands_function(spec.name, tr, k)(*mx_inputs, *forces)))
     outputs = core(*mx_inputs, *forces)
     outputs = [outputs] if isinstance(outputs, ca.MX) else list(outputs)
     return ca.Function(spec.name, mx_inputs, outputs, names_in, names_out)
@@ -254,7 +262,7 @@ def _chain_rule(name: str, tr: Translated, inputs: list) -> ca.MX:
     the operands that depend on the state), and the partial derivatives of the ode and of the
     operands come from one function. Three functions of about 20k instructions each, instead
     of one of 53k, compile in about half the time: gcc's register allocation grows faster
-    than the function (measured on the BlueROV2 Heavy thruster loop's jacF at -Og: 4.6 s
+    than the function (measured on the BlueROV2 Heavy thruster loop's jacF unit at -Og: 4.4 s
     against 8.5 s).
     """
     x, nx = tr.inputs[1], tr.inputs[1].numel()
@@ -263,8 +271,7 @@ def _chain_rule(name: str, tr: Translated, inputs: list) -> ca.MX:
            for k, a in enumerate(tr.allocations)]
     forces, dF_da = [], []
     for k, alloc in enumerate(tr.allocations):
-        operands = ca.Function(f"{name}_allocation{k}_args", tr.inputs + tr.symbols[:k], [ca.cse(alloc.args)])
-        a = operands(*inputs, *forces)
+        a = _operands_function(name, tr, k)(*inputs, *forces)
         if wrt[k]:
             f, derivative = _allocation_with_jacobian(alloc.m, tuple(wrt[k]))(a)
         else:

@@ -65,9 +65,7 @@ def save_figures(jobs: dict, workers: int | None = None) -> list[Path]:
     list of Path
         The files, in the order of ``jobs``.
     """
-    from .batch import forked_map
-
-    return forked_map(lambda job: save_figure(job[1][0](*job[1][1]), job[0]), list(jobs.items()), workers)
+    return save_figures_beside(jobs, lambda: None, workers)[0]
 
 
 def save_figures_beside(jobs: dict, beside: Callable[[], object], workers: int | None = None
