@@ -38,9 +38,12 @@ or a digital allocator at the output rate) are allocated at every output
 time instead: the law's commanded force at t_k (the bundle's ``command``
 function) goes to the exact allocation (:mod:`~auvrac.runtime.allocation`)
 or to the commander, and the actuator commands and the saturation indicator
-are held over (t_k, t_k+1]. The input then jumps at every output, and the
-integrator is called interval by interval, with BDF unless the scenario
-fixes the method.
+are held over (t_k, t_k+1]. The input then jumps at every output and is
+constant in between, and each interval is integrated by an explicit
+Dormand-Prince pair whose step size carries over from interval to interval
+(:mod:`~auvrac.runtime.held_steps`; CVODES would start again at order 1 at
+every output), falling back to BDF where the loop turns stiff, unless the
+scenario fixes the method.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .evaluate import Bound
+from .held_steps import STEPS_PER_INTERVAL, HeldStepper
 from .inputs import Segment, noise_inputs, segments, time_grid
 from .interrupt import InterruptFlag
 
@@ -194,6 +198,7 @@ class Integration:
         self._sticky_bdf = False
         self._auto: str | None = None
         self._bdf_rate = float("inf")
+        self._held: HeldStepper | None = None
         self.choices: list[dict] = [] if self.method is None else [
             {"t": 0.0, "method": self.method, "reason": "set in the scenario"}]
         if loop.allocator is not None and not loop.held:
@@ -318,14 +323,35 @@ class Integration:
         if k == 0:                      # the actuators start at the first command (no start-up transient)
             self.X[x.slice("thrust_lag"), 0] = a.force
 
+    def _held_step(self, seg: Segment, k: int) -> bool:
+        """Output k -> k + 1 by Dormand-Prince (:mod:`~auvrac.runtime.held_steps`); False if it needs BDF."""
+        if self._held is None:
+            run = self.loop.scenario.simulation
+            self._held = HeldStepper(self.loop.bundle.function("dae"), run.rtol, run.atol)
+        x, stats = self._held.interval(self.X[:, k], self.parameters(seg, k), self.U[:, k + 1],
+                                       float(self.grid[k + 1] - self.grid[k]))
+        self._add(stats)
+        if x is None:
+            return False
+        self.X[:, k + 1] = x
+        self.reached = k + 1
+        return True
+
     def _call_actuated(self, seg: Segment, k0: int, k1: int) -> bool:
-        method = self.method or "bdf"
+        method = self.method or "dopri"
         if not self.choices:
-            self._note(k0, method, "held actuator commands: the input jumps at every output")
+            self._note(k0, method, "held actuator commands: the input jumps at every output" +
+                       (", and is constant over each interval" if method == "dopri" else ""))
         for k in range(k0, k1):
             if self.flag.set:
                 return self._interrupted()
             self.allocate(seg, k)
+            if method == "dopri":
+                if self._held_step(seg, k):
+                    continue
+                self._note(k, "bdf", f"dopri exceeded {STEPS_PER_INTERVAL} steps in one output interval "
+                           "(the loop turned stiff)")
+                self.method = method = "bdf"
             finished, _ = self._run(seg, k, k + 1, method)
             if self.status:
                 return False

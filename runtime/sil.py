@@ -94,7 +94,7 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
         sampling grid, or the reference has sines.
     """
     _check(scenario, controller, rate_hz)
-    sc = dataclasses.replace(scenario, actuated=True).replace_run(output_step=1.0 / rate_hz, method="bdf")
+    sc = dataclasses.replace(scenario, actuated=True).replace_run(output_step=1.0 / rate_hz)
     loop = build_closed_loop(sc, cache, vehicle=sil_vehicle(scenario))
     x_layout = loop.bundle.layout("x")
     B = loop.allocator.B

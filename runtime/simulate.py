@@ -31,6 +31,7 @@ from auvrac import __version__
 
 from .closed_loop import ClosedLoop, build_closed_loop, guard_limits
 from .evaluate import BatchEvaluator
+from .held_steps import OPTIONS as HELD_OPTIONS
 from .inputs import segments
 from .integration import METHODS, Integration, integrate, tolerances
 from .interrupt import interruptible
@@ -219,12 +220,7 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
         "versions": {"auvrac": __version__, "casadi": ca.__version__, "numpy": np.__version__},
         "code": {b.manifest["bundle"]: {"hash": b.manifest["hash"], "compiled": b.compiled}
                  for b in (loop.model, loop.bundle)},
-        "integrator": {"solver": "cvodes", "rtol": scenario.simulation.rtol, "atol": scenario.simulation.atol,
-                       "max_num_steps": scenario.simulation.max_num_steps, "method": run.method,
-                       "choices": run.choices,
-                       "options": {m: {**METHODS[m], "reltol_abstol": tolerances(scenario.simulation.rtol,
-                                                                                  scenario.simulation.atol, m)}
-                                   for m in sorted({c["method"] for c in run.choices})}},
+        "integrator": _integrator_metadata(scenario, run),
         "adapted": loop.adapted, "law": loop.law,
     }
     if loop.allocator is not None:      # the limits that ``thrust`` and ``command`` respect, N (N m per axis)
@@ -235,6 +231,17 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
     result = Result(t, X, run.status, run.message, signals, stats, metadata, loop.state_names(), failure)
     _attach_lazy(result, loop, S, U, U_left)
     return result
+
+
+def _integrator_metadata(scenario: Scenario, run: Integration) -> dict:
+    """What a result records of its integration: tolerances, the methods chosen and their options."""
+    sim = scenario.simulation
+    options = {m: {**(METHODS[m] if m in METHODS else HELD_OPTIONS),
+                   "reltol_abstol": tolerances(sim.rtol, sim.atol, m) if m in METHODS else (sim.rtol, sim.atol)}
+               for m in sorted({c["method"] for c in run.choices})}
+    solver = "cvodes" if set(options) & set(METHODS) or not options else HELD_OPTIONS["solver"]
+    return {"solver": solver, "rtol": sim.rtol, "atol": sim.atol, "max_num_steps": sim.max_num_steps,
+            "method": run.method, "choices": run.choices, "options": options}
 
 
 DIAGNOSTICS = ("eta_dd", "nu_dot", "M_eta", "M_eta_dot", "Delta", "zeta")

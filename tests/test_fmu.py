@@ -102,8 +102,9 @@ def test_the_plant_fmu_directional_derivatives_are_its_jacobian(plant_fmu):
 
 def test_law_and_plant_fmus_coupled_reproduce_the_sil_run(tmp_path, cache_dir):
     """The law FMU stepped at 50 Hz, its thrust held over each period into the plant FMU (DOP853
-    at 1e-11), the reference from the SIL run's filter: the states agree with SIL's (CVODES at
-    1e-10) within 1e-6 of their range (measured: 4.5e-8)."""
+    at 1e-11), the reference from the SIL run's filter: the states agree with SIL's (at
+    1e-10) within 1e-9 of their range (measured: 1.0e-11 relative; 4.5e-8 while SIL restarted CVODES at
+    every sample)."""
     from auvrac.app.export import export_law
     from auvrac.app.pipeline import ensure_for
     from auvrac.runtime.controller import Controller
@@ -120,13 +121,13 @@ def test_law_and_plant_fmus_coupled_reproduce_the_sil_run(tmp_path, cache_dir):
     plant = PlantFMU(export_plant_fmu("remus100", tmp_path / "plant.fmu", cache=cache_dir))
     X, Y = cosimulate(law, plant, sil), sil.y
     scale = np.abs(Y[:12]).max()
-    assert np.abs(X - Y[:12]).max() <= 1e-6 * scale
+    assert np.abs(X - Y[:12]).max() <= 1e-9 * scale
     assert np.all(X[:3, -1] > 0.85 * np.array([1.0, 0.5, 1.0]))                 # most of the way in 6 s
 
 
 def test_the_actuated_plant_fmu_and_the_law_fmu_reproduce_nps_auv2_sil(tmp_path, cache_dir):
     """nps-auv2 with its actuators (per-axis limits, 0.2 s lag) in the plant FMU, commanded by the law
-    FMU at 50 Hz: the states agree with SIL's within 1e-6 of their range (measured: 7.2e-10 m on 2 m)."""
+    FMU at 50 Hz: the states agree with SIL's within 1e-9 of their range (measured: 4.2e-13 over 10 s of a 2 m dive)."""
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
@@ -151,7 +152,7 @@ def test_the_actuated_plant_fmu_and_the_law_fmu_reproduce_nps_auv2_sil(tmp_path,
     plant = PlantFMU(path)
     X, Y = cosimulate(law, plant, sil), sil.y
     assert plant.nx == 18
-    assert np.abs(X[:12] - Y[:12]).max() <= 1e-6 * np.abs(Y[:12]).max()
+    assert np.abs(X[:12] - Y[:12]).max() <= 1e-9 * np.abs(Y[:12]).max()
     f = np.array(plant.fmu.getReal([plant.vr[f"thrust[{k}]"] for k in range(1, 7)]))
     np.testing.assert_allclose(f, X[12:, -1], rtol=1e-12)                       # the lag states are the forces
     limits = np.array([3500.0, 1000.0, 5000.0, 1000.0, 3500.0, 3500.0])

@@ -138,3 +138,16 @@ def test_export_check_sampled_reports_the_deployed_loop(tmp_path, cache_dir, cap
                  "--out", str(tmp_path / "pkg"), "--cache", str(cache_dir), "--check-sampled"]) == 0
     out = capsys.readouterr().out
     assert "sampled check at 50 Hz" in out and "largest |eta_sampled - eta_continuous|" in out
+
+
+def test_held_intervals_are_integrated_to_the_tolerance_asked(tmp_path, cache_dir):
+    # Each sampling interval by Dormand-Prince, its step carried over (runtime/held_steps.py): against a run
+    # at rtol = atol = 1e-10, within one local tolerance (rtol max|x| + atol) per state. Measured: 0.03 at
+    # 200 Hz, where BDF restarted at every sample errs up to 112 local tolerances.
+    sc, ctl = _export(load_scenario("case2-sampled"), "remark5-floor", tmp_path, cache_dir, 100.0)
+    sc = dataclasses.replace(sc, sensors=NO_SENSORS).replace_run(duration=10.0)
+    run = simulate_sil(sc, ctl, 100.0, cache=cache_dir)
+    assert [c["method"] for c in run.metadata["integrator"]["choices"]] == ["dopri"]
+    tight = simulate_sil(sc.replace_run(method="bdf", rtol=1e-10, atol=1e-10), ctl, 100.0, cache=cache_dir)
+    local = sc.simulation.rtol * np.abs(tight.y).max(axis=1) + sc.simulation.atol
+    assert (np.abs(run.y - tight.y).max(axis=1) <= local).all()
