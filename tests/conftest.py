@@ -61,10 +61,12 @@ def cache_dir(tmp_path_factory):
     shared = os.environ.get("AUVRAC_TEST_CACHE")
     if shared:
         # Compiled libraries shared between sessions (named by their C source's hash, so reuse is
-        # safe; sources stay per session): the mutation harnesses compile unchanged code once.
-        (Path(shared) / "lib").mkdir(parents=True, exist_ok=True)
+        # safe; sources stay per session): the fast tier between edits (README) and the mutation
+        # harnesses compile unchanged code once.
+        libraries = Path(shared).resolve() / "lib"       # (a relative path is the working folder's)
+        libraries.mkdir(parents=True, exist_ok=True)
         try:
-            (path / "lib").symlink_to(Path(shared) / "lib", target_is_directory=True)
+            (path / "lib").symlink_to(libraries, target_is_directory=True)
         except FileExistsError:                     # the other xdist worker made it
             pass
     old = os.environ.get("AUVRAC_CACHE")
