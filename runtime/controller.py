@@ -184,8 +184,12 @@ class Controller:
                 "thrust": np.array(out.thrust[:]), "saturated": bool(out.saturated)}
 
     def _six(self, v) -> ctypes.Array:
-        """Six reals of the package's precision."""
-        return (self._real * 6)(*np.asarray(v, float))
+        """Six reals of the package's precision (copied from a NumPy array of that precision)."""
+        with np.errstate(over="ignore"):          # a double beyond float's range is inf, as a C cast gives
+            arr = np.ascontiguousarray(v, dtype=np.float32 if self._real is ctypes.c_float else np.float64)
+        if arr.shape != (6,):
+            raise ValueError(f"expected six numbers, got an array of shape {arr.shape}")
+        return (self._real * 6).from_buffer_copy(arr)
 
     def reference_start(self, eta0, setpoint, omega=None, zeta=None) -> None:
         """``PREFIX_reference_init``: the package's reference filter at rest at ``eta0``, heading for ``setpoint``.

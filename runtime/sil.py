@@ -104,10 +104,12 @@ def simulate_sil(scenario: Scenario, controller: Controller, rate_hz: float,
     estimates, commanded = [], []
     last = {"saturated": 0.0}
 
+    # the blocks the package reads, each a vector of six: views of the state by their slices
+    eta_, nu_, r_, r_dot, r_ddot = (x_layout.slice(b) for b in ("eta", "nu", "filter", "filter_dot", "filter_ddot"))
+
     def commander(t: float, x: np.ndarray) -> Allocation:
-        eta, nu = measure(x_layout.get(x, "eta"), x_layout.get(x, "nu"))
-        out = controller.step(eta, nu, x_layout.get(x, "filter"), x_layout.get(x, "filter_dot"),
-                              x_layout.get(x, "filter_ddot"), dt, last["saturated"])
+        eta, nu = measure(x[eta_], x[nu_])
+        out = controller.step(eta, nu, x[r_], x[r_dot], x[r_ddot], dt, last["saturated"])
         if out["status"] != 0:
             raise RuntimeError(f"the exported controller returned {out['status']} at t = {t:g} s")
         last["saturated"] = 1.0 if out["saturated"] else 0.0

@@ -66,7 +66,7 @@ class Block:
             return n * (n + 1) // 2
         return int(np.prod(self.shape)) if self.shape else 1
 
-    @property
+    @cached_property
     def slice(self) -> slice:
         """Where the block sits in the flat vector."""
         return slice(self.offset, self.offset + self.size)
@@ -126,14 +126,22 @@ class Layout:
         """Block names, in order."""
         return [b.name for b in self.blocks]
 
+    @cached_property
+    def _by_name(self) -> dict[str, Block]:
+        """The blocks by name (looked up at every output of a sampled run)."""
+        index: dict[str, Block] = {}
+        for b in self.blocks:
+            index.setdefault(b.name, b)          # (the first of a name, as a search in order finds)
+        return index
+
     def __contains__(self, name: str) -> bool:
-        return any(b.name == name for b in self.blocks)
+        return name in self._by_name
 
     def block(self, name: str) -> Block:
         """The block called ``name``."""
-        for b in self.blocks:
-            if b.name == name:
-                return b
+        found = self._by_name.get(name)
+        if found is not None:
+            return found
         raise StaleCodeError(f"the generated {self.vector!r} vector has no block {name!r} (it has "
                              f"{', '.join(self.names)})",
                              "regenerate the code with this auvrac (`auvrac generate VEHICLE --force`)")
@@ -160,7 +168,7 @@ class Layout:
             name is unknown (the code lacks something the caller provides).
         """
         missing = [b.name for b in self.blocks if b.name not in values]
-        unknown = sorted(set(values) - set(self.names))
+        unknown = sorted(set(values) - self._by_name.keys())
         if missing or unknown:
             problem = []
             if missing:
