@@ -309,12 +309,15 @@ class Integration:
         if loop.commander is not None:   # software in the loop (runtime/sil.py): commands from elsewhere
             a = loop.commander(float(self.grid[k]), self.X[:, k])
         else:
-            if "command" not in loop.functions:
-                loop.functions["command"] = loop.bundle.function("command")
+            if "command" not in loop.functions:     # bound buffers: a call costs 1 us, not 170 us of conversions
+                loop.functions["command"] = Bound(loop.bundle.function("command"), ["tau_cmd"])
+            command = loop.functions["command"]
             # (u is an input of the function for the shared definitions; the command does not depend on it)
-            tau_cmd = np.asarray(loop.functions["command"](0.0, self.X[:, k], loop.p, self._segment(seg, k),
-                                                           self.U[:, k])).ravel()
-            a = loop.allocator(tau_cmd)
+            for name, value in (("t", 0.0), ("x", self.X[:, k]), ("p", loop.p), ("s", self._segment(seg, k)),
+                                ("u", self.U[:, k])):
+                command.set(name, value)
+            command()
+            a = loop.allocator(command.res["tau_cmd"].copy())
         u, x = loop.bundle.layout("u"), loop.bundle.layout("x")
         cols = ([0] if k == 0 else []) + ([k + 1] if k + 1 < self.grid.size else [])
         for c in cols:
