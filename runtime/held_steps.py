@@ -6,14 +6,15 @@ starts again at each: at order 1, from a small first step, rebuilding its
 Jacobian. Measured on Case II's SIL at 200 Hz: 10 steps, 19 RHS evaluations
 and 6.3 Jacobian setups per 5 ms interval.
 
-Within an interval the input is constant, and the closed loop without its law
-(plant, actuators, reference filter) is not stiff at the sampling rates the
-package runs at. So each interval is integrated here by the Dormand-Prince
-5(4) pair (Hairer, Norsett & Wanner, Solving ODEs I, Table II.5.2), with
-error control in CVODES's norm (the weighted RMS of the local error, weights
-rtol |x| + atol), and the step size the last interval ended with starts the
-next one. A step budget per interval (:data:`STEPS_PER_INTERVAL`) catches a
-loop that turns stiff; the caller then continues with BDF.
+Within an interval the input is constant, and the shipped held loops are not
+stiff at their rates (measured: one step per interval for case2-sampled in the
+loop at 50-200 Hz, about two for case2-saturated at 20 Hz). So each interval is
+integrated here by the Dormand-Prince 5(4) pair (Hairer, Norsett & Wanner,
+Solving ODEs I, Table II.5.2), with error control in CVODES's norm (the
+weighted RMS of the local error, weights rtol max(|x|, |x_new|) + atol), and
+the step size the last interval ended with starts the next one. A step budget
+per interval (:data:`STEPS_PER_INTERVAL`) catches a loop that turns stiff; the
+caller then continues with BDF.
 
 The stages and the error norm are one CasADi function (:func:`stepper`) that
 calls the generated right-hand side; Python only accepts or rejects a step
@@ -36,9 +37,9 @@ OPTIONS = {"solver": "auvrac.runtime.held_steps", "pair": "Dormand-Prince 5(4)",
            "error_norm": "weighted RMS, weights rtol max(|x|, |x_new|) + atol",
            "step_size": "carried from interval to interval", "steps_per_interval": STEPS_PER_INTERVAL}
 
-# Dormand-Prince 5(4): nodes c, stage weights a, the 5th-order weights b and their difference
-# from the embedded 4th-order ones (Hairer, Norsett & Wanner, Table II.5.2). The 7th stage is the
-# derivative at the new point (first same as last).
+# Dormand-Prince 5(4): nodes c, stage weights a (the last row is the 5th-order solution's weights)
+# and the difference of those from the embedded 4th-order ones (Hairer, Norsett & Wanner, Table
+# II.5.2). The 7th stage is the derivative at the new point (first same as last).
 _C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0)
 _A = ((),
       (1 / 5,),
@@ -47,7 +48,6 @@ _A = ((),
       (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
       (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
       (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84))
-_B = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0)
 _E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
 #: Step-size controller: safety factor, smallest and largest change per step, the error's exponent.
 _SAFETY, _SHRINK, _GROW, _EXPONENT = 0.9, 0.2, 5.0, 1 / 5
