@@ -111,14 +111,14 @@ def _integrator(loop: ClosedLoop, n_intervals: int, method: str) -> list:
 
 
 def tolerances(rtol: float, atol: float, method: str) -> tuple[float, float]:
-    """The tolerances CVODES gets for ``method`` when the scenario asks for ``rtol``, ``atol``.
+    """The tolerances ``method`` integrates with when the scenario asks for ``rtol``, ``atol``.
 
     Parameters
     ----------
     rtol, atol : float
         The scenario's.
     method : str
-        ``bdf`` (as asked) or ``adams`` (times :data:`ADAMS_TOLERANCE_FACTOR`).
+        ``bdf`` and ``dopri`` (as asked) or ``adams`` (times :data:`ADAMS_TOLERANCE_FACTOR`).
     """
     if method == "adams":
         return rtol * ADAMS_TOLERANCE_FACTOR, atol * ADAMS_TOLERANCE_FACTOR
@@ -330,7 +330,7 @@ class Integration:
         """Output k -> k + 1 by Dormand-Prince (:mod:`~auvrac.runtime.held_steps`); False if it needs BDF."""
         if self._held is None:
             run = self.loop.scenario.simulation
-            self._held = HeldStepper(self.loop.bundle.function("dae"), run.rtol, run.atol)
+            self._held = HeldStepper(self.loop.bundle.function("dae"), *tolerances(run.rtol, run.atol, "dopri"))
         x, stats = self._held.interval(self.X[:, k], self.parameters(seg, k), self.U[:, k + 1],
                                        float(self.grid[k + 1] - self.grid[k]))
         self._add(stats)

@@ -236,8 +236,7 @@ def simulate(scenario: Scenario, cache: str | os.PathLike | None = None,
 def _integrator_metadata(scenario: Scenario, run: Integration) -> dict:
     """What a result records of its integration: tolerances, the methods chosen and their options."""
     sim = scenario.simulation
-    options = {m: {**(METHODS[m] if m in METHODS else HELD_OPTIONS),
-                   "reltol_abstol": tolerances(sim.rtol, sim.atol, m) if m in METHODS else (sim.rtol, sim.atol)}
+    options = {m: {**(METHODS[m] if m in METHODS else HELD_OPTIONS), "reltol_abstol": tolerances(sim.rtol, sim.atol, m)}
                for m in sorted({c["method"] for c in run.choices})}
     solver = "cvodes" if set(options) & set(METHODS) or not options else HELD_OPTIONS["solver"]
     return {"solver": solver, "rtol": sim.rtol, "atol": sim.atol, "max_num_steps": sim.max_num_steps,
