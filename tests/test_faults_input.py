@@ -302,3 +302,12 @@ def test_names_inside_files_are_checked_at_load_before_any_run(capsys, tmp_path,
     if len(name) > 62:                            # a long name is shown by its first 60 characters
         assert "s" * 60 + "'..." in err and "s" * 61 not in err, err
     assert not (tmp_path / "o").exists() and not (tmp_path.parent / "escape").exists()
+
+
+@pytest.mark.parametrize("rate", ["-5", "0", "nan", "inf", "1e12"])
+def test_a_controller_rate_out_of_range_is_refused_by_its_name_before_any_work(capsys, tmp_path, rate):
+    cache = tmp_path / "cache"
+    err = _refused(capsys, ["simulate", "case2", "--out", str(tmp_path / "r"), "--controller-rate", rate,
+                            "--cache", str(cache)], "--controller-rate", "e.g. --controller-rate 100")
+    assert "--rate " not in err                             # (export's option, not the one given)
+    assert not (cache / "lib").exists() and not (tmp_path / "r").exists()     # nothing compiled or written

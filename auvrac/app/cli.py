@@ -186,6 +186,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise BadInputError("--exported needs --controller-rate HZ (the rate the package is stepped at)",
                             "add --controller-rate, e.g. the package's own rate")
     if args.controller_rate is not None:
+        from auvrac.app.export import RATE_RANGE
+
+        if not (np.isfinite(args.controller_rate) and RATE_RANGE[0] <= args.controller_rate <= RATE_RANGE[1]):
+            raise BadInputError(f"--controller-rate {args.controller_rate:g} Hz",
+                                f"give a sampling rate from {RATE_RANGE[0]:g} to {RATE_RANGE[1]:g} Hz, "
+                                "e.g. --controller-rate 100")
         result = _software_in_the_loop(args, scenario, vehicle)
     else:
         ensure_scenario(scenario, cache=args.cache, log=_stderr, vehicle=vehicle)
